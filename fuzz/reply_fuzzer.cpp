@@ -1,0 +1,22 @@
+// Any byte string up to the size limit: no crash, hang, or unbounded memory in reply handling.
+#include <cstddef>
+#include <cstdint>
+#include <string_view>
+
+#include "gptpolicy/protocol/request.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  using namespace gptpolicy::protocol;
+  static const ToolCatalog& bimanual = ToolCatalog::builtin(Embodiment::bimanual);
+  static const ToolCatalog& single = ToolCatalog::builtin(Embodiment::single);
+  const std::string_view text(reinterpret_cast<const char*>(data), size);
+  const auto& catalog = (size > 0 && (data[0] & 1)) ? single : bimanual;
+  auto call = normalize_reply(text, catalog);
+  if (call) {
+    // The normalized call must serialize and normalize again to itself.
+    const std::string again = call->to_json().dump();
+    auto second = normalize_reply(again, catalog);
+    if (!second || second->to_json() != call->to_json()) __builtin_trap();
+  }
+  return 0;
+}

@@ -1,0 +1,11 @@
+# One library per room of ARCHITECTURE.md, lowest first; a room links only rooms above it in the table.
+add_library(gptpolicy_common INTERFACE)
+target_include_directories(gptpolicy_common INTERFACE ${CMAKE_SOURCE_DIR}/src)
+target_compile_definitions(gptpolicy_common INTERFACE
+  GPTPOLICY_ASSET_DIR="${GPTPOLICY_ASSET_DIR}" GPTPOLICY_CONFIG_DIR="${GPTPOLICY_CONFIG_DIR}")
+
+add_subdirectory(geometry)
+add_subdirectory(protocol)
+if(NOT GPTPOLICY_FUZZ)
+  add_subdirectory(cli)
+endif()

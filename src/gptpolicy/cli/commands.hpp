@@ -1,0 +1,11 @@
+// Subcommand registration: each room's commands live in a source of their own.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace gptpolicy::cli {
+
+//! `protocol validate|catalog|reasons`
+void add_protocol_commands(CLI::App& app);
+
+}  // namespace gptpolicy::cli

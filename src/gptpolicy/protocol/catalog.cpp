@@ -1,0 +1,105 @@
+#include "gptpolicy/protocol/catalog.hpp"
+
+#include <fstream>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+
+#include "gptpolicy/data_paths.hpp"
+#include "gptpolicy/protocol/schema.hpp"
+
+namespace gptpolicy::protocol {
+namespace {
+
+using nlohmann::json;
+
+json read_json_file(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("tool catalog: cannot open " + path.string());
+  json j = json::parse(in, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded()) throw std::runtime_error("tool catalog: " + path.string() + " is not JSON");
+  return j;
+}
+
+}  // namespace
+
+std::string_view to_string(Embodiment e) { return e == Embodiment::single ? "single" : "bimanual"; }
+
+Embodiment embodiment_from_string(std::string_view s) {
+  if (s == "bimanual") return Embodiment::bimanual;
+  if (s == "single") return Embodiment::single;
+  throw std::invalid_argument("embodiment must be bimanual or single, got \"" + std::string(s) +
+                              "\"");
+}
+
+const std::vector<std::string>& arm_names(Embodiment e) {
+  static const std::vector<std::string> bimanual = {"left", "right"};
+  static const std::vector<std::string> single = {"arm"};
+  return e == Embodiment::single ? single : bimanual;
+}
+
+ToolCatalog ToolCatalog::load(const std::filesystem::path& dir, Embodiment embodiment) {
+  const json index = read_json_file(dir / "catalog.json");
+  const json defs_file = read_json_file(dir / "defs.json");
+  const json defs = defs_file.value("$defs", json::object());
+  if (!index.contains("tools") || !index["tools"].is_array())
+    throw std::runtime_error("tool catalog: " + (dir / "catalog.json").string() +
+                             " needs a \"tools\" array");
+  ToolCatalog catalog;
+  catalog.embodiment_ = embodiment;
+  const std::string key(to_string(embodiment));
+  for (const auto& entry : index["tools"]) {
+    const std::string name = entry.get<std::string>();
+    const auto path = dir / (name + ".json");
+    const json tool = read_json_file(path);
+    if (tool.value("name", "") != name)
+      throw std::runtime_error("tool catalog: " + path.string() + " must have \"name\": \"" + name +
+                               "\"");
+    const json& params = tool.at("parameters");
+    json schema = params.contains(key) ? params[key] : json();
+    // A string names the embodiment whose schema is shared ("single": "bimanual").
+    if (schema.is_string()) schema = params.value(schema.get<std::string>(), json());
+    if (!schema.is_object())
+      throw std::runtime_error("tool catalog: " + path.string() + " has no parameters for " + key);
+    try {
+      schema = resolve_refs(schema, defs);
+    } catch (const std::exception& e) {
+      throw std::runtime_error("tool catalog: " + path.string() + ": " + e.what());
+    }
+    catalog.tools_.push_back({name, tool.value("description", ""), std::move(schema)});
+  }
+  return catalog;
+}
+
+const ToolCatalog& ToolCatalog::builtin(Embodiment embodiment) {
+  static std::mutex mutex;
+  static std::map<Embodiment, std::unique_ptr<ToolCatalog>> cache;
+  std::lock_guard lock(mutex);
+  auto& slot = cache[embodiment];
+  if (!slot) slot = std::make_unique<ToolCatalog>(load(asset_dir() / "tools", embodiment));
+  return *slot;
+}
+
+const ToolSpec* ToolCatalog::find(std::string_view name) const {
+  for (const auto& t : tools_)
+    if (t.name == name) return &t;
+  return nullptr;
+}
+
+std::vector<std::string> ToolCatalog::names() const {
+  std::vector<std::string> out;
+  for (const auto& t : tools_) out.push_back(t.name);
+  return out;
+}
+
+json ToolCatalog::to_json() const {
+  json out = json::array();
+  for (const auto& t : tools_)
+    out.push_back({{"name", t.name},
+                   {"description", t.description},
+                   {"parameters", strip_extensions(t.parameters)}});
+  return out;
+}
+
+}  // namespace gptpolicy::protocol
