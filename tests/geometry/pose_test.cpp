@@ -27,6 +27,16 @@ TEST(Pose, NonUnitQuaternionIsNormalized) {
   EXPECT_NEAR(pose_from_xyzquat(r)->orientation.norm(), 1.0, 1e-15);
 }
 
+TEST(Pose, NormalizationIsIdempotent) {
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int i = 0; i < 10000; ++i) {
+    const std::array<double, 7> v = {0, 0, 0, u(rng), u(rng), u(rng), u(rng)};
+    const auto once = to_xyzquat(*pose_from_xyzquat(v));
+    ASSERT_EQ(to_xyzquat(*pose_from_xyzquat(once)), once) << i;
+  }
+}
+
 TEST(Pose, ZeroNanInfinityAndWrongLengthAreErrors) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();

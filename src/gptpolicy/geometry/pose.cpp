@@ -1,6 +1,7 @@
 #include "gptpolicy/geometry/pose.hpp"
 
 #include <cmath>
+#include <limits>
 
 #include "gptpolicy/geometry/rpy.hpp"
 #include "gptpolicy/geometry/so3.hpp"
@@ -59,7 +60,10 @@ Expected<Pose, PoseError> pose_from_xyzquat(std::span<const double> v) {
                 "quaternion [qx, qy, qz, qw] is zero; give a unit quaternion, e.g. [0, 0, 0, 1]");
   Pose p;
   p.position = {v[0], v[1], v[2]};
-  p.orientation = Eigen::Quaterniond(q.coeffs() / n);
+  // A quaternion already unit to rounding is kept bit-for-bit, so normalization is idempotent.
+  p.orientation = std::abs(n - 1.0) <= 4.0 * std::numeric_limits<double>::epsilon()
+                      ? q
+                      : Eigen::Quaterniond(q.coeffs() / n);
   return p;
 }
 
