@@ -10,5 +10,7 @@ endfunction()
 
 gptpolicy_room_tests(geometry gptpolicy_geometry)
 gptpolicy_room_tests(protocol gptpolicy_protocol)
+gptpolicy_room_tests(kinematics gptpolicy_kinematics)
+gptpolicy_room_tests(motion gptpolicy_motion)
 gptpolicy_room_tests(cli gptpolicy_protocol)
 add_dependencies(test_cli gptpolicy)

@@ -1,0 +1,66 @@
+// One arm's kinematic model from URDF: the immutable description FK, Jacobians and IK share.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <kdl/chain.hpp>
+
+#include "gptpolicy/geometry/pose.hpp"
+
+namespace gptpolicy::kinematics {
+
+using Jacobian = Eigen::Matrix<double, 6, Eigen::Dynamic>;
+
+struct JointLimits {
+  Eigen::VectorXd lower;     //!< rad
+  Eigen::VectorXd upper;     //!< rad
+  Eigen::VectorXd velocity;  //!< rad/s, from the URDF
+  Eigen::VectorXd effort;    //!< N m, from the URDF
+};
+
+//! Kinematic chain from base_link to tip_link (the calibrated TCP), loaded through urdfdom and
+//! kdl_parser. Immutable after loading: one model serves many threads.
+class ArmModel {
+ public:
+  //! Throws std::runtime_error naming the file and what is wrong (parse error, missing link).
+  static ArmModel from_urdf_file(const std::filesystem::path& path, const std::string& base_link,
+                                 const std::string& tip_link);
+  static ArmModel from_urdf_string(const std::string& xml, const std::string& base_link,
+                                   const std::string& tip_link, const std::string& origin = "URDF");
+
+  int dof() const { return static_cast<int>(names_.size()); }
+  const std::vector<std::string>& joint_names() const { return names_; }
+  const JointLimits& limits() const { return limits_; }
+  const KDL::Chain& chain() const { return chain_; }
+  //! Largest distance from the first joint axis origin to the tip over any configuration (bound).
+  double reach() const { return reach_; }
+  const Eigen::Vector3d& shoulder() const { return shoulder_; }
+
+  //! TCP pose in the base frame.
+  geometry::Pose fk(const Eigen::VectorXd& q) const;
+  //! TCP pose and geometric Jacobian [linear; angular] in the base frame at the TCP origin.
+  void fk_jacobian(const Eigen::VectorXd& q, geometry::Pose& tip, Jacobian& jacobian) const;
+  //! True when every joint is within its bounds (plus tol).
+  bool within_limits(const Eigen::VectorXd& q, double tol = 0.0) const;
+
+ private:
+  enum class JointType { fixed, revolute, prismatic };
+  struct Step {
+    JointType type;
+    Eigen::Vector3d origin;  //!< joint origin in the segment's parent frame
+    Eigen::Vector3d axis;    //!< unit axis in the segment's parent frame
+    Eigen::Isometry3d tip;   //!< segment frame at q = 0 in the parent frame
+  };
+  std::vector<std::string> names_;
+  std::vector<Step> steps_;
+  JointLimits limits_;
+  KDL::Chain chain_;
+  double reach_ = 0.0;
+  Eigen::Vector3d shoulder_ = Eigen::Vector3d::Zero();
+};
+
+}  // namespace gptpolicy::kinematics

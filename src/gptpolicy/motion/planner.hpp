@@ -1,0 +1,82 @@
+// The constrained Cartesian controller: sample (Eq. 2), solve IK per sample (Eq. 3, 4), time with
+// a progress profile, scale to joint limits, synchronize arms. Nothing is sent from here.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "gptpolicy/geometry/pose.hpp"
+#include "gptpolicy/kinematics/ik.hpp"
+#include "gptpolicy/motion/robot_profile.hpp"
+#include "gptpolicy/motion/time_scaling.hpp"
+
+namespace gptpolicy::motion {
+
+//! One entry of a request: a target per arm slot; nullopt repeats that arm's preceding pose.
+using Waypoint = std::vector<std::optional<geometry::Pose>>;
+
+//! Why a request was refused as a whole (nothing of it may be sent).
+struct PlanRejection {
+  std::string reason;  //!< ik_residual, ik_joint_limit, ik_unreachable, ik_seed_out_of_limits, ik_non_finite, invalid_request, profile
+  std::string message;
+  std::string arm;
+  int segment = -1;  //!< waypoint index
+  int sample = -1;   //!< sample index within the segment (1-based, as in s = k / n)
+  double residual_m = 0.0;    //!< best translation residual reached at that sample
+  double residual_rad = 0.0;  //!< best rotation residual reached
+};
+
+struct ArmPlan {
+  std::string arm;
+  bool moves = false;             //!< false: every entry null, no trajectory for this arm
+  std::vector<double> times;      //!< s from motion start; times[0] = 0 is the measured start
+  std::vector<Eigen::VectorXd> joints;
+  std::vector<int> segment_end;   //!< index of each segment's last sample
+  std::vector<double> segment_error_m, segment_error_rad;  //!< endpoint FK error per segment
+  std::vector<geometry::Pose> planned_tcp;  //!< start and every waypoint, as planned
+  int ik_samples = 0;             //!< IK solutions (path samples) in the plan
+  double time_scale = 1.0;        //!< alpha of the time-scaling rule for this arm
+  double max_error_m = 0.0, max_error_rad = 0.0;  //!< over all samples
+  DerivativeRatios ratios;        //!< measured on the final timed samples
+};
+
+struct Plan {
+  bool accepted = false;
+  std::optional<PlanRejection> rejection;
+  std::vector<ArmPlan> arms;
+  std::vector<double> segment_durations_s;  //!< common (synchronized) per segment
+  double duration_s = 0.0;                  //!< motion, without start delay and hold
+  double start_delay_s = 0.0;
+  double final_hold_s = 0.0;
+};
+
+//! Scratch reused across plans (IK buffers).
+struct PlanScratch {
+  kinematics::IkScratch ik;
+};
+
+class Planner {
+ public:
+  explicit Planner(const RobotProfile& profile) : profile_(profile) {}
+
+  //! Plans waypoints from measured joints (one per arm slot, names from arm_names).
+  Plan plan(const std::vector<Waypoint>& waypoints, const std::vector<Eigen::VectorXd>& measured,
+            const std::vector<std::string>& arm_names, PlanScratch& scratch) const;
+
+  const RobotProfile& profile() const { return profile_; }
+
+ private:
+  const RobotProfile& profile_;
+};
+
+//! Finite-difference ratios of an arm's timed samples including one rest tick before and after.
+DerivativeRatios checked_ratios(const ArmPlan& arm, const JointRateLimits& limits, double rate_hz);
+
+//! The reference at the trajectory rate (linear in joints between timed samples), final hold
+//! appended: what a streaming backend sends.
+std::vector<Eigen::VectorXd> resample(const ArmPlan& arm, double rate_hz, double hold_s);
+
+}  // namespace gptpolicy::motion

@@ -1,0 +1,57 @@
+// Settling detection over measured joint samples after a reference ends (paper's settling rules).
+#pragma once
+
+#include <deque>
+#include <string>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "gptpolicy/motion/robot_profile.hpp"
+
+namespace gptpolicy::motion {
+
+struct SettleReport {
+  bool settled = false;
+  bool timed_out = false;
+  std::string method;
+  double max_joint_residual_rad = 0.0;  //!< |q - q_target| over the deciding window
+  double max_joint_velocity_radps = 0.0;
+  double span_rad = 0.0;                //!< max per-joint encoder span over the window
+  int samples = 0;                      //!< samples in the deciding window
+  double window_s = 0.0;
+  double elapsed_s = 0.0;               //!< from the first sample to the decision
+
+  nlohmann::json to_json() const;
+};
+
+//! Fed measured samples one by one; decides settled, or unsettled at the timeout.
+//! span (YAM): window >= min_window_s and >= min_samples distinct samples, every joint within the
+//! position tolerance, encoder span <= max_span_rad and span / window <= max_span_rate_radps.
+//! speed (ARX): min_samples consecutive samples within tolerance and below max_speed_radps.
+class SettleDetector {
+ public:
+  SettleDetector(const SettleRules& rules, const Eigen::VectorXd& target);
+
+  //! Adds a sample; returns true once decided (settled or timed out).
+  bool add(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& qd);
+  bool decided() const { return decided_; }
+  const SettleReport& report() const { return report_; }
+
+ private:
+  struct Sample {
+    double t;
+    Eigen::VectorXd q;
+    double speed;
+  };
+  SettleRules rules_;
+  Eigen::VectorXd target_;
+  std::deque<Sample> window_;
+  double t_first_ = 0.0;
+  bool started_ = false;
+  bool decided_ = false;
+  SettleReport report_;
+  void summarize(double now);
+};
+
+}  // namespace gptpolicy::motion
