@@ -8,4 +8,7 @@ namespace gptpolicy::cli {
 //! `protocol validate|catalog|reasons`
 void add_protocol_commands(CLI::App& app);
 
+//! `motion profile|fk|plan`
+void add_motion_commands(CLI::App& app);
+
 }  // namespace gptpolicy::cli

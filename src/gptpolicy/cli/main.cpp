@@ -7,6 +7,7 @@ int main(int argc, char** argv) {
   CLI::App app{"gptpolicy: in-context robot learning with VLM agents"};
   app.require_subcommand(1);
   gptpolicy::cli::add_protocol_commands(app);
+  gptpolicy::cli::add_motion_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& e) {

@@ -76,10 +76,10 @@ ProfileState ProgressProfile::at(double t) const {
     while (i < 6 && t >= start_time_[i + 1]) ++i;
     s = evaluate(i, t - start_time_[i]);
   }
-  s.position *= sign_;
-  s.velocity *= sign_;
-  s.acceleration *= sign_;
-  s.jerk *= sign_;
+  s.position = s.position * sign_ + 0.0;  // + 0.0 turns -0 into 0
+  s.velocity = s.velocity * sign_ + 0.0;
+  s.acceleration = s.acceleration * sign_ + 0.0;
+  s.jerk = s.jerk * sign_ + 0.0;
   return s;
 }
 

@@ -51,8 +51,12 @@ bool SettleDetector::add(double t, const Eigen::VectorXd& q, const Eigen::Vector
   const bool within = (q - target_).cwiseAbs().maxCoeff() <= rules_.position_tolerance_rad;
   const bool slow = rules_.method != "speed" || speed <= rules_.max_speed_radps;
   // A sample outside the tolerance (or too fast) restarts the window.
-  if (!within || !slow) window_.clear();
-  window_.push_back({t, q, speed});
+  if (!within || !slow) {
+    window_.clear();
+    last_rejected_ = {t, q, speed};
+  } else {
+    window_.push_back({t, q, speed});
+  }
   if (within && slow) {
     if (rules_.method == "speed") {
       while (static_cast<int>(window_.size()) > rules_.min_samples) window_.pop_front();
@@ -80,6 +84,7 @@ bool SettleDetector::add(double t, const Eigen::VectorXd& q, const Eigen::Vector
     }
   }
   if (t - t_first_ >= rules_.timeout_s) {
+    if (window_.empty()) window_.push_back(last_rejected_);  // report what kept it unsettled
     summarize(t);
     report_.timed_out = decided_ = true;
     report_.settled = false;

@@ -47,6 +47,7 @@ class SettleDetector {
   SettleRules rules_;
   Eigen::VectorXd target_;
   std::deque<Sample> window_;
+  Sample last_rejected_{0.0, {}, 0.0};
   double t_first_ = 0.0;
   bool started_ = false;
   bool decided_ = false;

@@ -1,0 +1,132 @@
+#include "gptpolicy/kinematics/ik.hpp"
+
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "gptpolicy/data_paths.hpp"
+#include "gptpolicy/geometry/so3.hpp"
+
+namespace gptpolicy::kinematics {
+namespace {
+
+ArmModel load(const std::string& robot) {
+  return ArmModel::from_urdf_file(asset_dir() / "robots" / robot / (robot + ".urdf"),
+                                  robot == "yam" ? "base" : "base_link", "tcp");
+}
+
+Eigen::VectorXd random_q(const ArmModel& m, std::mt19937& rng, double margin = 0.05) {
+  Eigen::VectorXd q(m.dof());
+  for (int i = 0; i < m.dof(); ++i)
+    q[i] = std::uniform_real_distribution<double>(m.limits().lower[i] + margin,
+                                                  m.limits().upper[i] - margin)(rng);
+  return q;
+}
+
+class IkTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(IkTest, NeighbouringSeedsSolveReachableTargets) {
+  const ArmModel m = load(GetParam());
+  IkOptions opt;
+  IkScratch scratch;
+  std::mt19937 rng(31);
+  std::normal_distribution<double> n(0.0, 1.0);
+  int accepted = 0, converged = 0;
+  const int trials = 5000;
+  for (int i = 0; i < trials; ++i) {
+    const Eigen::VectorXd q_true = random_q(m, rng);
+    const geometry::Pose target = m.fk(q_true);
+    // A neighbouring path sample: a few millimetres of joint motion away.
+    Eigen::VectorXd seed = q_true;
+    for (int k = 0; k < m.dof(); ++k) seed[k] += 0.01 * n(rng);
+    seed = seed.cwiseMax(m.limits().lower).cwiseMin(m.limits().upper);
+    const IkResult r = solve_ik(m, target, seed, opt, scratch);
+    accepted += r.accepted;
+    converged += r.converged;
+    if (r.accepted) {
+      ASSERT_LE(r.error_m, opt.execution_tolerance_m);
+      ASSERT_LE(r.error_rad, opt.execution_tolerance_rad);
+      ASSERT_TRUE(m.within_limits(r.q));
+      const auto [em, er] = pose_residual(m, r.q, target);
+      ASSERT_NEAR(em, r.error_m, 1e-12);
+      ASSERT_NEAR(er, r.error_rad, 1e-9);
+    }
+  }
+  EXPECT_GE(accepted, trials * 999 / 1000) << GetParam();
+  EXPECT_GE(converged, trials * 99 / 100);
+}
+
+TEST_P(IkTest, AcceptanceIsByResidualNotByConvergence) {
+  const ArmModel m = load(GetParam());
+  IkOptions opt;
+  opt.max_iterations = 1;  // stop early: not converged, but maybe within execution tolerance
+  IkScratch scratch;
+  std::mt19937 rng(5);
+  int accepted_unconverged = 0;
+  for (int i = 0; i < 500; ++i) {
+    const Eigen::VectorXd q = random_q(m, rng);
+    Eigen::VectorXd seed = q;
+    seed[0] += 0.004;
+    const IkResult r = solve_ik(m, m.fk(q), seed, opt, scratch);
+    EXPECT_EQ(r.accepted, r.error_m <= opt.execution_tolerance_m &&
+                              r.error_rad <= opt.execution_tolerance_rad);
+    accepted_unconverged += r.accepted && !r.converged;
+  }
+  EXPECT_GT(accepted_unconverged, 0);
+}
+
+TEST_P(IkTest, FailuresCarryReasonAndBestResidual) {
+  const ArmModel m = load(GetParam());
+  IkScratch scratch;
+  IkOptions opt;
+  std::mt19937 rng(1);
+  const Eigen::VectorXd home = random_q(m, rng);
+  geometry::Pose far = m.fk(home);
+  far.position = Eigen::Vector3d(2.0, 0.0, 0.3);
+  const IkResult r = solve_ik(m, far, home, opt, scratch);
+  EXPECT_FALSE(r.accepted);
+  EXPECT_EQ(r.failure, IkFailure::ik_unreachable);
+  EXPECT_GT(r.error_m, 1.0);
+  EXPECT_TRUE(m.within_limits(r.q));
+
+  Eigen::VectorXd outside = home;
+  outside[1] = m.limits().upper[1] + 0.5;
+  EXPECT_EQ(solve_ik(m, m.fk(home), outside, opt, scratch).failure,
+            IkFailure::ik_seed_out_of_limits);
+  Eigen::VectorXd nan_seed = home;
+  nan_seed[2] = NAN;
+  EXPECT_EQ(solve_ik(m, m.fk(home), nan_seed, opt, scratch).failure, IkFailure::ik_non_finite);
+  geometry::Pose nan_target = m.fk(home);
+  nan_target.position.x() = NAN;
+  EXPECT_EQ(solve_ik(m, nan_target, home, opt, scratch).failure, IkFailure::ik_non_finite);
+}
+
+TEST_P(IkTest, TargetsNeedingAJointBeyondItsBoundReportJointLimit) {
+  const ArmModel m = load(GetParam());
+  IkScratch scratch;
+  IkOptions opt;
+  // Joint 1 (base yaw) beyond its range, other joints mid-range: the pose is reachable only by
+  // an out-of-range joint 1 with this arm's geometry, from a seed near the bound.
+  Eigen::VectorXd q = 0.5 * (m.limits().lower + m.limits().upper);
+  q[0] = m.limits().upper[0] + 0.3;
+  if (q[0] > M_PI) GTEST_SKIP() << "joint 1 spans the full circle";
+  const geometry::Pose target = m.fk(q);
+  Eigen::VectorXd seed = q;
+  seed[0] = m.limits().upper[0];
+  const IkResult r = solve_ik(m, target, seed, opt, scratch);
+  EXPECT_FALSE(r.accepted);
+  EXPECT_EQ(to_string(r.failure), "ik_joint_limit");
+  EXPECT_NEAR(r.q[0], m.limits().upper[0], 1e-9);
+  EXPECT_TRUE(m.within_limits(r.q));
+}
+
+INSTANTIATE_TEST_SUITE_P(Robots, IkTest, ::testing::Values("yam", "arx_x5"));
+
+TEST(Ik, FailureNamesAreWireCodes) {
+  EXPECT_EQ(to_string(IkFailure::ik_residual), "ik_residual");
+  EXPECT_EQ(to_string(IkFailure::ik_joint_limit), "ik_joint_limit");
+  EXPECT_EQ(to_string(IkFailure::ik_seed_out_of_limits), "ik_seed_out_of_limits");
+}
+
+}  // namespace
+}  // namespace gptpolicy::kinematics
