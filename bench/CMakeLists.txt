@@ -1,1 +1,5 @@
-# Google Benchmark targets, one per room.
+# Google Benchmark targets, one per room (make bench).
+add_executable(bench_protocol protocol_bench.cpp)
+target_link_libraries(bench_protocol PRIVATE gptpolicy_protocol benchmark::benchmark_main)
+add_executable(bench_motion motion_bench.cpp)
+target_link_libraries(bench_motion PRIVATE gptpolicy_motion benchmark::benchmark_main)
