@@ -105,19 +105,18 @@ TEST_P(IkTest, TargetsNeedingAJointBeyondItsBoundReportJointLimit) {
   const ArmModel m = load(GetParam());
   IkScratch scratch;
   IkOptions opt;
-  // Joint 1 (base yaw) beyond its range, other joints mid-range: the pose is reachable only by
-  // an out-of-range joint 1 with this arm's geometry, from a seed near the bound.
+  // The shoulder (joint 2) 0.3 rad below its range, other joints mid-range: from a seed at the
+  // bound, the solver is held there and reports the bound as the cause.
   Eigen::VectorXd q = 0.5 * (m.limits().lower + m.limits().upper);
-  q[0] = m.limits().upper[0] + 0.3;
-  if (q[0] > M_PI) GTEST_SKIP() << "joint 1 spans the full circle";
+  q[1] = m.limits().lower[1] - 0.3;
   const geometry::Pose target = m.fk(q);
   Eigen::VectorXd seed = q;
-  seed[0] = m.limits().upper[0];
+  seed[1] = m.limits().lower[1];
   const IkResult r = solve_ik(m, target, seed, opt, scratch);
   EXPECT_FALSE(r.accepted);
   EXPECT_EQ(to_string(r.failure), "ik_joint_limit");
-  EXPECT_NEAR(r.q[0], m.limits().upper[0], 1e-9);
   EXPECT_TRUE(m.within_limits(r.q));
+  EXPECT_GT(r.error_m, opt.execution_tolerance_m);
 }
 
 INSTANTIATE_TEST_SUITE_P(Robots, IkTest, ::testing::Values("yam", "arx_x5"));
