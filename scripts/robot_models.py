@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Writes assets/robots/{yam,arx_x5}/*.urdf from the figures in shared/robots/README.md.
+"""Writes assets/robots/{yam,arx_x5}/{*.urdf,arm.mjcf} from the figures in shared/robots/README.md.
 
 Body frames are given there as MuJoCo pos + quat (w x y z, unnormalized); URDF wants xyz + rpy
 (fixed-axis X-Y-Z). Capsules become a cylinder plus two end spheres (URDF has no capsule).
@@ -152,9 +152,172 @@ def arx():
     return out
 
 
+# ---------------------------------------------------------------------------------------------
+# MJCF arm templates for the simulator (assets/robots/<name>/arm.mjcf). The scene builder
+# replaces {arm}, {pos} and {quat} and puts each "gptpolicy:<section>" block into that section.
+
+def mj(v):
+    return " ".join("%.12g" % c for c in v)
+
+
+def mj_capsule(radius, half, pos, along_x, rgba):
+    axis = ' zaxis="1 0 0"' if along_x else ""
+    return ('<geom type="capsule" size="%g %g" pos="%s"%s rgba="%s"/>'
+            % (radius, half, mj(pos), axis, rgba))
+
+
+def mjcf_yam():
+    rgba = ["0.2 0.2 0.22 1", "0.85 0.85 0.88 1", "0.2 0.2 0.22 1", "0.85 0.85 0.88 1",
+            "0.2 0.2 0.22 1", "0.85 0.85 0.88 1"]
+    bodies = [  # name, pos, quat, range, mass, inertia, com, kp, damping, armature, force
+        ("link_1", (0, 0, 0.0631), (1, 0, 0, 1), (-2.61799, 3.05433), 0.12415,
+         (1.80751e-4, 1.45532e-4, 5.89179e-5), (-0.00192861, -0.00795735, 0.0208176), 40, 2.5, 0.032, 28),
+        ("link_2", (2.5e-5, -0.02, 0.0409), (1, 1, 1, 1), (0, 3.66519), 1.24434,
+         (0.0121902, 0.0121318, 6.83304e-4), (0.132008, 2.1e-6, 0.000293073), 40, 2.5, 0.032, 28),
+        ("link_3", (0.264, 0, 0), (0, 1, 0, 0), (0, 3.66519), 0.853698,
+         (0.00699732, 0.00696112, 7.88244e-4), (-0.121816, -0.054846, -0.000111108), 40, 2.5, 0.032, 28),
+        ("link_4", (-0.245, -0.06, 0), (1, 0, 0, 0), (-1.5708, 1.5708), 0.463511,
+         (7.91532e-4, 7.44733e-4, 2.82116e-4), (-0.0769778, -0.0527104, 0.000154878), 20, 0.5, 0.0018, 10),
+        ("link_5", (-0.074, -0.0395, 2.5e-5), (1, -1, 1, 1), (-1.5708, 1.5708), 0.350962,
+         (1.97802e-4, 1.775e-4, 1.47402e-4), (3.64861e-5, 0.00025665, 0.0353526), 10, 1.0, 0.0018, 10),
+        ("link_6", (0, 0.0353, 0.0395), (1, -1, 0, 0), (-2.0944, 2.0944), 0.367476,
+         (2.65958e-4, 2.42686e-4, 2.27409e-4), (-0.000217767, 7.37059e-5, 0.0270545), 10, 1.0, 0.0018, 10),
+    ]
+    caps = {
+        "link_2": [(0.032, 0.11, (0.13, 0, 0), True), (0.033, 0.02, (0, 0, 0), False),
+                   (0.033, 0.025, (0.265, 0, 0), False)],
+        "link_3": [(0.034, 0.12, (-0.14, -0.06, 0), True), (0.034, 0.015, (-0.24, -0.06, 0), False)],
+        "link_4": [(0.03, 0.015, (-0.073, -0.06, 0), False)],
+        "link_5": [(0.03, 0.015, (0, 0.025, 0.0395), False)],
+        "link_6": [(0.03, 0.005, (0, 0, 0.03), False)],
+    }
+    wb = ['<body name="{arm}_base" pos="{pos}" quat="{quat}">',
+          mj_capsule(0.033, 0.01, (0, 0, 0.026), False, "0.2 0.2 0.22 1")]
+    act, excl = [], []
+    parent = "{arm}_base"
+    for i, (name, pos, quat, rng, mass, inertia, com, kp, damp, arm, force) in enumerate(bodies):
+        body = "{arm}_" + name
+        wb.append('<body name="%s" pos="%s" quat="%s">' % (body, mj(pos), mj(quat)))
+        wb.append('<inertial pos="%s" mass="%g" diaginertia="%s"/>' % (mj(com), mass, mj(inertia)))
+        wb.append('<joint name="{arm}_joint%d" axis="0 0 1" range="%.9g %.9g" damping="%g" '
+                  'armature="%g" frictionloss="0.1"/>' % (i + 1, rng[0], rng[1], damp, arm))
+        for c in caps.get(name, ()):
+            wb.append(mj_capsule(*c, rgba[i]))
+        act.append('<position name="{arm}_joint%d" joint="{arm}_joint%d" kp="%g" ctrlrange="%.9g %.9g" '
+                   'forcerange="%g %g"/>' % (i + 1, i + 1, kp, rng[0], rng[1], -force, force))
+        excl.append('<exclude body1="%s" body2="%s"/>' % (parent, body))
+        parent = body
+    # Hand (link_6): TCP and flange sites, wrist camera, two slide fingers mirrored by equality.
+    wb.append('<site name="{arm}_tcp" pos="0 0 0.1347" quat="1 0 0 -1" size="0.004" rgba="1 0 0 0.5"/>')
+    wb.append('<site name="{arm}_flange" pos="0 0 0" quat="1 0 0 -1" size="0.004" rgba="0 0 1 0.5"/>')
+    wb.append('<geom type="box" size="0.045 0.018 0.012" pos="0 0 0.05" rgba="0.2 0.2 0.22 1"/>')
+    wb.append('<camera name="{arm}_wrist" pos="0 -0.06 0.03" xyaxes="1 0 0 0 -0.86 0.51" fovy="58"/>')
+    for f, sign in (("a", 1), ("b", -1)):
+        wb.append('<body name="{arm}_finger_%s">' % f)
+        wb.append('<joint name="{arm}_finger_%s" type="slide" axis="%d 0 0" range="0 0.0375" '
+                  'damping="10" armature="0.1"/>' % (f, sign))
+        wb.append('<inertial pos="%g 0 0.1" mass="0.118" diaginertia="3e-5 3e-5 1e-5"/>' % (0.01 * sign))
+        wb.append('<geom type="box" size="0.003 0.008 0.03" pos="%g 0 0.09" rgba="0.3 0.3 0.32 1" '
+                  'contype="0" conaffinity="0"/>' % (0.011 * sign))
+        wb.append('<geom name="{arm}_pad_%s" type="box" size="0.004 0.012 0.02" pos="%g 0 0.1347" '
+                  'rgba="0.95 0.5 0.1 1" friction="1.5 0.02 0.002" condim="4"/>' % (f, 0.004 * sign))
+        wb.append('</body>')
+        excl.append('<exclude body1="{arm}_link_6" body2="{arm}_finger_%s"/>' % f)
+    excl.append('<exclude body1="{arm}_finger_a" body2="{arm}_finger_b"/>')
+    chain = ["{arm}_base"] + ["{arm}_" + b[0] for b in bodies]
+    # Links two apart overlap near the joints with these capsules; the safety room checks them.
+    excl += ['<exclude body1="%s" body2="%s"/>' % (chain[i], chain[i + 2]) for i in range(len(chain) - 2)]
+    wb.append('</body>' * 6)
+    wb.append('</body>')
+    act.append('<position name="{arm}_gripper" joint="{arm}_finger_a" kp="100" ctrlrange="0 0.0375" '
+               'forcerange="-10 10"/>')
+    eq = ['<joint joint1="{arm}_finger_b" joint2="{arm}_finger_a" polycoef="0 1 0 0 0"/>']
+    return wb, act, eq, excl
+
+
+def mjcf_arx():
+    s = 3.67321e-6
+    bodies = [  # name, pos, quat, axis, range, mass, inertia, com, kp, damping
+        ("link1", (0, 0, 0.0565), (1, 0, 0, 0), (0, 0, 1), (-3.14, 3.14), 0.096804,
+         (1.18945e-4, 9.40205e-5, 4.70346e-5), (0.0050395, -0.0077407, 0.020897), 80, 5),
+        ("link2", (0.02, 0, 0.047), (1, 0, 0, 0), (0, 1, 0), (0, 3.14), 1.1988,
+         (0.0164704, 0.01646, 6.49595e-4), (-0.12992, -0.0011822, -2.6366e-5), 80, 5),
+        ("link3", (-0.264, 0, 0), (-s, -1, 0, 0), (0, 1, 0), (0, 3.14), 0.84082,
+         (0.0084909, 0.00841207, 7.47034e-4), (0.16181, 0.0011723, -0.05455), 80, 5),
+        ("link4", (0.245, -5e-5, -0.06), (1, 0, 0, 0), (0, 1, 0), (-1.7, 1.7), 0.12432,
+         (3.03193e-4, 2.35316e-4, 1.01491e-4), (0.041751, 0.0054236, -0.03337), 40, 5),
+        ("link5", (0.073914, 5e-5, -0.083391), (1, 0, 0, 0), (0, 0, 1), (-1.7, 1.7), 0.63601,
+         (8.48329e-4, 8.2e-4, 2.51671e-4), (-8.3435e-5, -1.5428e-5, 0.052216), 10, 1.5),
+        ("link6", (0.025286, 0, 0.083391), (-s, 1, 0, 0), (1, 0, 0), (-3.14, 3.14), 0.44089,
+         (5e-4, 3.8e-4, 2.8e-4), (0.041697, 2.4368e-5, 0.00014464), 10, 1.5),
+    ]
+    caps = {"link1": [(0.035, 0.02, (0, 0, 0.025), False)],
+            "link2": [(0.032, 0.12, (-0.132, 0, 0), True)],
+            "link3": [(0.03, 0.11, (0.13, 0, -0.055), True)],
+            "link4": [(0.03, 0.03, (0.05, 0, -0.04), False)],
+            "link5": [(0.03, 0.03, (0, 0, 0.05), False)],
+            "link6": [(0.03, 0.04, (0.04, 0, 0), True)]}
+    colours = ["0.15 0.15 0.17 1", "0.75 0.1 0.1 1", "0.15 0.15 0.17 1", "0.75 0.1 0.1 1",
+               "0.15 0.15 0.17 1", "0.75 0.1 0.1 1"]
+    wb = ['<body name="{arm}_base" pos="{pos}" quat="{quat}">',
+          mj_capsule(0.04, 0.02, (0, 0, 0.03), False, "0.15 0.15 0.17 1")]
+    act, excl = [], []
+    parent = "{arm}_base"
+    for i, (name, pos, quat, axis, rng, mass, inertia, com, kp, damp) in enumerate(bodies):
+        body = "{arm}_" + name
+        wb.append('<body name="%s" pos="%s" quat="%s">' % (body, mj(pos), mj(quat)))
+        wb.append('<inertial pos="%s" mass="%g" diaginertia="%s"/>' % (mj(com), mass, mj(inertia)))
+        wb.append('<joint name="{arm}_joint%d" axis="%s" range="%.9g %.9g" damping="%g" '
+                  'armature="0.005" frictionloss="0.3"/>' % (i + 1, mj(axis), rng[0], rng[1], damp))
+        for c in caps.get(name, ()):
+            wb.append(mj_capsule(*c, colours[i]))
+        act.append('<position name="{arm}_joint%d" joint="{arm}_joint%d" kp="%g" ctrlrange="%.9g %.9g" '
+                   'forcerange="-100 100"/>' % (i + 1, i + 1, kp, rng[0], rng[1]))
+        excl.append('<exclude body1="%s" body2="%s"/>' % (parent, body))
+        parent = body
+    c = math.cos(math.pi / 4)
+    wb.append('<site name="{arm}_tcp" pos="0.145 0 0" quat="%.12g 0 %.12g 0" size="0.004" rgba="1 0 0 0.5"/>' % (c, c))
+    wb.append('<site name="{arm}_flange" pos="0 0 0" size="0.004" rgba="0 0 1 0.5"/>')
+    wb.append('<camera name="{arm}_wrist" pos="0.0475 0 0.075" euler="0 -1.1 -1.5708" fovy="58"/>')
+    for f, y, sign in (("a", 0.024896, 1), ("b", -0.0249, -1)):
+        wb.append('<body name="{arm}_finger_%s" pos="0.08657 %g -0.0002436">' % (f, y))
+        wb.append('<joint name="{arm}_finger_%s" type="slide" axis="0 %d 0" range="0 0.044" '
+                  'damping="5" armature="0.01"/>' % (f, sign))
+        wb.append('<inertial pos="0.03 0 0" mass="0.0648" diaginertia="1e-5 1e-5 1e-5"/>')
+        wb.append('<geom name="{arm}_pad_%s" type="box" size="0.02 0.002 0.00525" pos="0.05 %g 0" '
+                  'rgba="0.95 0.5 0.1 1" friction="1.5 0.02 0.002" condim="4"/>' % (f, -0.023 * sign))
+        wb.append('<geom type="box" size="0.015 0.002 0.018" pos="0.015 %g 0" rgba="0.3 0.3 0.32 1"/>'
+                  % (-0.023 * sign))
+        wb.append('</body>')
+        excl.append('<exclude body1="{arm}_link6" body2="{arm}_finger_%s"/>' % f)
+    excl.append('<exclude body1="{arm}_finger_a" body2="{arm}_finger_b"/>')
+    chain = ["{arm}_base"] + ["{arm}_" + b[0] for b in bodies]
+    excl += ['<exclude body1="%s" body2="%s"/>' % (chain[i], chain[i + 2]) for i in range(len(chain) - 2)]
+    wb.append('</body>' * 6)
+    wb.append('</body>')
+    act.append('<position name="{arm}_gripper" joint="{arm}_finger_a" kp="40" ctrlrange="0 0.044" '
+               'forcerange="-10 10"/>')
+    eq = ['<joint joint1="{arm}_finger_b" joint2="{arm}_finger_a" polycoef="0 1 0 0 0"/>']
+    return wb, act, eq, excl
+
+
+def write_mjcf(name, parts):
+    wb, act, eq, excl = parts
+    path = os.path.join("assets", "robots", name, "arm.mjcf")
+    with open(path, "w") as fh:
+        fh.write("<!-- %s arm for the MuJoCo scene builder, written by scripts/robot_models.py. -->\n" % name)
+        for section, lines in (("worldbody", wb), ("actuator", act), ("equality", eq),
+                               ("contact", excl)):
+            fh.write("<!-- gptpolicy:%s -->\n" % section)
+            fh.write("\n".join(lines) + "\n")
+    print("wrote", path)
+
+
 if __name__ == "__main__":
     for name, lines in (("yam", yam()), ("arx_x5", arx())):
         path = os.path.join("assets", "robots", name, name + ".urdf")
         with open(path, "w") as fh:
             fh.write("\n".join(lines) + "\n")
         print("wrote", path)
+    write_mjcf("yam", mjcf_yam())
+    write_mjcf("arx_x5", mjcf_arx())

@@ -79,6 +79,7 @@ RobotProfile load_robot_profile(const std::string& name_or_path) {
   try {
     p.name = j.at("name").get<std::string>();
     p.urdf = asset_dir() / j.at("urdf").get<std::string>();
+    if (j.contains("mjcf")) p.mjcf = asset_dir() / j["mjcf"].get<std::string>();
     p.base_link = j.at("base_link").get<std::string>();
     p.tcp_link = j.at("tcp_link").get<std::string>();
     p.flange_link = j.value("flange_link", p.tcp_link);
@@ -161,7 +162,10 @@ RobotProfile load_robot_profile(const std::string& name_or_path) {
     throw std::runtime_error("robot profile " + f + ": home_joints needs " + std::to_string(dof) +
                              " numbers");
   p.home_joints = Eigen::Map<const Eigen::VectorXd>(home.data(), dof);
-  p.gripper_opening_m = j.value("gripper", json::object()).value("nominal_opening_m", 0.0);
+  const json gripper = j.value("gripper", json::object());
+  p.gripper_opening_m = gripper.value("nominal_opening_m", 0.0);
+  p.gripper_travel_m = gripper.value("finger_travel_m", 0.0);
+  p.gripper_contact_margin_m = gripper.value("contact_margin_m", 0.0);
   return p;
 }
 

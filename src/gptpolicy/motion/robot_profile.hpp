@@ -50,6 +50,7 @@ struct ArmMount {
 struct RobotProfile {
   std::string name;
   std::filesystem::path urdf;
+  std::filesystem::path mjcf;  //!< simulator arm template (empty when none)
   std::string base_link, tcp_link, flange_link;
   kinematics::ArmModel model;  //!< base -> calibrated TCP
   MotionSettings motion;
@@ -57,7 +58,9 @@ struct RobotProfile {
   std::optional<double> tracking_guard_rad;
   std::vector<ArmMount> arms;
   Eigen::VectorXd home_joints;
-  double gripper_opening_m = 0.0;
+  double gripper_opening_m = 0.0;     //!< nominal opening: metres = normalized x this
+  double gripper_travel_m = 0.0;      //!< simulated finger travel for a normalized 1
+  double gripper_contact_margin_m = 0.0;  //!< squeeze kept past a blocked finger
   nlohmann::json resolved;  //!< the merged JSON after "extends"
 };
 

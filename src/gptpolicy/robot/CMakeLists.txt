@@ -1,0 +1,2 @@
+add_library(gptpolicy_robot robot.cpp)
+target_link_libraries(gptpolicy_robot PUBLIC gptpolicy_motion gptpolicy_perception)

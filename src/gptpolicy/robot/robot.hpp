@@ -1,0 +1,108 @@
+// The interface every robot backend implements (simulator, real YAM, real ARX X5): measured
+// state, camera images, execution of planned trajectories, grippers, hold and stop.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "gptpolicy/expected.hpp"
+#include "gptpolicy/geometry/pose.hpp"
+#include "gptpolicy/motion/planner.hpp"
+#include "gptpolicy/motion/robot_profile.hpp"
+#include "gptpolicy/motion/settle.hpp"
+#include "gptpolicy/perception/camera.hpp"
+#include "gptpolicy/perception/image.hpp"
+
+namespace gptpolicy::robot {
+
+//! Measured state of one arm (the paper's F1 state fields), in the arm's base frame.
+struct ArmMeasurement {
+  std::string arm;
+  Eigen::VectorXd joint_pos, joint_vel, joint_torque;
+  geometry::Pose tcp;
+  double gripper_m = 0.0;                   //!< nominal conversion of the normalized opening
+  double gripper_normalized = 0.0;          //!< measured, 0 closed .. 1 open
+  double gripper_command_normalized = 0.0;  //!< the active command
+  double gripper_velocity = 0.0;            //!< normalized units per second
+  double gripper_torque = 0.0;              //!< actuator force, N
+  bool gripper_contact = false;             //!< blocked by an object at the last command
+  double stamp_s = 0.0;
+};
+
+struct CameraFrame {
+  std::string camera;  //!< "top", "left_wrist", "right_wrist"
+  perception::Image image;
+  perception::CameraModel model;  //!< intrinsics and extrinsics at capture
+  double capture_s = 0.0;
+};
+
+//! Why a backend refused or aborted a command (the arms hold afterwards).
+struct Fault {
+  std::string code;  //!< invalid_trajectory, tracking_fault, stopped, invalid_command
+  std::string message;
+  std::string arm;
+  nlohmann::json to_json() const;
+};
+
+//! Requested vs submitted vs measured endpoint and settling for one arm.
+struct ArmExecution {
+  std::string arm;
+  bool moved = false;
+  Eigen::VectorXd requested_joints;  //!< final sample of the plan
+  Eigen::VectorXd submitted_joints;  //!< last reference sent
+  Eigen::VectorXd measured_joints;
+  geometry::Pose requested_tcp, measured_tcp;
+  double max_tracking_error_rad = 0.0;
+  motion::SettleReport settle;
+  nlohmann::json to_json() const;
+};
+
+struct ExecutionReport {
+  double started_s = 0.0;
+  double finished_s = 0.0;
+  std::vector<ArmExecution> arms;
+  nlohmann::json to_json() const;
+};
+
+struct GripperExecution {
+  std::string arm;
+  std::optional<double> requested;  //!< normalized; nullopt kept the command
+  double submitted = 0.0;           //!< reference after contact handling, normalized
+  double measured = 0.0;            //!< normalized
+  double residual = 0.0;            //!< requested - measured
+  double torque = 0.0;
+  bool contact = false;
+  nlohmann::json to_json() const;
+};
+
+struct GripperReport {
+  std::vector<GripperExecution> arms;
+  nlohmann::json to_json() const;
+};
+
+class Robot {
+ public:
+  virtual ~Robot() = default;
+  virtual const motion::RobotProfile& profile() const = 0;
+  //! Arm names in slot order ("left", "right").
+  virtual const std::vector<std::string>& arm_names() const = 0;
+  //! Robot clock (s). In simulation this is simulated time.
+  virtual double now() const = 0;
+  virtual std::vector<ArmMeasurement> measure() = 0;
+  virtual std::vector<CameraFrame> capture() = 0;
+  //! Executes an accepted plan; refuses (and holds) a plan that is not accepted, not finite or
+  //! outside joint limits. Returns when every arm has settled or timed out, or on a fault.
+  virtual Expected<ExecutionReport, Fault> execute(const motion::Plan& plan) = 0;
+  //! Normalized openings per arm slot; nullopt keeps that gripper's command.
+  virtual Expected<GripperReport, Fault> set_gripper(const std::vector<std::optional<double>>& openings) = 0;
+  //! Keeps every arm at its last submitted target for a while.
+  virtual void hold(double seconds) = 0;
+  //! Stops motion: every reference becomes the measured position.
+  virtual void stop() = 0;
+};
+
+}  // namespace gptpolicy::robot

@@ -1,0 +1,91 @@
+#include "gptpolicy/sim/renderer.hpp"
+
+#include <GL/osmesa.h>
+
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+namespace gptpolicy::sim {
+
+struct Renderer::Gl {
+  OSMesaContext context = nullptr;
+  std::vector<unsigned char> framebuffer;
+  mjvScene scene;
+  mjvCamera camera;
+  mjvOption option;
+  mjrContext render;
+  std::vector<unsigned char> pixels;
+};
+
+Renderer::Renderer(const mjModel* model, int width, int height)
+    : model_(model), width_(width), height_(height), gl_(std::make_unique<Gl>()) {
+  if (width > model->vis.global.offwidth || height > model->vis.global.offheight)
+    throw std::runtime_error("renderer: " + std::to_string(width) + "x" + std::to_string(height) +
+                             " exceeds the model's offscreen buffer");
+  gl_->context = OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, nullptr);
+  if (!gl_->context) throw std::runtime_error("renderer: OSMesa could not create a context");
+  gl_->framebuffer.resize(static_cast<size_t>(width) * height * 4);
+  if (!OSMesaMakeCurrent(gl_->context, gl_->framebuffer.data(), GL_UNSIGNED_BYTE, width, height)) {
+    OSMesaDestroyContext(gl_->context);
+    throw std::runtime_error("renderer: OSMesa could not make its context current");
+  }
+  mjv_defaultScene(&gl_->scene);
+  mjv_defaultCamera(&gl_->camera);
+  mjv_defaultOption(&gl_->option);
+  mjr_defaultContext(&gl_->render);
+  mjv_makeScene(model, &gl_->scene, 2000);
+  mjr_makeContext(model, &gl_->render, mjFONTSCALE_100);
+  mjr_setBuffer(mjFB_OFFSCREEN, &gl_->render);
+  gl_->pixels.resize(static_cast<size_t>(width) * height * 3);
+}
+
+Renderer::~Renderer() {
+  OSMesaMakeCurrent(gl_->context, gl_->framebuffer.data(), GL_UNSIGNED_BYTE, width_, height_);
+  mjr_freeContext(&gl_->render);
+  mjv_freeScene(&gl_->scene);
+  OSMesaDestroyContext(gl_->context);
+}
+
+perception::Image Renderer::render(const mjData* data, int camera_id) {
+  if (camera_id < 0 || camera_id >= model_->ncam)
+    throw std::out_of_range("renderer: no camera " + std::to_string(camera_id));
+  OSMesaMakeCurrent(gl_->context, gl_->framebuffer.data(), GL_UNSIGNED_BYTE, width_, height_);
+  gl_->camera.type = mjCAMERA_FIXED;
+  gl_->camera.fixedcamid = camera_id;
+  mjv_updateScene(model_, const_cast<mjData*>(data), &gl_->option, nullptr, &gl_->camera,
+                  mjCAT_ALL, &gl_->scene);
+  const mjrRect viewport = {0, 0, width_, height_};
+  mjr_render(viewport, &gl_->scene, &gl_->render);
+  mjr_readPixels(gl_->pixels.data(), nullptr, viewport, &gl_->render);
+  perception::Image image;
+  image.width = width_;
+  image.height = height_;
+  image.rgb.resize(gl_->pixels.size());
+  // OpenGL rows start at the bottom.
+  const size_t row = static_cast<size_t>(width_) * 3;
+  for (int y = 0; y < height_; ++y)
+    std::copy_n(gl_->pixels.data() + (height_ - 1 - y) * row, row, image.rgb.data() + y * row);
+  return image;
+}
+
+perception::CameraModel Renderer::camera_model(const mjData* data, int camera_id) const {
+  perception::CameraModel c;
+  c.name = mj_id2name(model_, mjOBJ_CAMERA, camera_id);
+  c.width = width_;
+  c.height = height_;
+  const double fovy = model_->cam_fovy[camera_id] * M_PI / 180.0;
+  c.fy = 0.5 * height_ / std::tan(0.5 * fovy);
+  c.fx = c.fy;
+  c.cx = 0.5 * width_;
+  c.cy = 0.5 * height_;
+  Eigen::Matrix3d r;
+  for (int i = 0; i < 9; ++i) r(i / 3, i % 3) = data->cam_xmat[9 * camera_id + i];
+  // MuJoCo cameras look along -z with y up; OpenCV looks along +z with y down.
+  r = r * Eigen::Vector3d(1, -1, -1).asDiagonal();
+  c.world_from_camera.orientation = Eigen::Quaterniond(r).normalized();
+  c.world_from_camera.position = Eigen::Vector3d(data->cam_xpos + 3 * camera_id);
+  return c;
+}
+
+}  // namespace gptpolicy::sim

@@ -1,0 +1,106 @@
+#include "gptpolicy/sim/scene.hpp"
+
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+#include "gptpolicy/data_paths.hpp"
+
+namespace gptpolicy::sim {
+namespace {
+
+std::string read_text(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("scene: cannot open " + path.string());
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void replace_all(std::string& s, const std::string& from, const std::string& to) {
+  for (size_t pos = s.find(from); pos != std::string::npos; pos = s.find(from, pos + to.size()))
+    s.replace(pos, from.size(), to);
+}
+
+// Blocks of an arm template, keyed by the section named in "<!-- gptpolicy:NAME -->".
+std::map<std::string, std::string> sections(const std::string& text, const std::string& origin) {
+  std::map<std::string, std::string> out;
+  const std::string open = "<!-- gptpolicy:";
+  size_t pos = text.find(open);
+  if (pos == std::string::npos) throw std::runtime_error("scene: " + origin + " has no sections");
+  while (pos != std::string::npos) {
+    const size_t name_end = text.find(" -->", pos);
+    const std::string name = text.substr(pos + open.size(), name_end - pos - open.size());
+    const size_t body = name_end + 4;
+    const size_t next = text.find(open, body);
+    out[name] = text.substr(body, next == std::string::npos ? std::string::npos : next - body);
+    pos = next;
+  }
+  return out;
+}
+
+std::string fmt(double v) {
+  std::ostringstream ss;
+  ss.precision(12);
+  ss << v;
+  return ss.str();
+}
+
+}  // namespace
+
+std::string build_scene_xml(const motion::RobotProfile& profile, const std::string& objects_xml,
+                            const std::string& scene) {
+  if (profile.mjcf.empty())
+    throw std::runtime_error("scene: robot profile " + profile.name + " names no \"mjcf\"");
+  std::string xml = read_text(asset_dir() / "scenes" / (scene + ".xml"));
+  const auto arm = sections(read_text(profile.mjcf), profile.mjcf.string());
+  std::string bodies;
+  std::map<std::string, std::string> blocks;
+  for (const auto& mount : profile.arms) {
+    const auto& p = mount.base_in_world;
+    const std::string pos = fmt(p.position.x()) + " " + fmt(p.position.y()) + " " + fmt(p.position.z());
+    const auto& q = p.orientation;
+    const std::string quat = fmt(q.w()) + " " + fmt(q.x()) + " " + fmt(q.y()) + " " + fmt(q.z());
+    for (const auto& [name, text] : arm) {
+      std::string t = text;
+      replace_all(t, "{arm}", mount.name);
+      replace_all(t, "{pos}", pos);
+      replace_all(t, "{quat}", quat);
+      if (name == "worldbody") bodies += t;
+      else blocks[name] += t;
+    }
+  }
+  std::string extra;
+  for (const auto& [name, text] : blocks) extra += "<" + name + ">\n" + text + "</" + name + ">\n";
+  for (const auto& [marker, text] :
+       {std::pair<std::string, std::string>{"<!-- gptpolicy:arms -->", bodies},
+        {"<!-- gptpolicy:objects -->", objects_xml},
+        {"<!-- gptpolicy:sections -->", extra}}) {
+    const size_t at = xml.find(marker);
+    if (at == std::string::npos)
+      throw std::runtime_error("scene: template " + scene + ".xml lacks " + marker);
+    xml.replace(at, marker.size(), text);
+  }
+  return xml;
+}
+
+std::shared_ptr<SimModel> SimModel::from_xml(const std::string& xml) {
+  mjVFS vfs;
+  mj_defaultVFS(&vfs);
+  const char* name = "scene.xml";
+  if (mj_makeEmptyFileVFS(&vfs, name, static_cast<int>(xml.size())) != 0)
+    throw std::runtime_error("scene: MuJoCo VFS is full");
+  const int i = mj_findFileVFS(&vfs, name);
+  std::memcpy(vfs.filedata[i], xml.data(), xml.size());
+  char error[1024] = {0};
+  mjModel* m = mj_loadXML(name, &vfs, error, sizeof error);
+  mj_deleteVFS(&vfs);
+  if (!m) throw std::runtime_error(std::string("scene: MuJoCo could not compile the scene: ") + error);
+  return std::shared_ptr<SimModel>(new SimModel(m));
+}
+
+SimModel::~SimModel() { mj_deleteModel(model_); }
+
+}  // namespace gptpolicy::sim

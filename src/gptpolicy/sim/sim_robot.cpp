@@ -1,0 +1,390 @@
+#include "gptpolicy/sim/sim_robot.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace gptpolicy::sim {
+namespace {
+
+int require_id(const mjModel* m, int type, const std::string& name) {
+  const int id = mj_name2id(m, type, name.c_str());
+  if (id < 0) throw std::runtime_error("simulator: the scene has no \"" + name + "\"");
+  return id;
+}
+
+geometry::Pose site_pose(const mjModel*, const mjData* d, int site) {
+  Eigen::Matrix3d r;
+  for (int i = 0; i < 9; ++i) r(i / 3, i % 3) = d->site_xmat[9 * site + i];
+  geometry::Pose p;
+  p.position = Eigen::Vector3d(d->site_xpos + 3 * site);
+  p.orientation = Eigen::Quaterniond(r).normalized();
+  return p;
+}
+
+// Linear interpolation of a timed plan at time t (clamped to its ends).
+Eigen::VectorXd sample_plan(const motion::ArmPlan& p, double t) {
+  if (t <= p.times.front()) return p.joints.front();
+  if (t >= p.times.back()) return p.joints.back();
+  const auto it = std::upper_bound(p.times.begin(), p.times.end(), t);
+  const size_t k = static_cast<size_t>(it - p.times.begin());
+  const double t0 = p.times[k - 1], t1 = p.times[k];
+  const double s = t1 > t0 ? (t - t0) / (t1 - t0) : 1.0;
+  return (1.0 - s) * p.joints[k - 1] + s * p.joints[k];
+}
+
+robot::Fault fault(std::string code, std::string message, std::string arm = {}) {
+  return {std::move(code), std::move(message), std::move(arm)};
+}
+
+}  // namespace
+
+SimRobot::SimRobot(motion::RobotProfile profile, const std::string& objects_xml,
+                   SimOptions options)
+    : profile_(std::move(profile)), options_(options) {
+  model_ = SimModel::from_xml(build_scene_xml(profile_, objects_xml));
+  const mjModel* m = model_->get();
+  data_ = mj_makeData(m);
+  for (const auto& mount : profile_.arms) {
+    Arm a;
+    a.name = mount.name;
+    a.base_in_world = mount.base_in_world;
+    for (int j = 1; j <= profile_.model.dof(); ++j) {
+      const std::string jn = mount.name + "_joint" + std::to_string(j);
+      const int jid = require_id(m, mjOBJ_JOINT, jn);
+      a.qpos.push_back(m->jnt_qposadr[jid]);
+      a.dof.push_back(m->jnt_dofadr[jid]);
+      a.actuator.push_back(require_id(m, mjOBJ_ACTUATOR, jn));
+    }
+    const int fid = require_id(m, mjOBJ_JOINT, mount.name + "_finger_a");
+    a.finger_qpos = m->jnt_qposadr[fid];
+    a.finger_dof = m->jnt_dofadr[fid];
+    a.gripper_actuator = require_id(m, mjOBJ_ACTUATOR, mount.name + "_gripper");
+    a.tcp_site = require_id(m, mjOBJ_SITE, mount.name + "_tcp");
+    a.target = profile_.home_joints;
+    names_.push_back(a.name);
+    arms_.push_back(std::move(a));
+  }
+  for (const std::string cam : {"top", "left_wrist", "right_wrist"}) {
+    const int id = mj_name2id(m, mjOBJ_CAMERA, cam.c_str());
+    if (id >= 0) cameras_.emplace_back(cam, id);
+  }
+  if (options_.cameras)
+    renderer_ = std::make_unique<Renderer>(m, options_.image_width, options_.image_height);
+  reset();
+}
+
+SimRobot::~SimRobot() {
+  renderer_.reset();
+  mj_deleteData(data_);
+}
+
+void SimRobot::reset() {
+  const mjModel* m = model_->get();
+  mj_resetData(m, data_);
+  steps_ = 0;
+  for (size_t i = 0; i < arms_.size(); ++i) {
+    arms_[i].gripper_command = arms_[i].gripper_reference = 1.0;
+    arms_[i].gripper_contact = false;
+    set_arm_joints(static_cast<int>(i), profile_.home_joints);
+  }
+  mj_forward(m, data_);
+}
+
+void SimRobot::set_arm_joints(int index, const Eigen::VectorXd& q) {
+  Arm& a = arms_.at(static_cast<size_t>(index));
+  for (size_t k = 0; k < a.qpos.size(); ++k) {
+    data_->qpos[a.qpos[k]] = q[static_cast<Eigen::Index>(k)];
+    data_->qvel[a.dof[k]] = 0.0;
+  }
+  a.target = q;
+  const double f = a.gripper_reference * profile_.gripper_travel_m;
+  data_->qpos[a.finger_qpos] = f;
+  data_->qpos[a.finger_qpos + 1] = f;  // finger_b follows finger_a in the model
+  apply_references();
+  mj_forward(model_->get(), data_);
+  for (const auto& arm : arms_)
+    for (int d : arm.dof) data_->qfrc_applied[d] = data_->qfrc_bias[d];
+}
+
+void SimRobot::set_body_pose(const std::string& body, const geometry::Pose& pose) {
+  const mjModel* m = model_->get();
+  const int b = require_id(m, mjOBJ_BODY, body);
+  const int j = m->body_jntadr[b];
+  if (j < 0 || m->jnt_type[j] != mjJNT_FREE)
+    throw std::runtime_error("simulator: body \"" + body + "\" has no free joint");
+  double* q = data_->qpos + m->jnt_qposadr[j];
+  q[0] = pose.position.x();
+  q[1] = pose.position.y();
+  q[2] = pose.position.z();
+  q[3] = pose.orientation.w();
+  q[4] = pose.orientation.x();
+  q[5] = pose.orientation.y();
+  q[6] = pose.orientation.z();
+  std::fill_n(data_->qvel + m->jnt_dofadr[j], 6, 0.0);
+  mj_forward(m, data_);
+}
+
+BodyTruth SimRobot::body(const std::string& name) const {
+  const int b = require_id(model_->get(), mjOBJ_BODY, name);
+  BodyTruth t;
+  t.name = name;
+  t.pose.position = Eigen::Vector3d(data_->xpos + 3 * b);
+  t.pose.orientation = Eigen::Quaterniond(data_->xquat[4 * b], data_->xquat[4 * b + 1],
+                                          data_->xquat[4 * b + 2], data_->xquat[4 * b + 3]);
+  return t;
+}
+
+std::vector<std::string> SimRobot::contacts_of(const std::string& name) const {
+  const mjModel* m = model_->get();
+  const int b = require_id(m, mjOBJ_BODY, name);
+  std::vector<std::string> out;
+  for (int i = 0; i < data_->ncon; ++i) {
+    const int b1 = m->geom_bodyid[data_->contact[i].geom1];
+    const int b2 = m->geom_bodyid[data_->contact[i].geom2];
+    const int other = b1 == b ? b2 : (b2 == b ? b1 : -1);
+    if (other < 0) continue;
+    const char* n = mj_id2name(m, mjOBJ_BODY, other);
+    const std::string s = n ? n : "world";
+    if (std::find(out.begin(), out.end(), s) == out.end()) out.push_back(s);
+  }
+  return out;
+}
+
+void SimRobot::apply_references() {
+  for (const auto& a : arms_) {
+    for (size_t k = 0; k < a.actuator.size(); ++k)
+      data_->ctrl[a.actuator[k]] = a.target[static_cast<Eigen::Index>(k)];
+    data_->ctrl[a.gripper_actuator] = a.gripper_reference * profile_.gripper_travel_m;
+  }
+}
+
+void SimRobot::physics_step() {
+  const mjModel* m = model_->get();
+  mj_step(m, data_);
+  ++steps_;
+  // Gravity compensation as the real arms run it (MuJoCo 2.2.2 has no gravcomp): the bias
+  // forces of this state are applied at the next step.
+  for (const auto& a : arms_)
+    for (int d : a.dof) data_->qfrc_applied[d] = data_->qfrc_bias[d];
+}
+
+void SimRobot::step(int steps) {
+  apply_references();
+  for (int i = 0; i < steps; ++i) physics_step();
+}
+
+void SimRobot::hold(double seconds) {
+  step(static_cast<int>(std::lround(seconds / timestep())));
+}
+
+void SimRobot::stop() {
+  for (auto& a : arms_) {
+    a.target = joints(a);
+    a.gripper_reference = finger(a) / profile_.gripper_travel_m;
+  }
+  apply_references();
+}
+
+Eigen::VectorXd SimRobot::joints(const Arm& a) const {
+  Eigen::VectorXd q(static_cast<Eigen::Index>(a.qpos.size()));
+  for (size_t k = 0; k < a.qpos.size(); ++k) q[static_cast<Eigen::Index>(k)] = data_->qpos[a.qpos[k]];
+  return q;
+}
+
+Eigen::VectorXd SimRobot::velocities(const Arm& a) const {
+  Eigen::VectorXd v(static_cast<Eigen::Index>(a.dof.size()));
+  for (size_t k = 0; k < a.dof.size(); ++k) v[static_cast<Eigen::Index>(k)] = data_->qvel[a.dof[k]];
+  return v;
+}
+
+double SimRobot::finger(const Arm& a) const { return data_->qpos[a.finger_qpos]; }
+
+geometry::Pose SimRobot::tcp_in_base(const Arm& a) const {
+  return a.base_in_world.inverse() * site_pose(model_->get(), data_, a.tcp_site);
+}
+
+std::vector<robot::ArmMeasurement> SimRobot::measure() {
+  std::vector<robot::ArmMeasurement> out;
+  const double travel = profile_.gripper_travel_m;
+  for (const auto& a : arms_) {
+    robot::ArmMeasurement s;
+    s.arm = a.name;
+    s.joint_pos = joints(a);
+    s.joint_vel = velocities(a);
+    s.joint_torque.resize(static_cast<Eigen::Index>(a.dof.size()));
+    for (size_t k = 0; k < a.dof.size(); ++k)
+      s.joint_torque[static_cast<Eigen::Index>(k)] =
+          data_->qfrc_actuator[a.dof[k]] + data_->qfrc_applied[a.dof[k]];
+    s.tcp = tcp_in_base(a);
+    s.gripper_normalized = std::clamp(finger(a) / travel, 0.0, 1.0);
+    s.gripper_m = s.gripper_normalized * profile_.gripper_opening_m;
+    s.gripper_command_normalized = a.gripper_command;
+    s.gripper_velocity = data_->qvel[a.finger_dof] / travel;
+    s.gripper_torque = data_->actuator_force[a.gripper_actuator];
+    s.gripper_contact = a.gripper_contact;
+    s.stamp_s = data_->time;
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+std::vector<robot::CameraFrame> SimRobot::capture() {
+  std::vector<robot::CameraFrame> out;
+  if (!renderer_) return out;
+  for (const auto& [name, id] : cameras_) {
+    robot::CameraFrame f;
+    f.camera = name;
+    f.image = renderer_->render(data_, id);
+    f.model = renderer_->camera_model(data_, id);
+    f.capture_s = data_->time;
+    out.push_back(std::move(f));
+  }
+  return out;
+}
+
+Expected<robot::ExecutionReport, robot::Fault> SimRobot::execute(const motion::Plan& plan) {
+  // Defence in depth: the planner checked this plan, and the backend checks it again.
+  if (!plan.accepted) return unexpected(fault("invalid_trajectory", "the plan was not accepted"));
+  if (plan.arms.size() != arms_.size())
+    return unexpected(fault("invalid_trajectory", "the plan has " + std::to_string(plan.arms.size()) +
+                                                      " arms, the robot " +
+                                                      std::to_string(arms_.size())));
+  const auto& model = profile_.model;
+  for (size_t i = 0; i < arms_.size(); ++i) {
+    const auto& p = plan.arms[i];
+    if (p.arm != arms_[i].name)
+      return unexpected(fault("invalid_trajectory", "arm order differs: " + p.arm, p.arm));
+    if (!p.moves) continue;
+    if (p.times.size() != p.joints.size() || p.times.empty())
+      return unexpected(fault("invalid_trajectory", "times and joints differ in length", p.arm));
+    for (size_t k = 0; k < p.joints.size(); ++k) {
+      if (!std::isfinite(p.times[k]) || (k > 0 && !(p.times[k] > p.times[k - 1])))
+        return unexpected(fault("invalid_trajectory",
+                                "time stamps must be finite and increasing (sample " +
+                                    std::to_string(k) + ")",
+                                p.arm));
+      if (p.joints[k].size() != model.dof() || !p.joints[k].allFinite())
+        return unexpected(fault("invalid_trajectory",
+                                "sample " + std::to_string(k) + " is not " +
+                                    std::to_string(model.dof()) + " finite joint values",
+                                p.arm));
+      if (!model.within_limits(p.joints[k], 1e-6))
+        return unexpected(fault("invalid_trajectory",
+                                "sample " + std::to_string(k) + " violates a joint limit", p.arm));
+    }
+  }
+
+  robot::ExecutionReport report;
+  report.started_s = data_->time;
+  const double dt = timestep();
+  const auto& ms = profile_.motion;
+  const bool streaming = ms.submission != "timestamped_trajectory";
+  const double tick = 1.0 / ms.sampling.rate_hz;
+  hold(plan.start_delay_s);
+  std::vector<double> max_error(arms_.size(), 0.0);
+  const int n = static_cast<int>(std::ceil((plan.duration_s + plan.final_hold_s) / dt - 1e-9));
+  for (int k = 1; k <= n; ++k) {
+    double t = k * dt;
+    // YAM streams references at the trajectory rate; ARX's SDK interpolates timestamps.
+    if (streaming) t = std::floor(t / tick + 1e-9) * tick;
+    for (size_t i = 0; i < arms_.size(); ++i)
+      if (plan.arms[i].moves) arms_[i].target = sample_plan(plan.arms[i], t);
+    apply_references();
+    physics_step();
+    for (size_t i = 0; i < arms_.size(); ++i) {
+      if (!plan.arms[i].moves) continue;
+      const double err = (arms_[i].target - joints(arms_[i])).cwiseAbs().maxCoeff();
+      max_error[i] = std::max(max_error[i], err);
+      if (profile_.tracking_guard_rad && err > *profile_.tracking_guard_rad) {
+        stop();
+        return unexpected(fault("tracking_fault",
+                                "tracking error " + std::to_string(err) + " rad exceeds the " +
+                                    std::to_string(*profile_.tracking_guard_rad) + " rad guard",
+                                arms_[i].name));
+      }
+    }
+  }
+  // Settling over measured samples at the trajectory rate, per the profile's rules.
+  std::vector<std::unique_ptr<motion::SettleDetector>> settle;
+  for (size_t i = 0; i < arms_.size(); ++i)
+    settle.push_back(plan.arms[i].moves ? std::make_unique<motion::SettleDetector>(
+                                              profile_.settling, plan.arms[i].joints.back())
+                                        : nullptr);
+  const int per_tick = std::max(1, static_cast<int>(std::lround(tick / dt)));
+  bool pending = true;
+  while (pending) {
+    pending = false;
+    for (size_t i = 0; i < arms_.size(); ++i)
+      if (settle[i] && !settle[i]->decided())
+        pending |= !settle[i]->add(data_->time, joints(arms_[i]), velocities(arms_[i]));
+    if (pending) step(per_tick);
+  }
+  for (size_t i = 0; i < arms_.size(); ++i) {
+    robot::ArmExecution e;
+    const Arm& a = arms_[i];
+    e.arm = a.name;
+    e.moved = plan.arms[i].moves;
+    e.measured_joints = joints(a);
+    e.submitted_joints = a.target;
+    e.requested_joints = e.moved ? plan.arms[i].joints.back() : a.target;
+    e.requested_tcp = model.fk(e.requested_joints);
+    e.measured_tcp = tcp_in_base(a);
+    e.max_tracking_error_rad = max_error[i];
+    if (settle[i]) e.settle = settle[i]->report();
+    report.arms.push_back(std::move(e));
+  }
+  report.finished_s = data_->time;
+  return report;
+}
+
+Expected<robot::GripperReport, robot::Fault> SimRobot::set_gripper(
+    const std::vector<std::optional<double>>& openings) {
+  if (openings.size() != arms_.size())
+    return unexpected(fault("invalid_command", "one opening (or null) per arm is needed"));
+  for (const auto& o : openings)
+    if (o && !(std::isfinite(*o) && *o >= 0.0 && *o <= 1.0))
+      return unexpected(fault("invalid_command", "gripper openings must be within [0, 1]"));
+  const double travel = profile_.gripper_travel_m;
+  for (size_t i = 0; i < arms_.size(); ++i) {
+    if (!openings[i]) continue;
+    arms_[i].gripper_command = arms_[i].gripper_reference = *openings[i];
+    arms_[i].gripper_contact = false;
+  }
+  // Run until the fingers stop (at least 0.15 s, at most 1.5 s).
+  const double dt = timestep();
+  double still = 0.0, elapsed = 0.0;
+  while (elapsed < 1.5) {
+    step(5);
+    elapsed += 5 * dt;
+    double speed = 0.0;
+    for (const auto& a : arms_) speed = std::max(speed, std::abs(data_->qvel[a.finger_dof]));
+    still = speed < 2e-3 ? still + 5 * dt : 0.0;
+    if (elapsed >= 0.15 && still >= 0.05) break;
+  }
+  robot::GripperReport report;
+  for (size_t i = 0; i < arms_.size(); ++i) {
+    Arm& a = arms_[i];
+    robot::GripperExecution g;
+    g.arm = a.name;
+    g.requested = openings[i];
+    const double measured = finger(a) / travel;
+    if (openings[i] && std::abs(measured - *openings[i]) * travel > 0.002) {
+      // Blocked by an object: bring the reference near the measured opening, keeping a squeeze.
+      a.gripper_contact = true;
+      const double margin = profile_.gripper_contact_margin_m / travel;
+      a.gripper_reference = *openings[i] < measured ? std::max(0.0, measured - margin)
+                                                    : std::min(1.0, measured + margin);
+    }
+    g.submitted = a.gripper_reference;
+    g.measured = std::clamp(measured, 0.0, 1.0);
+    g.residual = (openings[i] ? *openings[i] : a.gripper_command) - g.measured;
+    g.torque = data_->actuator_force[a.gripper_actuator];
+    g.contact = a.gripper_contact;
+    report.arms.push_back(g);
+  }
+  step(25);  // settle on the new reference
+  return report;
+}
+
+}  // namespace gptpolicy::sim

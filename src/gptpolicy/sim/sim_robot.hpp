@@ -1,0 +1,95 @@
+// The MuJoCo backend of robot::Robot: two arms of an embodiment on the tabletop, servoed like the
+// real rigs (100 Hz streaming for YAM, timestamped trajectories for ARX), with gravity
+// compensation, settling detection, gripper contact handling and headless cameras.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <mujoco/mujoco.h>
+
+#include "gptpolicy/robot/robot.hpp"
+#include "gptpolicy/sim/renderer.hpp"
+#include "gptpolicy/sim/scene.hpp"
+
+namespace gptpolicy::sim {
+
+struct SimOptions {
+  int image_width = 640;
+  int image_height = 480;
+  bool cameras = true;  //!< false: no renderer (physics-only tests and benchmarks)
+};
+
+//! Privileged simulator truth for task checkers and scripted policies; never shown to models.
+struct BodyTruth {
+  std::string name;
+  geometry::Pose pose;  //!< in the world
+};
+
+class SimRobot : public robot::Robot {
+ public:
+  //! objects_xml: MJCF bodies inserted into the worldbody (a task's objects).
+  SimRobot(motion::RobotProfile profile, const std::string& objects_xml, SimOptions options = {});
+  ~SimRobot() override;
+
+  const motion::RobotProfile& profile() const override { return profile_; }
+  const std::vector<std::string>& arm_names() const override { return names_; }
+  double now() const override { return data_->time; }
+  std::vector<robot::ArmMeasurement> measure() override;
+  std::vector<robot::CameraFrame> capture() override;
+  Expected<robot::ExecutionReport, robot::Fault> execute(const motion::Plan& plan) override;
+  Expected<robot::GripperReport, robot::Fault> set_gripper(
+      const std::vector<std::optional<double>>& openings) override;
+  void hold(double seconds) override;
+  void stop() override;
+
+  // Simulator-only access (tasks, scripted oracles, tests).
+  const mjModel* model() const { return model_->get(); }
+  mjData* data() { return data_; }
+  //! Back to the initial state: arms at home, grippers open, time 0.
+  void reset();
+  //! Places an arm at joints (and its reference there), for test set-up and task resets.
+  void set_arm_joints(int arm, const Eigen::VectorXd& q);
+  //! Sets a free body's world pose (object resets).
+  void set_body_pose(const std::string& body, const geometry::Pose& pose);
+  BodyTruth body(const std::string& name) const;
+  //! Names of bodies in contact with the given body.
+  std::vector<std::string> contacts_of(const std::string& body) const;
+  //! Physics steps with the current references.
+  void step(int steps);
+  double timestep() const { return model_->get()->opt.timestep; }
+  std::uint64_t steps_taken() const { return steps_; }
+
+ private:
+  struct Arm {
+    std::string name;
+    std::vector<int> qpos, dof, actuator;
+    int finger_qpos = -1, finger_dof = -1, gripper_actuator = -1, tcp_site = -1;
+    geometry::Pose base_in_world;
+    Eigen::VectorXd target;  //!< last submitted joint reference (held when idle)
+    double gripper_command = 1.0;  //!< normalized
+    double gripper_reference = 1.0;
+    bool gripper_contact = false;
+  };
+  motion::RobotProfile profile_;
+  SimOptions options_;
+  std::shared_ptr<SimModel> model_;
+  mjData* data_ = nullptr;
+  std::vector<Arm> arms_;
+  std::vector<std::string> names_;
+  std::vector<std::pair<std::string, int>> cameras_;
+  std::unique_ptr<Renderer> renderer_;
+  std::uint64_t steps_ = 0;
+
+  void apply_references();
+  void physics_step();
+  Eigen::VectorXd joints(const Arm& a) const;
+  Eigen::VectorXd velocities(const Arm& a) const;
+  geometry::Pose tcp_in_base(const Arm& a) const;
+  double finger(const Arm& a) const;
+};
+
+}  // namespace gptpolicy::sim

@@ -1,0 +1,186 @@
+#include "gptpolicy/sim/sim_robot.hpp"
+
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "gptpolicy/geometry/so3.hpp"
+
+namespace gptpolicy::sim {
+namespace {
+
+const std::vector<std::string> kArms = {"left", "right"};
+
+const char* kBox = R"(<body name="box" pos="0.3 -0.3 0.0201">
+  <freejoint name="box"/>
+  <geom type="box" size="0.02 0.02 0.02" mass="0.05" rgba="0.2 0.6 0.9 1" friction="1 0.01 0.001" condim="4"/>
+</body>)";
+
+// Tool pointing down, jaws along base y.
+geometry::Pose down(double x, double y, double z) {
+  return *geometry::pose_from_xyzquat(std::array<double, 7>{x, y, z, 0, 1, 0, 0});
+}
+
+motion::Plan plan_right(SimRobot& robot, const std::vector<geometry::Pose>& poses) {
+  motion::Planner planner(robot.profile());
+  motion::PlanScratch scratch;
+  std::vector<motion::Waypoint> way;
+  for (const auto& p : poses) way.push_back({std::nullopt, p});
+  const auto m = robot.measure();
+  return planner.plan(way, {m[0].joint_pos, m[1].joint_pos}, kArms, scratch);
+}
+
+class SimRobotTest : public ::testing::TestWithParam<std::string> {
+ protected:
+  motion::RobotProfile profile() { return motion::load_robot_profile(GetParam()); }
+};
+
+TEST_P(SimRobotTest, MjcfKinematicsMatchTheUrdfModel) {
+  SimRobot robot(profile(), "", {.cameras = false});
+  const auto& model = robot.profile().model;
+  std::mt19937 rng(3);
+  for (int trial = 0; trial < 200; ++trial) {
+    Eigen::VectorXd q(model.dof());
+    for (int i = 0; i < model.dof(); ++i)
+      q[i] = std::uniform_real_distribution<double>(model.limits().lower[i], model.limits().upper[i])(rng);
+    robot.set_arm_joints(trial % 2, q);
+    const auto m = robot.measure()[trial % 2];
+    const geometry::Pose fk = model.fk(q);
+    ASSERT_LT((m.tcp.position - fk.position).norm(), 1e-9) << trial;
+    ASSERT_LT(geometry::rotation_distance(m.tcp, fk), 1e-8) << trial;
+  }
+}
+
+TEST_P(SimRobotTest, HomeHasNoSelfContactAndHoldsStillUnderGravityCompensation) {
+  SimRobot robot(profile(), "", {.cameras = false});
+  const auto before = robot.measure();
+  robot.hold(2.0);
+  const auto after = robot.measure();
+  for (int a = 0; a < 2; ++a) {
+    EXPECT_LT((after[a].joint_pos - before[a].joint_pos).cwiseAbs().maxCoeff(), 0.01) << a;
+    EXPECT_LT(after[a].joint_vel.cwiseAbs().maxCoeff(), 0.01);
+    EXPECT_NEAR(after[a].gripper_normalized, 1.0, 0.01);
+  }
+  const mjModel* m = robot.model();
+  const mjData* d = robot.data();
+  for (int i = 0; i < d->ncon; ++i) {
+    const std::string b1 = mj_id2name(m, mjOBJ_BODY, m->geom_bodyid[d->contact[i].geom1]);
+    const std::string b2 = mj_id2name(m, mjOBJ_BODY, m->geom_bodyid[d->contact[i].geom2]);
+    const bool arm1 = b1.rfind("left_", 0) == 0 || b1.rfind("right_", 0) == 0;
+    const bool arm2 = b2.rfind("left_", 0) == 0 || b2.rfind("right_", 0) == 0;
+    EXPECT_FALSE(arm1 && arm2) << b1 << " touches " << b2;
+  }
+}
+
+TEST_P(SimRobotTest, ExecutedPlanEndsWithinTheSettleTolerance) {
+  SimRobot robot(profile(), "", {.cameras = false});
+  const motion::Plan plan = plan_right(robot, {down(0.3, 0.0, 0.15), down(0.28, 0.05, 0.1)});
+  ASSERT_TRUE(plan.accepted) << plan.rejection->message;
+  const double t0 = robot.now();
+  auto report = robot.execute(plan);
+  ASSERT_TRUE(report) << report.error().message;
+  const auto& right = report->arms[1];
+  EXPECT_TRUE(right.moved);
+  EXPECT_TRUE(right.settle.settled) << right.settle.to_json().dump();
+  EXPECT_LE((right.measured_joints - right.requested_joints).cwiseAbs().maxCoeff(),
+            robot.profile().settling.position_tolerance_rad);
+  EXPECT_LT((right.measured_tcp.position - right.requested_tcp.position).norm(), 0.005);
+  EXPECT_FALSE(report->arms[0].moved);
+  // Simulated time covers start delay, motion and hold.
+  EXPECT_GE(robot.now() - t0, plan.start_delay_s + plan.duration_s + plan.final_hold_s - 1e-9);
+}
+
+TEST_P(SimRobotTest, GripperClosesOnABoxAndLiftsItWithoutSlip) {
+  SimRobot robot(profile(), kBox, {.cameras = false});
+  // The box is at (0.3, 0, 0.02) in the right arm's base frame.
+  ASSERT_TRUE(robot.execute(plan_right(robot, {down(0.3, 0.0, 0.15)})));
+  ASSERT_TRUE(robot.set_gripper({std::nullopt, 1.0}));
+  ASSERT_TRUE(robot.execute(plan_right(robot, {down(0.3, 0.0, 0.025)})));
+  auto grip = robot.set_gripper({std::nullopt, 0.0});
+  ASSERT_TRUE(grip);
+  EXPECT_TRUE(grip->arms[1].contact);
+  EXPECT_GT(grip->arms[1].measured, 0.3);  // held open by the 4 cm box
+  EXPECT_FALSE(grip->arms[0].requested.has_value());
+  const auto tcp_world = [&] {
+    return robot.profile().arms[1].base_in_world * robot.measure()[1].tcp;
+  };
+  const Eigen::Vector3d box_in_tcp_before =
+      tcp_world().inverse().transform(robot.body("box").pose.position);
+  const double z_before = robot.body("box").pose.position.z();
+  auto lift = robot.execute(plan_right(robot, {down(0.3, 0.0, 0.125)}));
+  ASSERT_TRUE(lift);
+  const Eigen::Vector3d box_in_tcp_after =
+      tcp_world().inverse().transform(robot.body("box").pose.position);
+  EXPECT_GT(robot.body("box").pose.position.z() - z_before, 0.095);
+  EXPECT_LT((box_in_tcp_after - box_in_tcp_before).norm(), 0.002);
+  EXPECT_TRUE(robot.measure()[1].gripper_contact);
+}
+
+TEST_P(SimRobotTest, CamerasRenderDistinctImagesAndWristViewsMoveWithTheWrists) {
+  SimRobot robot(profile(), kBox);
+  const auto frames = robot.capture();
+  ASSERT_EQ(frames.size(), 3u);
+  for (const auto& f : frames) {
+    EXPECT_EQ(f.image.width, 640);
+    EXPECT_EQ(f.image.height, 480);
+    EXPECT_GT(f.image.contrast(), 5.0) << f.camera;
+    EXPECT_NEAR(f.model.fy, 0.5 * 480 / std::tan(0.5 * (f.camera == "top" ? 60.0 : 58.0) * M_PI / 180),
+                1e-9);
+  }
+  EXPECT_GT(perception::mean_abs_difference(frames[0].image, frames[1].image), 5.0);
+  EXPECT_GT(perception::mean_abs_difference(frames[0].image, frames[2].image), 5.0);
+  // The box projects into the top image where it is.
+  const auto px = frames[0].model.project(robot.body("box").pose.position);
+  ASSERT_TRUE(px.has_value());
+  EXPECT_GT(px->x(), 0);
+  EXPECT_LT(px->x(), 640);
+  ASSERT_TRUE(robot.execute(plan_right(robot, {down(0.3, 0.0, 0.15)})));
+  const auto moved = robot.capture();
+  EXPECT_GT(perception::mean_abs_difference(frames[2].image, moved[2].image), 5.0)
+      << "right wrist view follows the right wrist";
+  EXPECT_LT(perception::mean_abs_difference(frames[1].image, moved[1].image), 2.0)
+      << "left wrist did not move";
+  EXPECT_GT(perception::mean_abs_difference(moved[1].image, moved[2].image), 5.0)
+      << "the two wrist views differ once the wrists differ";
+  EXPECT_FALSE(moved[2].model.world_from_camera.position.isApprox(
+      frames[2].model.world_from_camera.position, 1e-3));
+}
+
+TEST_P(SimRobotTest, SameCommandsGiveIdenticalStates) {
+  auto run = [&] {
+    SimRobot robot(profile(), kBox, {.cameras = false});
+    EXPECT_TRUE(robot.execute(plan_right(robot, {down(0.3, 0.0, 0.1)})));
+    EXPECT_TRUE(robot.set_gripper({0.5, 0.0}));
+    return std::vector<double>(robot.data()->qpos, robot.data()->qpos + robot.model()->nq);
+  };
+  EXPECT_EQ(run(), run());
+}
+
+TEST_P(SimRobotTest, InvalidTrajectoriesAreRefusedAndTheArmsHold) {
+  SimRobot robot(profile(), "", {.cameras = false});
+  motion::Plan plan = plan_right(robot, {down(0.3, 0.0, 0.15)});
+  ASSERT_TRUE(plan.accepted);
+  const auto before = robot.measure();
+  motion::Plan nan = plan;
+  nan.arms[1].joints[5][2] = NAN;
+  auto r = robot.execute(nan);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, "invalid_trajectory");
+  EXPECT_EQ(r.error().arm, "right");
+  motion::Plan beyond = plan;
+  beyond.arms[1].joints[7][1] = robot.profile().model.limits().upper[1] + 0.5;
+  EXPECT_EQ(robot.execute(beyond).error().code, "invalid_trajectory");
+  motion::Plan refused = plan;
+  refused.accepted = false;
+  EXPECT_FALSE(robot.execute(refused));
+  EXPECT_EQ(robot.set_gripper({2.0, std::nullopt}).error().code, "invalid_command");
+  robot.hold(0.5);
+  const auto after = robot.measure();
+  for (int a = 0; a < 2; ++a)
+    EXPECT_LT((after[a].joint_pos - before[a].joint_pos).cwiseAbs().maxCoeff(), 0.01);
+}
+
+INSTANTIATE_TEST_SUITE_P(Robots, SimRobotTest, ::testing::Values("yam", "arx_x5"));
+
+}  // namespace
+}  // namespace gptpolicy::sim
