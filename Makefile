@@ -10,6 +10,8 @@ FUZZ_RUNS ?= 1000000
 DEB_PACKAGES := build-essential cmake pkg-config \
   libeigen3-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev \
   liburdfdom-dev liborocos-kdl-dev libkdl-parser-dev \
+  libmujoco-dev libqhull-dev libosmesa6-dev \
+  libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-videoio-dev \
   libgtest-dev libgmock-dev libbenchmark-dev
 FUZZ_PACKAGES := clang libclang-rt-14-dev
 

@@ -208,8 +208,8 @@ def mjcf_yam():
         excl.append('<exclude body1="%s" body2="%s"/>' % (parent, body))
         parent = body
     # Hand (link_6): TCP and flange sites, wrist camera, two slide fingers mirrored by equality.
-    wb.append('<site name="{arm}_tcp" pos="0 0 0.1347" quat="1 0 0 -1" size="0.004" rgba="1 0 0 0.5"/>')
-    wb.append('<site name="{arm}_flange" pos="0 0 0" quat="1 0 0 -1" size="0.004" rgba="0 0 1 0.5"/>')
+    wb.append('<site name="{arm}_tcp" pos="0 0 0.1347" quat="1 0 0 -1" size="0.004" group="4" rgba="1 0 0 0.5"/>')
+    wb.append('<site name="{arm}_flange" pos="0 0 0" quat="1 0 0 -1" size="0.004" group="4" rgba="0 0 1 0.5"/>')
     wb.append('<geom type="box" size="0.045 0.018 0.012" pos="0 0 0.05" rgba="0.2 0.2 0.22 1"/>')
     wb.append('<camera name="{arm}_wrist" pos="0 -0.06 0.03" xyaxes="1 0 0 0 -0.86 0.51" fovy="58"/>')
     for f, sign in (("a", 1), ("b", -1)):
@@ -276,8 +276,8 @@ def mjcf_arx():
         excl.append('<exclude body1="%s" body2="%s"/>' % (parent, body))
         parent = body
     c = math.cos(math.pi / 4)
-    wb.append('<site name="{arm}_tcp" pos="0.145 0 0" quat="%.12g 0 %.12g 0" size="0.004" rgba="1 0 0 0.5"/>' % (c, c))
-    wb.append('<site name="{arm}_flange" pos="0 0 0" size="0.004" rgba="0 0 1 0.5"/>')
+    wb.append('<site name="{arm}_tcp" pos="0.145 0 0" quat="%.12g 0 %.12g 0" size="0.004" group="4" rgba="1 0 0 0.5"/>' % (c, c))
+    wb.append('<site name="{arm}_flange" pos="0 0 0" size="0.004" group="4" rgba="0 0 1 0.5"/>')
     wb.append('<camera name="{arm}_wrist" pos="0.0475 0 0.075" euler="0 -1.1 -1.5708" fovy="58"/>')
     for f, y, sign in (("a", 0.024896, 1), ("b", -0.0249, -1)):
         wb.append('<body name="{arm}_finger_%s" pos="0.08657 %g -0.0002436">' % (f, y))

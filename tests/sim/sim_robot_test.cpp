@@ -170,6 +170,9 @@ TEST_P(SimRobotTest, InvalidTrajectoriesAreRefusedAndTheArmsHold) {
   motion::Plan beyond = plan;
   beyond.arms[1].joints[7][1] = robot.profile().model.limits().upper[1] + 0.5;
   EXPECT_EQ(robot.execute(beyond).error().code, "invalid_trajectory");
+  motion::Plan rushed = plan;
+  for (double& t : rushed.arms[1].times) t *= 0.2;  // five times too fast
+  EXPECT_EQ(robot.execute(rushed).error().code, "invalid_trajectory");
   motion::Plan refused = plan;
   refused.accepted = false;
   EXPECT_FALSE(robot.execute(refused));
@@ -178,6 +181,40 @@ TEST_P(SimRobotTest, InvalidTrajectoriesAreRefusedAndTheArmsHold) {
   const auto after = robot.measure();
   for (int a = 0; a < 2; ++a)
     EXPECT_LT((after[a].joint_pos - before[a].joint_pos).cwiseAbs().maxCoeff(), 0.01);
+}
+
+TEST_P(SimRobotTest, CameraModelProjectsWorldPointsOntoTheirPixels) {
+  SimRobot robot(profile(), kBox);
+  const auto frames = robot.capture();
+  const auto& top = frames[0];
+  ASSERT_EQ(top.camera, "top");
+  // The centre of the box's top face is box-coloured (blue dominant) in the image.
+  Eigen::Vector3d p = robot.body("box").pose.position;
+  p.z() += 0.02;
+  const auto px = top.model.project(p);
+  ASSERT_TRUE(px);
+  const int x = static_cast<int>(std::lround(px->x())), y = static_cast<int>(std::lround(px->y()));
+  const uint8_t* rgb = &top.image.rgb[(static_cast<size_t>(y) * 640 + x) * 3];
+  EXPECT_GT(rgb[2], rgb[0] + 40) << int(rgb[0]) << " " << int(rgb[1]) << " " << int(rgb[2]);
+  // A pixel's ray passes through the point it images.
+  const Eigen::Vector3d ray = top.model.ray(*px);
+  const Eigen::Vector3d to_p = (p - top.model.world_from_camera.position).normalized();
+  EXPECT_GT(ray.dot(to_p), 1.0 - 1e-12);
+}
+
+TEST(SimRobotArx, TrackingGuardRaisesAMotionFaultWhenTheArmIsBlocked) {
+  // A fixed post where the right gripper goes down: the arm stalls, the reference runs away.
+  const char* post = R"(<body name="post" pos="0.3 -0.3 0.05"><geom type="box" size="0.05 0.05 0.05" rgba="0.4 0.4 0.4 1"/></body>)";
+  SimRobot robot(motion::load_robot_profile("arx_x5"), post, {.cameras = false});
+  ASSERT_TRUE(robot.execute(plan_right(robot, {down(0.3, 0.0, 0.2)})));
+  auto r = robot.execute(plan_right(robot, {down(0.3, 0.0, 0.03)}));
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, "tracking_fault");
+  EXPECT_EQ(r.error().arm, "right");
+  // Stopped: the reference is where the arm is, so it holds there.
+  const auto a = robot.measure()[1].joint_pos;
+  robot.hold(0.5);
+  EXPECT_LT((robot.measure()[1].joint_pos - a).cwiseAbs().maxCoeff(), 0.02);
 }
 
 INSTANTIATE_TEST_SUITE_P(Robots, SimRobotTest, ::testing::Values("yam", "arx_x5"));

@@ -11,4 +11,7 @@ void add_protocol_commands(CLI::App& app);
 //! `motion profile|fk|plan`
 void add_motion_commands(CLI::App& app);
 
+//! `sim render`
+void add_sim_commands(CLI::App& app);
+
 }  // namespace gptpolicy::cli

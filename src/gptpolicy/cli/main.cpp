@@ -8,6 +8,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   gptpolicy::cli::add_protocol_commands(app);
   gptpolicy::cli::add_motion_commands(app);
+  gptpolicy::cli::add_sim_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& e) {

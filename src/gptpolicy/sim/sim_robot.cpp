@@ -167,6 +167,16 @@ void SimRobot::physics_step() {
   // forces of this state are applied at the next step.
   for (const auto& a : arms_)
     for (int d : a.dof) data_->qfrc_applied[d] = data_->qfrc_bias[d];
+  if (observer_ && data_->time + 1e-12 >= observer_next_) {
+    observer_next_ += observer_period_;
+    observer_(*this);
+  }
+}
+
+void SimRobot::set_observer(double period_s, std::function<void(SimRobot&)> observer) {
+  observer_period_ = period_s > 0.0 ? period_s : 0.0;
+  observer_ = period_s > 0.0 ? std::move(observer) : nullptr;
+  observer_next_ = data_->time + observer_period_;
 }
 
 void SimRobot::step(int steps) {
@@ -273,6 +283,13 @@ Expected<robot::ExecutionReport, robot::Fault> SimRobot::execute(const motion::P
         return unexpected(fault("invalid_trajectory",
                                 "sample " + std::to_string(k) + " violates a joint limit", p.arm));
     }
+    const auto ratios = motion::checked_ratios(p, profile_.motion.joint_limits,
+                                               profile_.motion.sampling.rate_hz);
+    if (ratios.velocity > 1.0 + 1e-9)
+      return unexpected(fault("invalid_trajectory",
+                              "the trajectory exceeds a joint velocity limit by a factor " +
+                                  std::to_string(ratios.velocity),
+                              p.arm));
   }
 
   robot::ExecutionReport report;

@@ -3,6 +3,7 @@
 // compensation, settling detection, gripper contact handling and headless cameras.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -61,6 +62,9 @@ class SimRobot : public robot::Robot {
   //! Physics steps with the current references.
   void step(int steps);
   double timestep() const { return model_->get()->opt.timestep; }
+  //! Calls observer every period_s of simulated time, during any motion (video, benchmarks);
+  //! period_s <= 0 removes it.
+  void set_observer(double period_s, std::function<void(SimRobot&)> observer);
   std::uint64_t steps_taken() const { return steps_; }
 
  private:
@@ -83,6 +87,9 @@ class SimRobot : public robot::Robot {
   std::vector<std::pair<std::string, int>> cameras_;
   std::unique_ptr<Renderer> renderer_;
   std::uint64_t steps_ = 0;
+  double observer_period_ = 0.0;
+  double observer_next_ = 0.0;
+  std::function<void(SimRobot&)> observer_;
 
   void apply_references();
   void physics_step();

@@ -1,0 +1,70 @@
+// Simulator figures of issue 4: physics steps per second, render time per camera frame, and the
+// real-time factor of an episode with three cameras rendered at 10 Hz.
+#include <chrono>
+
+#include <benchmark/benchmark.h>
+
+#include "gptpolicy/sim/sim_robot.hpp"
+#include "gptpolicy/sim/task.hpp"
+
+namespace {
+
+using namespace gptpolicy;
+
+std::unique_ptr<sim::SimRobot> make_robot(bool cameras, const std::string& robot = "yam") {
+  static const auto task = sim::make_task("tabletop");
+  auto r = std::make_unique<sim::SimRobot>(motion::load_robot_profile(robot), task->objects_xml(),
+                                           sim::SimOptions{.cameras = cameras});
+  task->reset(*r, 1);
+  return r;
+}
+
+void BM_PhysicsStep(benchmark::State& state) {
+  auto robot = make_robot(false);
+  for (auto _ : state) robot->step(1);
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_PhysicsStep);
+
+void BM_RenderFrame(benchmark::State& state) {
+  auto robot = make_robot(true);
+  const auto* m = robot->model();
+  sim::Renderer renderer(m, 640, 480);
+  const int cam = static_cast<int>(state.range(0));
+  state.SetLabel(mj_id2name(m, mjOBJ_CAMERA, cam));
+  for (auto _ : state) benchmark::DoNotOptimize(renderer.render(robot->data(), cam));
+}
+BENCHMARK(BM_RenderFrame)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+
+// Two arms move through a bimanual chunk while all three cameras render every 0.1 s of sim time.
+void BM_EpisodeRealTimeFactor(benchmark::State& state) {
+  auto robot = make_robot(true);
+  motion::Planner planner(robot->profile());
+  motion::PlanScratch scratch;
+  const auto down = [](double x, double y, double z) {
+    return *geometry::pose_from_xyzquat(std::array<double, 7>{x, y, z, 0, 1, 0, 0});
+  };
+  const std::vector<std::string> arms = {"left", "right"};
+  double sim_s = 0.0, wall_s = 0.0;
+  int frames = 0;
+  robot->set_observer(0.1, [&](sim::SimRobot& r) { frames += static_cast<int>(r.capture().size()); });
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    const double t0 = robot->now();
+    for (const auto& targets : {std::vector<motion::Waypoint>{{down(0.3, 0.0, 0.15), down(0.3, 0.0, 0.15)},
+                                                              {down(0.25, -0.05, 0.08), down(0.35, 0.05, 0.1)}},
+                                std::vector<motion::Waypoint>{{down(0.3, 0.0, 0.15), down(0.3, 0.0, 0.15)}}}) {
+      const auto m = robot->measure();
+      const auto plan = planner.plan(targets, {m[0].joint_pos, m[1].joint_pos}, arms, scratch);
+      if (!plan.accepted) state.SkipWithError(plan.rejection->message.c_str());
+      robot->execute(plan);
+    }
+    sim_s += robot->now() - t0;
+    wall_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+  state.counters["real_time_factor"] = sim_s / wall_s;
+  state.counters["frames_per_sim_s"] = frames / sim_s;
+}
+BENCHMARK(BM_EpisodeRealTimeFactor)->Unit(benchmark::kMillisecond)->Iterations(2);
+
+}  // namespace

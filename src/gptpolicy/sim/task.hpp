@@ -1,0 +1,55 @@
+// Simulated tasks: scene objects, seeded reset, success check. Task data lives in assets/tasks/.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "gptpolicy/sim/sim_robot.hpp"
+
+namespace gptpolicy::sim {
+
+struct BlockSpec {
+  std::string name;
+  Eigen::Vector3d half_size;
+  Eigen::Vector4d rgba;
+  double mass = 0.05;
+};
+
+//! The outcome of a task's checker on the final scene (privileged state).
+struct TaskCheck {
+  bool has_criterion = false;
+  bool success = false;
+  nlohmann::json details;
+};
+
+class Task {
+ public:
+  virtual ~Task() = default;
+  const std::string& id() const { return id_; }
+  const std::string& title() const { return title_; }
+  const std::string& instruction() const { return instruction_; }
+  const std::vector<BlockSpec>& blocks() const { return blocks_; }
+  //! MJCF bodies of the task's objects (free blocks).
+  std::string objects_xml() const;
+  //! Seeded initial state: arms home, objects at seeded poses, settled. Same seed, same state.
+  virtual void reset(SimRobot& robot, std::uint32_t seed) const;
+  virtual TaskCheck check(SimRobot& robot) const;
+
+ protected:
+  explicit Task(const nlohmann::json& spec);
+  std::string id_, title_, instruction_;
+  std::vector<BlockSpec> blocks_;
+  nlohmann::json placement_;
+};
+
+//! The task named id (assets/tasks/<id>.json). Throws std::invalid_argument listing the tasks.
+std::unique_ptr<Task> make_task(const std::string& id);
+//! Ids of every task file in assets/tasks/.
+std::vector<std::string> task_ids();
+
+}  // namespace gptpolicy::sim
