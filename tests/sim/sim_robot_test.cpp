@@ -11,7 +11,7 @@ namespace {
 
 const std::vector<std::string> kArms = {"left", "right"};
 
-const char* kBox = R"(<body name="box" pos="0.3 -0.3 0.0201">
+const char* kBox = R"(<body name="box" pos="0.3 -0.25 0.0201">
   <freejoint name="box"/>
   <geom type="box" size="0.02 0.02 0.02" mass="0.05" rgba="0.2 0.6 0.9 1" friction="1 0.01 0.001" condim="4"/>
 </body>)";
@@ -204,7 +204,7 @@ TEST_P(SimRobotTest, CameraModelProjectsWorldPointsOntoTheirPixels) {
 
 TEST(SimRobotArx, TrackingGuardRaisesAMotionFaultWhenTheArmIsBlocked) {
   // A fixed post where the right gripper goes down: the arm stalls, the reference runs away.
-  const char* post = R"(<body name="post" pos="0.3 -0.3 0.05"><geom type="box" size="0.05 0.05 0.05" rgba="0.4 0.4 0.4 1"/></body>)";
+  const char* post = R"(<body name="post" pos="0.3 -0.25 0.05"><geom type="box" size="0.05 0.05 0.05" rgba="0.4 0.4 0.4 1"/></body>)";
   SimRobot robot(motion::load_robot_profile("arx_x5"), post, {.cameras = false});
   ASSERT_TRUE(robot.execute(plan_right(robot, {down(0.3, 0.0, 0.2)})));
   auto r = robot.execute(plan_right(robot, {down(0.3, 0.0, 0.03)}));

@@ -14,4 +14,7 @@ void add_motion_commands(CLI::App& app);
 //! `sim render`
 void add_sim_commands(CLI::App& app);
 
+//! `run`, `tasks`, `view`
+void add_run_commands(CLI::App& app);
+
 }  // namespace gptpolicy::cli

@@ -33,6 +33,10 @@ constexpr std::array kReasons = {
     ReasonInfo{Reason::unknown_arm, "unknown_arm", "arm key other than the embodiment's arms"},
     ReasonInfo{Reason::conflicting_fields, "conflicting_fields",
                "pose given as both pose_xyzquat and pose_xyzrpy"},
+    ReasonInfo{Reason::motion_not_executed, "motion_not_executed",
+               "planning refused the motion (IK residual, joint limit); nothing moved"},
+    ReasonInfo{Reason::provider_error, "provider_error",
+               "the reply had several tool calls, none, or an unusable shape"},
 };
 
 const ReasonInfo& info(Reason r) {

@@ -27,6 +27,8 @@ enum class Reason {
   empty_motion,         //!< every arm null: the request would do nothing
   unknown_arm,          //!< an arm key other than the embodiment's arms
   conflicting_fields,   //!< a pose given both as pose_xyzquat and pose_xyzrpy
+  motion_not_executed,  //!< valid request, but planning refused it (IK, limits); nothing moved
+  provider_error,       //!< the provider gave no usable reply (several calls, none, bad shape)
 };
 
 //! The wire name of a reason ("too_large", ...).

@@ -1,6 +1,7 @@
 #include "gptpolicy/sim/task.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -43,9 +44,20 @@ Task::Task(const json& spec) {
       s.half_size = to_vec(b.at("half_size"));
       s.rgba = to_vec(b.at("rgba"));
       s.mass = b.value("mass", 0.05);
+      if (b.contains("target")) s.target = to_vec(b["target"]);
+      s.start = b.value("start", json());
       blocks_.push_back(s);
     }
     placement_ = spec.at("placement");
+    if (spec.contains("success")) {
+      const json& r = spec["success"];
+      SuccessRule rule;
+      rule.position_tolerance_m = r.value("position_tolerance_m", rule.position_tolerance_m);
+      rule.yaw_tolerance_rad = r.value("yaw_tolerance_rad", rule.yaw_tolerance_rad);
+      rule.rest_height_tolerance_m = r.value("rest_height_tolerance_m", rule.rest_height_tolerance_m);
+      rule.gripper_open_min = r.value("gripper_open_min", rule.gripper_open_min);
+      success_ = rule;
+    }
   } catch (const json::exception& e) {
     throw std::runtime_error("task: " + std::string(e.what()));
   }
@@ -65,14 +77,17 @@ std::string Task::objects_xml() const {
 void Task::reset(SimRobot& robot, std::uint32_t seed) const {
   robot.reset();
   std::mt19937 rng(seed);
-  const auto range = [&](const char* key) {
-    const auto r = placement_.at(key).get<std::vector<double>>();
+  const auto range = [&](const json& region, const char* key) {
+    const auto r = (region.is_object() && region.contains(key) ? region : placement_)
+                       .at(key)
+                       .get<std::vector<double>>();
     return std::uniform_real_distribution<double>(r.at(0), r.at(1));
   };
-  auto ux = range("x"), uy = range("y"), uyaw = range("yaw");
+  auto uyaw = range(placement_, "yaw");
   const double sep = placement_.value("min_separation_m", 0.06);
   std::vector<Eigen::Vector2d> placed;
   for (const auto& b : blocks_) {
+    auto ux = range(b.start, "x"), uy = range(b.start, "y");
     Eigen::Vector2d xy;
     int tries = 0;
     do {
@@ -89,7 +104,73 @@ void Task::reset(SimRobot& robot, std::uint32_t seed) const {
   robot.hold(0.2);  // let the blocks rest on the table
 }
 
-TaskCheck Task::check(SimRobot&) const { return {}; }
+namespace {
+
+double yaw_of(const Eigen::Quaterniond& q) {
+  const Eigen::Vector3d x = q * Eigen::Vector3d::UnitX();
+  return std::atan2(x.y(), x.x());
+}
+
+// Yaw difference modulo a quarter turn (a cube looks the same), in [0, pi/4].
+double cube_yaw_error(double a, double b) {
+  double d = std::fmod(std::abs(a - b), M_PI / 2);
+  return std::min(d, M_PI / 2 - d);
+}
+
+}  // namespace
+
+TaskCheck Task::check(SimRobot& robot) const {
+  TaskCheck c;
+  if (!success_) return c;
+  c.has_criterion = true;
+  c.success = true;
+  json blocks = json::object();
+  for (const auto& b : blocks_) {
+    const auto truth = robot.body(b.name);
+    const Eigen::Vector3d& p = truth.pose.position;
+    const double err = (p.head<2>() - b.target->head<2>()).norm();
+    const double yaw_err = cube_yaw_error(yaw_of(truth.pose.orientation), b.target->z());
+    // Upright: the block's z axis stays vertical.
+    const double tilt = std::acos(std::clamp((truth.pose.orientation * Eigen::Vector3d::UnitZ()).z(), -1.0, 1.0));
+    const double tilt_err = std::min(tilt, std::abs(M_PI / 2 - tilt));
+    const bool resting = std::abs(p.z() - b.half_size.z()) <= success_->rest_height_tolerance_m;
+    bool touched = false;
+    for (const auto& other : robot.contacts_of(b.name))
+      touched = touched || other.rfind("left_", 0) == 0 || other.rfind("right_", 0) == 0;
+    const bool ok = err <= success_->position_tolerance_m &&
+                    yaw_err <= success_->yaw_tolerance_rad && resting && !touched &&
+                    tilt_err < 0.2;
+    c.success = c.success && ok;
+    blocks[b.name] = {{"position_error_m", err}, {"yaw_error_rad", yaw_err},
+                      {"resting", resting}, {"touched_by_robot", touched}, {"ok", ok}};
+  }
+  json grippers = json::object();
+  for (const auto& m : robot.measure()) {
+    const bool open = m.gripper_normalized >= success_->gripper_open_min;
+    c.success = c.success && open;
+    grippers[m.arm] = {{"normalized", m.gripper_normalized}, {"open", open}};
+  }
+  c.details = {{"blocks", blocks}, {"grippers", grippers}};
+  return c;
+}
+
+perception::Image Task::render_goal(const motion::RobotProfile& profile, int width,
+                                    int height) const {
+  SimOptions options;
+  options.image_width = width;
+  options.image_height = height;
+  SimRobot robot(profile, objects_xml(), options);
+  for (const auto& b : blocks_) {
+    if (!b.target) continue;
+    geometry::Pose pose;
+    pose.position = {b.target->x(), b.target->y(), b.half_size.z()};
+    pose.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(b.target->z(), Eigen::Vector3d::UnitZ()));
+    robot.set_body_pose(b.name, pose);
+  }
+  for (const auto& f : robot.capture())
+    if (f.camera == "top") return f.image;
+  throw std::runtime_error("task " + id_ + ": the scene has no top camera");
+}
 
 std::unique_ptr<Task> make_task(const std::string& id) {
   const auto path = asset_dir() / "tasks" / (id + ".json");

@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,15 @@ struct BlockSpec {
   Eigen::Vector3d half_size;
   Eigen::Vector4d rgba;
   double mass = 0.05;
+  std::optional<Eigen::Vector3d> target;  //!< world x, y (m) and yaw (rad) of its slot
+  nlohmann::json start;                   //!< optional own start region {"x": [..], "y": [..]}
+};
+
+struct SuccessRule {
+  double position_tolerance_m = 0.015;
+  double yaw_tolerance_rad = 0.261799;
+  double rest_height_tolerance_m = 0.005;
+  double gripper_open_min = 0.5;
 };
 
 //! The outcome of a task's checker on the final scene (privileged state).
@@ -39,12 +49,18 @@ class Task {
   //! Seeded initial state: arms home, objects at seeded poses, settled. Same seed, same state.
   virtual void reset(SimRobot& robot, std::uint32_t seed) const;
   virtual TaskCheck check(SimRobot& robot) const;
+  //! The goal layout seen by the top camera (blocks at their targets, arms home).
+  perception::Image render_goal(const motion::RobotProfile& profile, int width = 640,
+                                int height = 480) const;
+  bool has_targets() const { return success_.has_value(); }
+  const std::optional<SuccessRule>& success_rule() const { return success_; }
 
  protected:
   explicit Task(const nlohmann::json& spec);
   std::string id_, title_, instruction_;
   std::vector<BlockSpec> blocks_;
   nlohmann::json placement_;
+  std::optional<SuccessRule> success_;
 };
 
 //! The task named id (assets/tasks/<id>.json). Throws std::invalid_argument listing the tasks.

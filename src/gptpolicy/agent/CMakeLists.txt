@@ -1,0 +1,2 @@
+add_library(gptpolicy_agent episode.cpp executor.cpp)
+target_link_libraries(gptpolicy_agent PUBLIC gptpolicy_robot gptpolicy_providers)

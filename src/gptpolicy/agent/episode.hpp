@@ -1,0 +1,73 @@
+// The closed loop of the paper (Eq. 1): observe, ask the provider, normalize and validate the
+// reply, execute, feed the result back; until done, give_up, the budget, a fault, repeated
+// protocol errors, the end of a replay, or an interrupt.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "gptpolicy/agent/executor.hpp"
+#include "gptpolicy/context/conversation.hpp"
+#include "gptpolicy/providers/provider.hpp"
+#include "gptpolicy/robot/robot.hpp"
+
+namespace gptpolicy::agent {
+
+struct EpisodeOptions {
+  std::string instruction;
+  protocol::Embodiment embodiment = protocol::Embodiment::bimanual;
+  int max_decisions = 100;
+  int max_consecutive_protocol_errors = 3;
+  bool return_home = false;
+  int jpeg_quality = 85;
+  protocol::ReplyLimits limits;
+  double video_fps = 0.0;  //!< 0: no video frames are passed to the observer
+  //! Reference inputs shown before the live observation (goal image, demonstrations).
+  std::vector<context::Block> references;
+};
+
+//! Where the runner reports what happens (the run recorder implements it).
+class EpisodeObserver {
+ public:
+  virtual ~EpisodeObserver() = default;
+  //! One event: {"type", "step", ...}; the observer stamps "t".
+  virtual void event(nlohmann::json e) = 0;
+  //! A JPEG exactly as sent to the model.
+  virtual void frame(int step, const std::string& camera, const std::vector<std::uint8_t>& jpeg) = 0;
+  //! Progress after every decision: {"state", "step", "decisions", "last_tool", ...}.
+  virtual void progress(const nlohmann::json& status) = 0;
+  //! One provider call's usage.
+  virtual void usage(const nlohmann::json& call) = 0;
+};
+
+struct EpisodeResult {
+  std::string model_outcome;  //!< done, give_up, budget, protocol_error, fault, safety_stop, interrupted, replay_exhausted
+  int decisions = 0;
+  double sim_time_s = 0.0;
+  std::string message;                 //!< the model's summary / reason, or the fault
+  std::vector<double> host_overhead_s; //!< per decision, without model latency and motion
+};
+
+class EpisodeRunner {
+ public:
+  EpisodeRunner(robot::Robot& robot, providers::Provider& provider, EpisodeObserver& observer,
+                EpisodeOptions options);
+  EpisodeResult run();
+  //! Request a clean stop (Ctrl+C): motion stops, the arms hold, the record is finished.
+  static void request_interrupt();
+  static void clear_interrupt();
+
+ private:
+  robot::Robot& robot_;
+  providers::Provider& provider_;
+  EpisodeObserver& observer_;
+  EpisodeOptions options_;
+  Executor executor_;
+  static std::atomic<bool> interrupted_;
+};
+
+}  // namespace gptpolicy::agent

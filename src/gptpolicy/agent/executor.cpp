@@ -1,0 +1,266 @@
+#include "gptpolicy/agent/executor.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include "gptpolicy/motion/profile.hpp"
+
+namespace gptpolicy::agent {
+namespace {
+
+using nlohmann::json;
+
+std::string camera_label(const std::string& tool_camera) {
+  // The tool names cameras left / right / top (wrist / top for one arm).
+  if (tool_camera == "left" || tool_camera == "right") return tool_camera + "_wrist";
+  if (tool_camera == "wrist") return "right_wrist";
+  return tool_camera;
+}
+
+}  // namespace
+
+Executor::Executor(robot::Robot& robot) : robot_(robot), planner_(robot.profile()) {}
+
+void Executor::remember_cameras(int step, const std::vector<robot::CameraFrame>& frames) {
+  for (const auto& f : frames) cameras_[step][f.camera] = f.model;
+}
+
+json plan_summary(const motion::Plan& plan, const motion::RobotProfile& profile) {
+  json arms = json::object();
+  for (const auto& a : plan.arms) {
+    if (!a.moves) continue;
+    json tcp = json::array();
+    for (const auto& p : a.planned_tcp) tcp.push_back({p.position.x(), p.position.y(), p.position.z()});
+    arms[a.arm] = {{"planned_tcp_points", tcp},
+                   {"segment_endpoint_error_m", a.segment_error_m},
+                   {"segment_endpoint_error_rad", a.segment_error_rad},
+                   {"samples", a.ik_samples}};
+  }
+  return {{"planned_duration_s", plan.duration_s},
+          {"segment_durations_s", plan.segment_durations_s},
+          {"start_delay_s", plan.start_delay_s},
+          {"final_hold_s", plan.final_hold_s},
+          {"ik_tolerances", {{"m", profile.motion.ik.execution_tolerance_m},
+                             {"rad", profile.motion.ik.execution_tolerance_rad}}},
+          {"arms", arms}};
+}
+
+Execution Executor::motion(const std::vector<motion::Waypoint>& waypoints, const std::string& tool,
+                           bool dispatch) {
+  Execution out;
+  out.result.tool = tool;
+  const auto state = robot_.measure();
+  std::vector<Eigen::VectorXd> q;
+  for (const auto& s : state) q.push_back(s.joint_pos);
+  const motion::Plan plan = planner_.plan(waypoints, q, robot_.arm_names(), scratch_);
+  if (!plan.accepted) {
+    const auto& r = *plan.rejection;
+    json details = {{"requested_motion", tool}, {"arm", r.arm}, {"segment", r.segment},
+                    {"sample", r.sample}, {"ik_reason", r.reason},
+                    {"translation_residual_m", r.residual_m},
+                    {"rotation_residual_rad", r.residual_rad},
+                    {"best_residual_m", r.residual_m}, {"best_residual_rad", r.residual_rad}};
+    if (!dispatch) {
+      out.result.status = protocol::ResultStatus::answered;
+      out.result.result = {{"accepted", false}, {"executed", false}, {"reason", r.reason},
+                           {"message", r.message}, {"failure", details}};
+      return out;
+    }
+    out.result = protocol::rejected(tool, {protocol::Reason::motion_not_executed,
+                                           r.message + " (" + r.reason + "); nothing was sent",
+                                           ""});
+    out.result.result = details;
+    return out;
+  }
+  const json summary = plan_summary(plan, robot_.profile());
+  if (!dispatch) {
+    out.result.status = protocol::ResultStatus::answered;
+    out.result.result = {{"accepted", true}, {"executed", false}, {"plan", summary},
+                         {"collision_checked", false}};
+    return out;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  auto report = robot_.execute(plan);
+  out.dispatch_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  out.result.result = {{"plan", summary}, {"executed", report.has_value()}};
+  if (!report) {
+    out.fault = report.error();
+    out.result.status = protocol::ResultStatus::executed;
+    out.result.execution_feedback = {{"fault", report.error().to_json()}};
+    return out;
+  }
+  out.result.status = protocol::ResultStatus::executed;
+  json fb = json::object();
+  for (const auto& a : report->arms)
+    if (a.moved) fb[a.arm] = a.to_json();
+  out.result.execution_feedback = fb;
+  out.result.trace = {{"started_s", report->started_s}, {"finished_s", report->finished_s}};
+  return out;
+}
+
+Execution Executor::gripper(const protocol::SetGripper& g) {
+  Execution out;
+  out.result.tool = "set_gripper";
+  const auto t0 = std::chrono::steady_clock::now();
+  auto report = robot_.set_gripper(g.openings);
+  out.dispatch_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!report) {
+    out.fault = report.error();
+    out.result.status = protocol::ResultStatus::executed;
+    out.result.execution_feedback = {{"fault", report.error().to_json()}};
+    return out;
+  }
+  out.result.status = protocol::ResultStatus::executed;
+  out.result.execution_feedback = report->to_json();
+  return out;
+}
+
+Execution Executor::locate(const protocol::LocatePoint& l, int step) {
+  Execution out;
+  out.result.tool = "locate_point";
+  out.result.status = protocol::ResultStatus::answered;
+  const std::string cam = camera_label(l.camera);
+  const auto now = cameras_.find(step);
+  if (now == cameras_.end() || !now->second.count(cam)) {
+    out.result = protocol::rejected("locate_point", {protocol::Reason::out_of_range,
+                                                     "no image from camera " + l.camera + " at this step",
+                                                     "arguments.camera"});
+    return out;
+  }
+  const auto& model = now->second.at(cam);
+  if (l.pixel_xy.x() >= model.width || l.pixel_xy.y() >= model.height) {
+    out.result = protocol::rejected(
+        "locate_point", {protocol::Reason::out_of_range,
+                         "pixel_xy must lie inside the " + std::to_string(model.width) + "x" +
+                             std::to_string(model.height) + " image",
+                         "arguments.pixel_xy"});
+    return out;
+  }
+  // Rays are reported in each arm's base frame (the frame targets are given in).
+  const Eigen::Vector3d origin = model.world_from_camera.position;
+  const Eigen::Vector3d dir = model.ray(l.pixel_xy);
+  json rays = json::object();
+  for (const auto& mount : robot_.profile().arms) {
+    const auto inv = mount.base_in_world.inverse();
+    const Eigen::Vector3d o = inv.transform(origin), d = inv.orientation * dir;
+    rays[mount.name] = {{"origin", {o.x(), o.y(), o.z()}}, {"direction", {d.x(), d.y(), d.z()}}};
+  }
+  json answer = {{"camera", l.camera}, {"pixel_xy", {l.pixel_xy.x(), l.pixel_xy.y()}},
+                 {"ray", rays}, {"metric_position_available", false}};
+  if (l.reference_step) {
+    const auto ref = cameras_.find(*l.reference_step);
+    if (ref == cameras_.end() || !ref->second.count(cam)) {
+      answer["triangulation"] = {{"valid", false}, {"reason", "no such reference observation"}};
+    } else {
+      const auto& m0 = ref->second.at(cam);
+      const Eigen::Vector3d o0 = m0.world_from_camera.position, d0 = m0.ray(*l.reference_pixel_xy);
+      // Closest points of the two rays (midpoint triangulation).
+      const Eigen::Vector3d w = o0 - origin;
+      const double a = d0.dot(d0), b = d0.dot(dir), c = dir.dot(dir), d = d0.dot(w), e = dir.dot(w);
+      const double den = a * c - b * b;
+      const double parallax = std::acos(std::clamp(d0.dot(dir), -1.0, 1.0));
+      json tri = {{"parallax_rad", parallax}};
+      if (den < 1e-12) {
+        tri["valid"] = false;
+        tri["reason"] = "parallel rays: move the wrist for more parallax";
+      } else {
+        const double s = (b * e - c * d) / den, t = (a * e - b * d) / den;
+        const Eigen::Vector3d p0 = o0 + s * d0, p1 = origin + t * dir, mid = 0.5 * (p0 + p1);
+        const double gap = (p0 - p1).norm();
+        const bool valid = s > 0 && t > 0 && parallax > 0.05 && gap < 0.01;
+        tri["valid"] = valid;
+        tri["ray_gap_m"] = gap;
+        json pts = json::object();
+        for (const auto& mount : robot_.profile().arms) {
+          const Eigen::Vector3d pb = mount.base_in_world.inverse().transform(mid);
+          pts[mount.name] = {pb.x(), pb.y(), pb.z()};
+        }
+        tri["position"] = pts;
+        if (!valid) tri["reason"] = "degenerate geometry: diagnostic only, not a motion target";
+        answer["metric_position_available"] = valid;
+      }
+      answer["triangulation"] = tri;
+    }
+  }
+  out.result.result = answer;
+  return out;
+}
+
+Execution Executor::execute(const protocol::ToolCall& call, int step) {
+  if (const auto* m = std::get_if<protocol::MoveTo>(&call.request))
+    return motion({m->target}, call.name, true);
+  if (const auto* c = std::get_if<protocol::MoveEefChunk>(&call.request))
+    return motion(c->poses, call.name, true);
+  if (const auto* p = std::get_if<protocol::CheckPath>(&call.request))
+    return motion(p->poses, call.name, false);
+  if (const auto* g = std::get_if<protocol::SetGripper>(&call.request)) return gripper(*g);
+  if (const auto* l = std::get_if<protocol::LocatePoint>(&call.request)) return locate(*l, step);
+  Execution out;
+  out.result.tool = call.name;
+  out.result.status = protocol::ResultStatus::answered;
+  out.ends_episode = true;
+  out.result.result = {{"accepted", true},
+                       {"note", "the request to end was recorded; it is not a success label"}};
+  return out;
+}
+
+Execution Executor::return_home() {
+  Execution out;
+  out.result.tool = "return_home";
+  const auto& profile = robot_.profile();
+  const auto& lim = profile.motion.joint_limits;
+  const auto state = robot_.measure();
+  // One progress profile s(t) in [0, 1] along the joint-space line of every arm, with scalar
+  // limits that keep each joint within its own: |dq_i| * s' <= V_i, and so on.
+  double sv = INFINITY, sa = INFINITY, sj = INFINITY;
+  for (const auto& st : state) {
+    const Eigen::VectorXd dq = profile.home_joints - st.joint_pos;
+    for (Eigen::Index i = 0; i < dq.size(); ++i) {
+      const double d = std::abs(dq[i]);
+      if (d < 1e-9) continue;
+      sv = std::min(sv, lim.velocity[i] / d);
+      sa = std::min(sa, lim.acceleration[i] / d);
+      sj = std::min(sj, lim.jerk[i] / d);
+    }
+  }
+  motion::Plan plan;
+  plan.accepted = true;
+  plan.start_delay_s = profile.motion.start_delay_s;
+  plan.final_hold_s = profile.motion.final_hold_s;
+  if (std::isfinite(sv)) {
+    const auto prof = motion::ProgressProfile::rest_to_rest(1.0, {sv, sa, sj});
+    const double rate = profile.motion.sampling.rate_hz;
+    plan.duration_s = prof->duration();
+    const int n = std::max(1, static_cast<int>(std::ceil(plan.duration_s * rate)));
+    for (const auto& st : state) {
+      motion::ArmPlan a;
+      a.arm = st.arm;
+      a.moves = true;
+      const Eigen::VectorXd dq = profile.home_joints - st.joint_pos;
+      for (int k = 0; k <= n; ++k) {
+        const double t = plan.duration_s * k / n;
+        a.times.push_back(t);
+        a.joints.push_back(st.joint_pos + prof->at(t).position * dq);
+      }
+      plan.arms.push_back(std::move(a));
+    }
+  } else {
+    for (const auto& st : state) {
+      motion::ArmPlan idle;
+      idle.arm = st.arm;
+      plan.arms.push_back(std::move(idle));
+    }
+  }
+  out.result.status = protocol::ResultStatus::executed;
+  robot_.set_gripper(std::vector<std::optional<double>>(state.size(), 1.0));
+  auto report = robot_.execute(plan);
+  if (!report) {
+    out.fault = report.error();
+    out.result.execution_feedback = {{"fault", report.error().to_json()}};
+  } else {
+    out.result.execution_feedback = report->to_json();
+  }
+  return out;
+}
+
+}  // namespace gptpolicy::agent

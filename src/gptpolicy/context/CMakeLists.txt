@@ -1,0 +1,2 @@
+add_library(gptpolicy_context conversation.cpp)
+target_link_libraries(gptpolicy_context PUBLIC gptpolicy_protocol)

@@ -1,0 +1,2 @@
+add_library(gptpolicy_providers offline.cpp)
+target_link_libraries(gptpolicy_providers PUBLIC gptpolicy_context)

@@ -1,0 +1,190 @@
+#include "gptpolicy/record/run_recorder.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <stdexcept>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+
+namespace gptpolicy::record {
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+void write_atomic(const fs::path& path, const std::string& text) {
+  const fs::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error("cannot write " + tmp.string());
+    out << text;
+  }
+  fs::rename(tmp, path);
+}
+
+std::string zero_pad(int n, int width) {
+  std::string s = std::to_string(n);
+  return std::string(static_cast<size_t>(std::max(0, width - static_cast<int>(s.size()))), '0') + s;
+}
+
+bool secret_key(const std::string& key) {
+  static const std::regex re("key|token|secret|authorization|password|bearer", std::regex::icase);
+  return std::regex_search(key, re);
+}
+
+void add_numbers(json& totals, const json& call) {
+  for (const auto& [k, v] : call.items())
+    if (v.is_number() && k != "step") totals[k] = totals.value(k, 0.0) + v.get<double>();
+}
+
+}  // namespace
+
+json RunRecorder::redact(const json& config) {
+  if (config.is_object()) {
+    json out = json::object();
+    for (const auto& [k, v] : config.items())
+      out[k] = secret_key(k) && !v.is_null() && !v.is_boolean() ? json("[redacted]") : redact(v);
+    return out;
+  }
+  if (config.is_array()) {
+    json out = json::array();
+    for (const auto& v : config) out.push_back(redact(v));
+    return out;
+  }
+  return config;
+}
+
+RunRecorder::RunRecorder(const fs::path& dir, const json& config, const json& protocol)
+    : dir_(dir), start_(std::chrono::steady_clock::now()) {
+  if (fs::exists(dir_) && !fs::is_empty(dir_))
+    throw std::runtime_error("run directory " + dir_.string() + " exists and is not empty");
+  fs::create_directories(dir_ / "frames");
+  fs::create_directories(dir_ / "video");
+  write_atomic(dir_ / "config.json", redact(config).dump(2) + "\n");
+  write_atomic(dir_ / "protocol.json", protocol.dump(2) + "\n");
+  events_ = std::fopen((dir_ / "events.jsonl").c_str(), "ab");
+  if (!events_) throw std::runtime_error("cannot open " + (dir_ / "events.jsonl").string());
+  status({{"state", "running"}, {"outcome", "unlabeled"}, {"outcome_source", "none"},
+          {"model_outcome", nullptr}, {"decisions", 0}, {"step", 0}});
+  write_atomic(dir_ / "usage.json", json{{"calls", calls_}, {"totals", totals_}}.dump(2) + "\n");
+}
+
+RunRecorder::~RunRecorder() {
+  if (events_) std::fclose(events_);
+}
+
+double RunRecorder::elapsed_s() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+}
+
+void RunRecorder::event(json e) {
+  e["t"] = elapsed_s();
+  if (!e.contains("step")) e["step"] = status_.value("step", 0);
+  const std::string line = e.dump(-1, ' ', false, json::error_handler_t::replace) + "\n";
+  std::fwrite(line.data(), 1, line.size(), events_);
+  std::fflush(events_);  // in the kernel's hands now: survives kill -9
+}
+
+void RunRecorder::frame(int step, const std::string& camera, const std::vector<std::uint8_t>& jpeg) {
+  std::ofstream out(dir_ / "frames" / ("step-" + zero_pad(step, 5) + "-" + camera + ".jpg"),
+                    std::ios::binary);
+  out.write(reinterpret_cast<const char*>(jpeg.data()), static_cast<std::streamsize>(jpeg.size()));
+}
+
+void RunRecorder::video_frame(const std::string& camera, const std::vector<std::uint8_t>& jpeg) {
+  const fs::path parts = dir_ / "video" / ".parts" / camera;
+  int& n = video_count_[camera];
+  if (n == 0) fs::create_directories(parts);
+  std::ofstream out(parts / (zero_pad(n++, 7) + ".jpg"), std::ios::binary);
+  out.write(reinterpret_cast<const char*>(jpeg.data()), static_cast<std::streamsize>(jpeg.size()));
+}
+
+void RunRecorder::usage(const json& call) {
+  calls_.push_back(call);
+  add_numbers(totals_, call);
+  totals_["calls"] = static_cast<int>(calls_.size());
+  write_atomic(dir_ / "usage.json", json{{"calls", calls_}, {"totals", totals_}}.dump(2) + "\n");
+}
+
+void RunRecorder::status(const json& fields) {
+  for (const auto& [k, v] : fields.items()) status_[k] = v;
+  status_["elapsed_s"] = elapsed_s();
+  status_["usage"] = totals_;
+  write_atomic(dir_ / "status.json", status_.dump(2) + "\n");
+}
+
+void RunRecorder::finish(const json& final_status, double video_fps) {
+  json s = final_status;
+  s["state"] = "finished";
+  status(s);
+  if (video_fps > 0.0) encode_videos(dir_, video_fps);
+  write_viewer(dir_);
+}
+
+std::vector<std::string> encode_videos(const fs::path& run, double fps) {
+  std::vector<std::string> done;
+  const fs::path parts = run / "video" / ".parts";
+  if (!fs::exists(parts)) return done;
+  for (const auto& cam : fs::directory_iterator(parts)) {
+    std::vector<fs::path> files;
+    for (const auto& f : fs::directory_iterator(cam.path()))
+      if (f.path().extension() == ".jpg") files.push_back(f.path());
+    std::sort(files.begin(), files.end());
+    if (files.empty()) continue;
+    cv::VideoWriter writer;
+    cv::Mat first;
+    for (const auto& f : files) {
+      first = cv::imread(f.string());
+      if (!first.empty()) break;  // a part cut short by a crash is skipped
+    }
+    if (first.empty()) continue;
+    const fs::path out = run / "video" / (cam.path().filename().string() + ".mp4");
+    writer.open(out.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, first.size());
+    if (!writer.isOpened()) throw std::runtime_error("cannot open a video writer for " + out.string());
+    for (const auto& f : files) {
+      const cv::Mat img = cv::imread(f.string());
+      if (!img.empty() && img.size() == first.size()) writer.write(img);
+    }
+    writer.release();
+    fs::remove_all(cam.path());
+    done.push_back(cam.path().filename().string());
+  }
+  std::error_code ec;
+  fs::remove(parts, ec);  // only when empty
+  return done;
+}
+
+std::vector<json> read_events(const fs::path& run) {
+  std::vector<json> out;
+  std::ifstream in(run / "events.jsonl");
+  std::string line;
+  while (std::getline(in, line)) {
+    const json j = json::parse(line, nullptr, false);
+    if (!j.is_discarded()) out.push_back(j);
+  }
+  return out;
+}
+
+json recover(const fs::path& run, double fps) {
+  if (!fs::exists(run / "status.json")) throw std::runtime_error(run.string() + " is not a run directory");
+  std::ifstream in(run / "status.json");
+  json status = json::parse(in, nullptr, false);
+  if (status.is_discarded()) status = json::object();
+  encode_videos(run, fps);
+  if (status.value("state", "") == "running") {
+    status["state"] = "crashed";
+    status["model_outcome"] = status.value("model_outcome", json(nullptr)).is_null()
+                                  ? json("interrupted")
+                                  : status["model_outcome"];
+    status["recovered"] = true;
+    write_atomic(run / "status.json", status.dump(2) + "\n");
+  }
+  write_viewer(run);
+  return status;
+}
+
+}  // namespace gptpolicy::record

@@ -1,0 +1,71 @@
+// Run directories (ARCHITECTURE.md "Run directory"): config, protocol, append-only events,
+// status, usage, frames, videos and the viewer. Everything is written as it happens, so a killed
+// process leaves a readable record; `gptpolicy view --recover RUN` finishes what is left.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace gptpolicy::record {
+
+class RunRecorder {
+ public:
+  //! Creates dir (refuses a non-empty one), writes config.json (secrets redacted), protocol.json
+  //! and status.json {"state": "running"}. Throws std::runtime_error naming the path.
+  RunRecorder(const std::filesystem::path& dir, const nlohmann::json& config,
+              const nlohmann::json& protocol);
+  ~RunRecorder();
+  RunRecorder(const RunRecorder&) = delete;
+  RunRecorder& operator=(const RunRecorder&) = delete;
+
+  const std::filesystem::path& dir() const { return dir_; }
+  //! Appends {"type", "t", "step", ...} as one line and flushes it.
+  void event(nlohmann::json e);
+  //! frames/step-NNNNN-<camera>.jpg, the bytes sent to the model.
+  void frame(int step, const std::string& camera, const std::vector<std::uint8_t>& jpeg);
+  //! One video frame per camera, kept as JPEG parts until finish() encodes video/<camera>.mp4.
+  void video_frame(const std::string& camera, const std::vector<std::uint8_t>& jpeg);
+  //! One provider call; usage.json is rewritten with calls and totals.
+  void usage(const nlohmann::json& call);
+  //! Merges fields into status.json (written atomically).
+  void status(const nlohmann::json& fields);
+  //! Final status, videos at fps, viewer.html.
+  void finish(const nlohmann::json& final_status, double video_fps);
+  double elapsed_s() const;
+  const nlohmann::json& usage_totals() const { return totals_; }
+
+  //! config with every value under a key that names a secret replaced by "[redacted]".
+  static nlohmann::json redact(const nlohmann::json& config);
+
+ private:
+  std::filesystem::path dir_;
+  std::FILE* events_ = nullptr;
+  std::chrono::steady_clock::time_point start_;
+  nlohmann::json status_ = nlohmann::json::object();
+  nlohmann::json calls_ = nlohmann::json::array();
+  nlohmann::json totals_ = nlohmann::json::object();
+  std::map<std::string, int> video_count_;
+};
+
+//! Encodes video/.parts/<camera>/ into video/<camera>.mp4 and removes the parts. Returns the
+//! cameras encoded.
+std::vector<std::string> encode_videos(const std::filesystem::path& run, double fps);
+
+//! Writes run/viewer.html from events.jsonl and frames/ (self-contained: images inline).
+void write_viewer(const std::filesystem::path& run);
+
+//! After a crash: encodes leftover video parts, marks a "running" status as "crashed", writes
+//! the viewer. Returns the resulting status.
+nlohmann::json recover(const std::filesystem::path& run, double fps = 10.0);
+
+//! Reads events.jsonl, skipping a truncated last line.
+std::vector<nlohmann::json> read_events(const std::filesystem::path& run);
+
+}  // namespace gptpolicy::record
