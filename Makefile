@@ -12,10 +12,11 @@ DEB_PACKAGES := build-essential cmake pkg-config \
   liburdfdom-dev liborocos-kdl-dev libkdl-parser-dev \
   libmujoco-dev libqhull-dev libosmesa6-dev \
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-videoio-dev \
-  libgtest-dev libgmock-dev libbenchmark-dev
+  libgtest-dev libgmock-dev libbenchmark-dev \
+  chromium
 FUZZ_PACKAGES := clang libclang-rt-14-dev
 
-.PHONY: all deps fuzz-deps build test demo bench fuzz format clean
+.PHONY: all deps fuzz-deps build test demo demo-protocol bench fuzz format clean
 
 all: build
 
@@ -39,7 +40,12 @@ build: deps
 test: build
 	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
 
+# The default job: one simulated arrange_t_shape episode with the built-in scripted policy.
 demo: build
+	$(BUILD_DIR)/bin/gptpolicy run --task arrange_t_shape --seed 0 --context goal_image --policy scripted
+
+# The protocol on sample model replies (what `make demo` showed before the episode runner).
+demo-protocol: build
 	./scripts/demo.sh $(BUILD_DIR)/bin/gptpolicy
 
 bench: build

@@ -18,16 +18,16 @@
 namespace gptpolicy::agent {
 
 struct EpisodeOptions {
-  std::string instruction;
+  std::string instruction{};
   protocol::Embodiment embodiment = protocol::Embodiment::bimanual;
   int max_decisions = 100;
   int max_consecutive_protocol_errors = 3;
   bool return_home = false;
   int jpeg_quality = 85;
-  protocol::ReplyLimits limits;
+  protocol::ReplyLimits limits{};
   double video_fps = 0.0;  //!< 0: no video frames are passed to the observer
   //! Reference inputs shown before the live observation (goal image, demonstrations).
-  std::vector<context::Block> references;
+  std::vector<context::Block> references{};
 };
 
 //! Where the runner reports what happens (the run recorder implements it).

@@ -1,0 +1,185 @@
+// `gptpolicy run` end to end through the real binary: run directory, labels, replay, crash
+// safety and the viewer in headless Chromium.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+fs::path fresh(const std::string& name) {
+  const auto d = fs::temp_directory_path() / ("gptpolicy_run_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  return d;
+}
+
+int sh(const std::string& cmd) { return WEXITSTATUS(std::system(cmd.c_str())); }
+
+json read_json(const fs::path& p) {
+  std::ifstream in(p);
+  return json::parse(in);
+}
+
+std::vector<json> events(const fs::path& run) {
+  std::vector<json> out;
+  std::ifstream in(run / "events.jsonl");
+  std::string line;
+  while (std::getline(in, line)) {
+    auto j = json::parse(line, nullptr, false);
+    if (!j.is_discarded()) out.push_back(j);
+  }
+  return out;
+}
+
+std::string bin() { return GPTPOLICY_BINARY; }
+
+TEST(Run, ReplayEpisodeWritesTheWholeRunDirectory) {
+  const auto out = fresh("replay");
+  const auto replies = fresh("replies.txt");
+  std::ofstream(replies)
+      << R"({"name": "check_path", "arguments": {"poses": [{"left": null, "right": {"pose_xyzquat": [0.3, 0, 0.15, 0, 1, 0, 0]}}], "note": "probe"}})" "\n"
+      << "```json\n"
+      << R"({"name": "move_to", "arguments": {"target": {"left": null, "right": {"pose_xyzquat": [0.3, 0, 0.15, 0, 1, 0, 0]}}, "note": "down"}})" "\n";
+  ASSERT_EQ(sh(bin() + " run --task arrange_t_shape --seed 1 --policy replay --replay " +
+               replies.string() + " --out " + out.string() + " --video-fps 5 > " + out.string() + ".txt 2>&1"),
+            0);
+  for (const char* f : {"config.json", "protocol.json", "events.jsonl", "status.json", "usage.json",
+                        "viewer.html", "video/top.mp4", "video/left_wrist.mp4", "video/right_wrist.mp4"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  const auto status = read_json(out / "status.json");
+  EXPECT_EQ(status["state"], "finished");
+  EXPECT_EQ(status["model_outcome"], "replay_exhausted");
+  EXPECT_EQ(status["outcome"], "failure");
+  EXPECT_EQ(status["outcome_source"], "simulator");
+  EXPECT_EQ(status["decisions"], 3);
+  int decisions = 0, rejected = 0;
+  for (const auto& e : events(out)) {
+    EXPECT_TRUE(e.contains("t") && e.contains("step") && e.contains("type"));
+    if (e["type"] == "decision") ++decisions;
+    if (e["type"] == "tool_result" && e["result"]["status"] == "rejected") ++rejected;
+  }
+  EXPECT_EQ(decisions, 3);
+  EXPECT_EQ(rejected, 1);  // the lone fence line
+  EXPECT_TRUE(fs::exists(out / "frames" / "step-00000-top.jpg"));
+  EXPECT_TRUE(fs::exists(out / "frames" / "step-00002-right_wrist.jpg"));
+  const auto protocol = read_json(out / "protocol.json");
+  EXPECT_EQ(protocol["tools"].size(), 7u);
+  std::ifstream printed(out.string() + ".txt");
+  const std::string text((std::istreambuf_iterator<char>(printed)), {});
+  EXPECT_NE(text.find("run: " + out.string()), std::string::npos);
+  EXPECT_NE(text.find("decisions: 3"), std::string::npos);
+  fs::remove_all(out);
+  fs::remove(replies);
+  fs::remove(out.string() + ".txt");
+}
+
+TEST(Run, NoopFailsAndScriptedSucceeds) {
+  const auto noop = fresh("noop");
+  ASSERT_EQ(sh(bin() + " run --task arrange_t_shape --seed 2 --policy noop --video-fps 0 --out " +
+               noop.string() + " > /dev/null 2>&1"), 0);
+  EXPECT_EQ(read_json(noop / "status.json")["outcome"], "failure");
+  EXPECT_EQ(read_json(noop / "status.json")["model_outcome"], "done");
+  const auto scripted = fresh("scripted");
+  ASSERT_EQ(sh(bin() + " run --task arrange_t_shape --seed 2 --policy scripted --video-fps 0 --out " +
+               scripted.string() + " > /dev/null 2>&1"), 0);
+  EXPECT_EQ(read_json(scripted / "status.json")["outcome"], "success");
+  fs::remove_all(noop);
+  fs::remove_all(scripted);
+}
+
+TEST(Run, SecretsInTheEnvironmentNeverReachTheRecord) {
+  const auto out = fresh("secret");
+  ASSERT_EQ(sh("OPENAI_API_KEY=sk-test-secret-123 ANTHROPIC_API_KEY=ant-secret-456 " + bin() +
+               " run --task arrange_t_shape --policy noop --video-fps 0 --out " + out.string() +
+               " > /dev/null 2>&1"), 0);
+  for (const auto& f : fs::recursive_directory_iterator(out)) {
+    if (!f.is_regular_file()) continue;
+    std::ifstream in(f.path(), std::ios::binary);
+    const std::string body((std::istreambuf_iterator<char>(in)), {});
+    EXPECT_EQ(body.find("sk-test-secret-123"), std::string::npos) << f.path();
+    EXPECT_EQ(body.find("ant-secret-456"), std::string::npos) << f.path();
+  }
+  fs::remove_all(out);
+}
+
+TEST(Run, KilledRunKeepsEveryEventAndRecovers) {
+  const auto out = fresh("kill");
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const std::string b = bin(), o = out.string();
+    ::freopen("/dev/null", "w", stdout);
+    ::freopen("/dev/null", "w", stderr);
+    ::execl(b.c_str(), b.c_str(), "run", "--task", "arrange_t_shape", "--policy", "scripted",
+            "--video-fps", "5", "--out", o.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  // Wait for a few decisions, then kill -9.
+  for (int i = 0; i < 600; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    int n = 0;
+    for (const auto& e : events(out)) n += e.value("type", "") == "tool_result";
+    if (n >= 3) break;
+  }
+  ::kill(pid, SIGKILL);
+  ::waitpid(pid, nullptr, 0);
+  std::ifstream in(out / "events.jsonl");
+  std::string line;
+  int lines = 0, parsed = 0;
+  while (std::getline(in, line)) {
+    ++lines;
+    parsed += !json::parse(line, nullptr, false).is_discarded();
+  }
+  EXPECT_GE(parsed, 6);
+  EXPECT_GE(parsed, lines - 1);  // at most the line being written is cut
+  const auto status = read_json(out / "status.json");
+  EXPECT_EQ(status["state"], "running");
+  EXPECT_GE(status["step"].get<int>(), 2);
+  ASSERT_EQ(sh(bin() + " view --recover " + out.string() + " > /dev/null"), 0);
+  EXPECT_EQ(read_json(out / "status.json")["state"], "crashed");
+  EXPECT_TRUE(fs::exists(out / "video" / "top.mp4"));
+  EXPECT_TRUE(fs::exists(out / "viewer.html"));
+  fs::remove_all(out);
+}
+
+TEST(Viewer, RendersInHeadlessChromiumWithOneSectionPerDecision) {
+  if (sh("command -v chromium > /dev/null") != 0) GTEST_FAIL() << "chromium is not installed (make deps)";
+  const auto out = fresh("viewer");
+  ASSERT_EQ(sh(bin() + " run --task arrange_t_shape --seed 3 --policy scripted --video-fps 0 --max-decisions 5 --out " +
+               out.string() + " > /dev/null 2>&1"), 0);
+  int decisions = 0;
+  for (const auto& e : events(out)) decisions += e["type"] == "decision";
+  ASSERT_EQ(decisions, 5);
+  const std::string flags =
+      " --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
+      "--disable-background-networking --disable-component-update --disable-sync "
+      "--user-data-dir=" + out.string() + "/chrome-profile ";
+  const std::string url = "file://" + (out / "viewer.html").string();
+  ASSERT_EQ(sh("chromium" + flags + "--virtual-time-budget=5000 --dump-dom " + url + " > " +
+               out.string() + "/dom.html 2>/dev/null"), 0);
+  std::ifstream dom(out / "dom.html");
+  const std::string html((std::istreambuf_iterator<char>(dom)), {});
+  const std::regex section("<section class=\"step\"");
+  const auto n = std::distance(std::sregex_iterator(html.begin(), html.end(), section), std::sregex_iterator());
+  EXPECT_EQ(n, decisions);
+  EXPECT_NE(html.find("data:image/jpeg;base64,"), std::string::npos);
+  // A screenshot that is not blank.
+  ASSERT_EQ(sh("chromium" + flags + "--window-size=1000,800 --screenshot=" + out.string() +
+               "/shot.png " + url + " > /dev/null 2>&1"), 0);
+  ASSERT_TRUE(fs::exists(out / "shot.png"));
+  EXPECT_GT(fs::file_size(out / "shot.png"), 20000u);
+  fs::remove_all(out);
+}
+
+}  // namespace
