@@ -153,6 +153,46 @@ TEST(Run, KilledRunKeepsEveryEventAndRecovers) {
   fs::remove_all(out);
 }
 
+TEST(Run, HumanLabelAsksTheOperatorAfterTheEpisode) {
+  const auto out = fresh("label");
+  ASSERT_EQ(sh("echo y | " + bin() + " run --task arrange_t_shape --policy noop --label human --video-fps 0 --out " +
+               out.string() + " > /dev/null 2>&1"), 0);
+  const auto status = read_json(out / "status.json");
+  EXPECT_EQ(status["outcome"], "success");
+  EXPECT_EQ(status["outcome_source"], "human");
+  EXPECT_EQ(status["model_outcome"], "done");
+  fs::remove_all(out);
+}
+
+TEST(Run, CtrlCStopsAndFinishesTheRecordCleanly) {
+  const auto out = fresh("sigint");
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const std::string b = bin(), o = out.string();
+    ::freopen("/dev/null", "w", stdout);
+    ::freopen("/dev/null", "w", stderr);
+    ::execl(b.c_str(), b.c_str(), "run", "--task", "arrange_t_shape", "--policy", "scripted",
+            "--video-fps", "0", "--out", o.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  for (int i = 0; i < 600; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    int n = 0;
+    for (const auto& e : events(out)) n += e.value("type", "") == "tool_result";
+    if (n >= 2) break;
+  }
+  ::kill(pid, SIGINT);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  EXPECT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  const auto s = read_json(out / "status.json");
+  EXPECT_EQ(s["state"], "finished");
+  EXPECT_EQ(s["model_outcome"], "interrupted");
+  EXPECT_TRUE(fs::exists(out / "viewer.html"));
+  fs::remove_all(out);
+}
+
 TEST(Viewer, RendersInHeadlessChromiumWithOneSectionPerDecision) {
   if (sh("command -v chromium > /dev/null") != 0) GTEST_FAIL() << "chromium is not installed (make deps)";
   const auto out = fresh("viewer");
