@@ -12,6 +12,7 @@ DEB_PACKAGES := build-essential cmake pkg-config \
   liburdfdom-dev liborocos-kdl-dev libkdl-parser-dev \
   libmujoco-dev libqhull-dev libosmesa6-dev \
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-videoio-dev \
+  libcurl4-openssl-dev libcpp-httplib-dev libssl-dev zlib1g-dev libbrotli-dev \
   libgtest-dev libgmock-dev libbenchmark-dev \
   chromium
 FUZZ_PACKAGES := clang libclang-rt-14-dev

@@ -1,6 +1,7 @@
 #include "gptpolicy/agent/episode.hpp"
 
 #include <chrono>
+#include <thread>
 
 #include "gptpolicy/perception/image.hpp"
 #include "gptpolicy/protocol/envelope.hpp"
@@ -46,6 +47,42 @@ EpisodeRunner::EpisodeRunner(robot::Robot& robot, providers::Provider& provider,
     : robot_(robot), provider_(provider), observer_(observer), options_(std::move(options)),
       executor_(robot) {}
 
+void EpisodeRunner::pause(double seconds) const {
+  const auto until = Clock::now() + std::chrono::duration<double>(seconds);
+  while (Clock::now() < until && !interrupted_)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+}
+
+void EpisodeRunner::observe(int step, const std::optional<json>& previous_result,
+                            context::Conversation& conversation) {
+  const auto state = robot_.measure();
+  auto frames = robot_.capture();
+  std::sort(frames.begin(), frames.end(), [](const auto& a, const auto& b) {
+    return camera_rank(a.camera) < camera_rank(b.camera);
+  });
+  executor_.remember_cameras(step, frames);
+  protocol::Observation obs;
+  obs.instruction = options_.instruction;
+  obs.env_step = step;
+  obs.previous_result = previous_result;
+  for (const auto& s : state) obs.arms.emplace_back(s.arm, to_state(s));
+  context::Turn turn;
+  std::vector<context::Block> images;
+  for (const auto& f : frames) {
+    const std::string id = "live_" + f.camera;
+    obs.images.push_back({f.camera, id, f.image.width, f.image.height, f.capture_s});
+    auto jpeg = perception::encode_jpeg(f.image, options_.jpeg_quality);
+    observer_.frame(step, f.camera, jpeg);
+    images.push_back(context::Block::make_image(std::move(jpeg), id, "live", f.camera));
+  }
+  const json envelope = protocol::build_envelope(obs);
+  turn.blocks.push_back(context::Block::make_text(envelope.dump()));
+  for (auto& b : images) turn.blocks.push_back(std::move(b));
+  conversation.turns.push_back(std::move(turn));
+  conversation.step = step;
+  observer_.event({{"type", "observation"}, {"step", step}, {"envelope", envelope}});
+}
+
 EpisodeResult EpisodeRunner::run() {
   EpisodeResult result;
   const auto& catalog = protocol::ToolCatalog::builtin(options_.embodiment);
@@ -81,37 +118,25 @@ EpisodeResult EpisodeRunner::run() {
     }
     // Observation: state, images, envelope (F1).
     const auto host_start = Clock::now();
-    const auto state = robot_.measure();
-    auto frames = robot_.capture();
-    std::sort(frames.begin(), frames.end(), [](const auto& a, const auto& b) {
-      return camera_rank(a.camera) < camera_rank(b.camera);
-    });
-    executor_.remember_cameras(step, frames);
-    protocol::Observation obs;
-    obs.instruction = options_.instruction;
-    obs.env_step = step;
-    obs.previous_result = previous_result;
-    for (const auto& s : state) obs.arms.emplace_back(s.arm, to_state(s));
-    context::Turn turn;
-    std::vector<context::Block> images;
-    for (const auto& f : frames) {
-      const std::string id = "live_" + f.camera;
-      obs.images.push_back({f.camera, id, f.image.width, f.image.height, f.capture_s});
-      auto jpeg = perception::encode_jpeg(f.image, options_.jpeg_quality);
-      observer_.frame(step, f.camera, jpeg);
-      images.push_back(context::Block::make_image(std::move(jpeg), id, "live", f.camera));
-    }
-    const json envelope = protocol::build_envelope(obs);
-    turn.blocks.push_back(context::Block::make_text(envelope.dump()));
-    for (auto& b : images) turn.blocks.push_back(std::move(b));
-    conversation.turns.push_back(std::move(turn));
-    conversation.step = step;
-    observer_.event({{"type", "observation"}, {"step", step}, {"envelope", envelope}});
+    observe(step, previous_result, conversation);
     double host = seconds_since(host_start);
 
     // Decision.
     const auto call_start = Clock::now();
-    auto reply = provider_.decide(conversation);
+    auto reply = provider_.decide(context::apply_history(conversation, options_.history));
+    int retries = 0;
+    while (!reply && reply.error().retryable && !interrupted_ && retries < options_.retry.max_retries) {
+      const double delay = providers::retry_delay_s(options_.retry, retries, reply.error().retry_after_s, rng_);
+      if (seconds_since(call_start) + delay > options_.retry.total_deadline_s) break;
+      observer_.event({{"type", "provider_retry"}, {"step", step}, {"attempt", retries + 1},
+                       {"code", reply.error().code}, {"message", reply.error().message}, {"delay_s", delay}});
+      pause(delay);
+      // The same step again, from a fresh observation; nothing has moved.
+      conversation.turns.pop_back();
+      observe(step, previous_result, conversation);
+      ++retries;
+      reply = provider_.decide(context::apply_history(conversation, options_.history));
+    }
     const double latency = seconds_since(call_start);
     if (!reply) {
       const auto& e = reply.error();
@@ -125,19 +150,28 @@ EpisodeResult EpisodeRunner::run() {
     json usage = reply->usage;
     usage["step"] = step;
     usage["latency_s"] = latency;
+    usage["retries"] = retries;
     observer_.usage(usage);
 
     const auto parse_start = Clock::now();
-    auto call = reply->tool_name
-                    ? protocol::normalize_call(*reply->tool_name, reply->tool_arguments, catalog, options_.limits)
-                    : protocol::normalize_reply(reply->text, catalog, options_.limits);
+    Expected<protocol::ToolCall, protocol::Rejection> call =
+        reply->tool_calls > 1
+            ? Expected<protocol::ToolCall, protocol::Rejection>(unexpected(protocol::Rejection{
+                  protocol::Reason::multiple_objects,
+                  std::to_string(reply->tool_calls) + " tool calls in one reply; call exactly one tool per decision", ""}))
+        : reply->tool_name
+            ? protocol::normalize_call(*reply->tool_name, reply->tool_arguments, catalog, options_.limits)
+            : protocol::normalize_reply(reply->text, catalog, options_.limits);
     json decision = {{"type", "decision"}, {"step", step}, {"raw", reply->text}, {"latency_s", latency}};
     if (reply->tool_name) decision["native_call"] = {{"name", *reply->tool_name}, {"arguments", reply->tool_arguments}};
     context::Turn answer;
     answer.role = context::Turn::Role::assistant;
     answer.blocks.push_back(context::Block::make_text(reply->text));
     answer.call_id = reply->call_id;
-    if (reply->tool_name) answer.tool_name = *reply->tool_name;
+    if (reply->tool_name) {
+      answer.tool_name = *reply->tool_name;
+      answer.tool_arguments = reply->tool_arguments;
+    }
     conversation.turns.push_back(std::move(answer));
 
     protocol::ToolResult tool_result;
@@ -178,6 +212,7 @@ EpisodeResult EpisodeRunner::run() {
     context::Turn tool_turn;
     tool_turn.role = context::Turn::Role::tool;
     tool_turn.call_id = conversation.turns.back().call_id;
+    tool_turn.is_error = tool_result.status == protocol::ResultStatus::rejected;
     tool_turn.blocks.push_back(context::Block::make_text(feedback.dump()));
     conversation.turns.push_back(std::move(tool_turn));
     observer_.progress({{"state", "running"}, {"step", step}, {"decisions", result.decisions},

@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,8 @@
 
 #include "gptpolicy/agent/executor.hpp"
 #include "gptpolicy/context/conversation.hpp"
+#include "gptpolicy/context/history.hpp"
+#include "gptpolicy/providers/retry.hpp"
 #include "gptpolicy/providers/provider.hpp"
 #include "gptpolicy/robot/robot.hpp"
 
@@ -28,6 +31,8 @@ struct EpisodeOptions {
   double video_fps = 0.0;  //!< 0: no video frames are passed to the observer
   //! Reference inputs shown before the live observation (goal image, demonstrations).
   std::vector<context::Block> references{};
+  providers::RetryPolicy retry{};        //!< retries of retryable provider failures
+  context::HistoryPolicy history{};      //!< what of the interaction each request carries
 };
 
 //! Where the runner reports what happens (the run recorder implements it).
@@ -68,6 +73,13 @@ class EpisodeRunner {
   EpisodeOptions options_;
   Executor executor_;
   static std::atomic<bool> interrupted_;
+  std::mt19937 rng_{12345};  //!< retry jitter
+
+  //! Captures state and images for a step and appends the observation turn (F1 + images).
+  void observe(int step, const std::optional<nlohmann::json>& previous_result,
+               context::Conversation& conversation);
+  //! Sleeps up to seconds, waking early on an interrupt.
+  void pause(double seconds) const;
 };
 
 }  // namespace gptpolicy::agent

@@ -12,6 +12,7 @@
 #include "gptpolicy/agent/episode.hpp"
 #include "gptpolicy/cli/commands.hpp"
 #include "gptpolicy/context/conversation.hpp"
+#include "gptpolicy/providers/model_api.hpp"
 #include "gptpolicy/providers/offline.hpp"
 #include "gptpolicy/record/run_recorder.hpp"
 #include "gptpolicy/sim/oracle.hpp"
@@ -38,6 +39,13 @@ struct RunOptions {
   std::string label = "auto";
   double video_fps = 10.0;
   bool return_home = false;
+  std::string tool_mode = "native";
+  std::string history = "full";
+  std::string key_file;
+  double timeout_s = 600.0;
+  int retries = 2;
+  double retry_deadline_s = 300.0;
+  int max_output_tokens = 4096;
 };
 
 const std::vector<std::string> kContexts = {"none", "human_video", "robot_video",
@@ -89,6 +97,28 @@ class RecorderObserver : public agent::EpisodeObserver {
 
 void on_sigint(int) { agent::EpisodeRunner::request_interrupt(); }
 
+providers::ModelApiOptions model_options(const RunOptions& o) {
+  providers::ModelApiOptions m;
+  m.api = o.policy;
+  m.model = o.model;
+  if (m.model.empty())
+    throw std::invalid_argument("--policy " + o.policy + " needs --model (the vendor's model name)");
+  m.base_url = o.base_url;
+  m.tool_mode = o.tool_mode;
+  m.timeout_s = o.timeout_s;
+  m.max_output_tokens = o.max_output_tokens;
+  // A local OpenAI-compatible server may need no key.
+  const bool local = o.policy == "openai-chat" && !o.base_url.empty() &&
+                     o.base_url.find("api.openai.com") == std::string::npos;
+  try {
+    m.api_key = providers::resolve_api_key(o.policy, o.key_file);
+  } catch (const std::exception&) {
+    if (!local) throw;
+  }
+  return m;
+}
+
+
 std::unique_ptr<providers::Provider> make_provider(const RunOptions& o, sim::SimRobot& robot,
                                                    const sim::Task& task,
                                                    std::unique_ptr<sim::PickPlaceOracle>& oracle) {
@@ -105,9 +135,7 @@ std::unique_ptr<providers::Provider> make_provider(const RunOptions& o, sim::Sim
     return std::make_unique<providers::ReplayProvider>(o.replay);
   }
   if (o.policy == "human") return std::make_unique<providers::HumanProvider>(std::cin, std::cerr);
-  throw std::invalid_argument("policy " + o.policy +
-                              " (a model API) is not available in this build yet; offline policies: "
-                              "scripted, noop, replay, human");
+  return providers::make_model_provider(model_options(o));
 }
 
 int run_episode(const RunOptions& o) {
@@ -142,7 +170,10 @@ int run_episode(const RunOptions& o) {
                        {"max_decisions", o.max_decisions},
                        {"max_consecutive_protocol_errors", o.max_protocol_errors},
                        {"replay", o.replay}, {"label", o.label}, {"video_fps", o.video_fps},
-                       {"return_home", o.return_home}, {"instruction", instruction}};
+                       {"return_home", o.return_home}, {"instruction", instruction},
+                       {"tool_mode", o.tool_mode}, {"history", o.history}, {"timeout_s", o.timeout_s},
+                       {"retries", o.retries}, {"retry_deadline_s", o.retry_deadline_s},
+                       {"key_file", o.key_file.empty() ? json(nullptr) : json(o.key_file)}};
   const json protocol = {{"system", context::load_system_prompt()},
                          {"tools", catalog.to_json()},
                          {"instruction", instruction},
@@ -160,6 +191,9 @@ int run_episode(const RunOptions& o) {
   eo.max_consecutive_protocol_errors = o.max_protocol_errors;
   eo.return_home = o.return_home;
   eo.references = references;
+  eo.history = context::parse_history_policy(o.history);
+  eo.retry.max_retries = o.retries;
+  eo.retry.total_deadline_s = o.retry_deadline_s;
   agent::EpisodeRunner runner(robot, *provider, observer, eo);
   agent::EpisodeRunner::clear_interrupt();
   auto previous = std::signal(SIGINT, on_sigint);
@@ -237,6 +271,19 @@ void add_run_commands(CLI::App& app) {
   run->add_option("--video-fps", o->video_fps, "Video frames per simulated second (0: none)")
       ->capture_default_str();
   run->add_flag("--return-home", o->return_home, "Move both arms home at the end");
+  run->add_option("--tool-mode", o->tool_mode, "native tool calls, or json (one JSON object in text)")
+      ->check(CLI::IsMember({"native", "json"}))
+      ->capture_default_str();
+  run->add_option("--history", o->history, "full, \"live-window K\", \"summarize N\" or stateless")
+      ->capture_default_str();
+  run->add_option("--key-file", o->key_file, "API key file (mode 0600) instead of the environment");
+  run->add_option("--timeout", o->timeout_s, "Request timeout (s)")->capture_default_str();
+  run->add_option("--retries", o->retries, "Retries of a retryable API failure per decision")
+      ->capture_default_str();
+  run->add_option("--retry-deadline", o->retry_deadline_s, "No retry after this long on one decision (s)")
+      ->capture_default_str();
+  run->add_option("--max-output-tokens", o->max_output_tokens, "Output token limit per call")
+      ->capture_default_str();
   run->callback([o] { run_episode(*o); });
 
   auto json_out = std::make_shared<bool>(false);

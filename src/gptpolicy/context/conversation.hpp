@@ -32,6 +32,8 @@ struct Turn {
   std::vector<Block> blocks;
   std::string call_id;    //!< assistant tool call / tool result linkage
   std::string tool_name;  //!< assistant native tool call name
+  nlohmann::json tool_arguments;  //!< assistant native tool call arguments, as the API gave them
+  bool is_error = false;          //!< tool result of a refused request
 };
 
 struct Conversation {

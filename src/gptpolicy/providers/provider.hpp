@@ -17,6 +17,7 @@ struct Reply {
   std::optional<std::string> tool_name;  //!< a native tool call, when the API returned one
   nlohmann::json tool_arguments;         //!< its arguments (object or JSON-encoded string)
   std::string call_id;
+  int tool_calls = 0;  //!< native tool calls in the reply (more than one is a protocol error)
   nlohmann::json usage = nlohmann::json::object();  //!< tokens as reported, latency_s, retries
 };
 
@@ -24,6 +25,8 @@ struct ProviderError {
   std::string code;  //!< replay_exhausted, interrupted, unauthorized, bad_request, unavailable...
   std::string message;
   bool retryable = false;
+  std::optional<double> retry_after_s{};  //!< the server's requested delay
+  long http_status{0};
 };
 
 class Provider {

@@ -2,6 +2,7 @@
 #include <map>
 #include <sstream>
 
+#include "gptpolicy/base64.hpp"
 #include "gptpolicy/record/run_recorder.hpp"
 
 namespace gptpolicy::record {
@@ -9,28 +10,6 @@ namespace {
 
 using nlohmann::json;
 namespace fs = std::filesystem;
-
-std::string base64(const std::string& bytes) {
-  static const char* table = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  out.reserve((bytes.size() + 2) / 3 * 4);
-  size_t i = 0;
-  for (; i + 2 < bytes.size(); i += 3) {
-    const unsigned v = (static_cast<unsigned char>(bytes[i]) << 16) |
-                       (static_cast<unsigned char>(bytes[i + 1]) << 8) |
-                       static_cast<unsigned char>(bytes[i + 2]);
-    out += {table[v >> 18], table[(v >> 12) & 63], table[(v >> 6) & 63], table[v & 63]};
-  }
-  if (i + 1 == bytes.size()) {
-    const unsigned v = static_cast<unsigned char>(bytes[i]) << 16;
-    out += {table[v >> 18], table[(v >> 12) & 63], '=', '='};
-  } else if (i + 2 == bytes.size()) {
-    const unsigned v = (static_cast<unsigned char>(bytes[i]) << 16) |
-                       (static_cast<unsigned char>(bytes[i + 1]) << 8);
-    out += {table[v >> 18], table[(v >> 12) & 63], table[(v >> 6) & 63], '='};
-  }
-  return out;
-}
 
 std::string read_file(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -117,7 +96,7 @@ void write_viewer(const fs::path& run) {
         const std::string name = f.path().filename().string();
         if (name.rfind(prefix, 0) != 0) continue;
         const std::string cam = name.substr(prefix.size(), name.size() - prefix.size() - 4);
-        images[cam] = "data:image/jpeg;base64," + base64(read_file(f.path()));
+        images[cam] = "data:image/jpeg;base64," + base64_encode(read_file(f.path()));
       }
     s["images"] = images;
   }

@@ -1,0 +1,237 @@
+// Request shapes and failure handling of the three APIs against loopback servers.
+#include "gptpolicy/providers/model_api.hpp"
+
+#include <sys/stat.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "gptpolicy/protocol/catalog.hpp"
+#include "support/fake_api_server.hpp"
+
+namespace gptpolicy::providers {
+namespace {
+
+using nlohmann::json;
+using testing::FakeApiServer;
+
+const std::string kKey = "sk-loopback-secret-0001";
+
+context::Conversation sample_conversation(bool with_exchange) {
+  context::Conversation c;
+  c.system = "system text";
+  c.tools = protocol::ToolCatalog::builtin(protocol::Embodiment::bimanual).to_json();
+  context::Turn refs;
+  refs.blocks.push_back(context::Block::make_text("goal:", true));
+  refs.blocks.push_back(context::Block::make_image({0xff, 0xd8, 0xff}, "goal_top", "goal", "top", true));
+  c.turns.push_back(refs);
+  context::Turn obs;
+  obs.blocks.push_back(context::Block::make_text(R"({"instruction": "x"})"));
+  for (const char* cam : {"left_wrist", "right_wrist", "top"})
+    obs.blocks.push_back(context::Block::make_image({0xff, 0xd8, 0x01}, std::string("live_") + cam, "live", cam));
+  c.turns.push_back(obs);
+  if (with_exchange) {
+    context::Turn a;
+    a.role = context::Turn::Role::assistant;
+    a.tool_name = "set_gripper";
+    a.tool_arguments = R"({"positions": {"left": 1, "right": null}, "note": "open"})";
+    a.call_id = "call_7";
+    a.blocks.push_back(context::Block::make_text("{}"));
+    c.turns.push_back(a);
+    context::Turn t;
+    t.role = context::Turn::Role::tool;
+    t.call_id = "call_7";
+    t.blocks.push_back(context::Block::make_text(R"({"status": "executed"})"));
+    c.turns.push_back(t);
+    c.turns.push_back(obs);
+  }
+  return c;
+}
+
+ModelApiOptions options(const std::string& api, const std::string& base) {
+  ModelApiOptions o;
+  o.api = api;
+  o.model = "test-model";
+  o.base_url = base;
+  o.api_key = kKey;
+  o.timeout_s = 1.0;
+  return o;
+}
+
+TEST(ModelApi, BaseUrlsFollowTheSdkConventions) {
+  EXPECT_EQ(default_base_url("openai-responses"), "https://api.openai.com/v1");
+  EXPECT_EQ(default_base_url("openai-chat"), "https://api.openai.com/v1");
+  EXPECT_EQ(default_base_url("anthropic"), "https://api.anthropic.com");
+  FakeApiServer server;
+  server.push_json(testing::responses_call("done", {{"summary", "s"}, {"hindsight", ""}}, "1"));
+  server.push_json(testing::chat_call("done", {{"summary", "s"}, {"hindsight", ""}}, "1"));
+  server.push_json(testing::anthropic_call("done", {{"summary", "s"}, {"hindsight", ""}}, "1"));
+  ASSERT_TRUE(make_model_provider(options("openai-responses", server.url("/v1/")))->decide(sample_conversation(false)));
+  ASSERT_TRUE(make_model_provider(options("openai-chat", server.url("/v1")))->decide(sample_conversation(false)));
+  ASSERT_TRUE(make_model_provider(options("anthropic", server.url()))->decide(sample_conversation(false)));
+  const auto req = server.requests();
+  ASSERT_EQ(req.size(), 3u);
+  EXPECT_EQ(req[0].path, "/v1/responses");
+  EXPECT_EQ(req[1].path, "/v1/chat/completions");
+  EXPECT_EQ(req[2].path, "/v1/messages");
+  EXPECT_EQ(req[0].headers.find("Authorization")->second, "Bearer " + kKey);
+  EXPECT_EQ(req[2].headers.find("x-api-key")->second, kKey);
+  EXPECT_EQ(req[2].headers.find("anthropic-version")->second, "2023-06-01");
+}
+
+TEST(ModelApi, ResponsesShapeToolsImagesAndResultLinkage) {
+  auto p = make_model_provider(options("openai-responses", "http://127.0.0.1:1"));
+  const json b = p->build_body(sample_conversation(true));
+  EXPECT_EQ(b["model"], "test-model");
+  EXPECT_EQ(b["instructions"], "system text");
+  ASSERT_EQ(b["tools"].size(), 7u);
+  EXPECT_EQ(b["tools"][0]["type"], "function");
+  EXPECT_TRUE(b["tools"][0].contains("parameters"));
+  EXPECT_FALSE(b["tools"][0].contains("function"));  // flat, not nested
+  EXPECT_EQ(b["tools"][0]["strict"], true);            // move_to lists every field as required
+  const auto& input = b["input"];
+  int images = 0;
+  for (const auto& item : input)
+    if (item.contains("content") && item["content"].is_array())
+      for (const auto& part : item["content"])
+        if (part["type"] == "input_image") {
+          ++images;
+          EXPECT_EQ(part["image_url"].get<std::string>().rfind("data:image/jpeg;base64,", 0), 0u);
+        }
+  EXPECT_EQ(images, 7);  // goal + two observations of three cameras
+  bool call = false, output = false;
+  for (const auto& item : input) {
+    if (item.value("type", "") == "function_call") call = item["call_id"] == "call_7" && item["arguments"].is_string();
+    if (item.value("type", "") == "function_call_output") output = item["call_id"] == "call_7";
+  }
+  EXPECT_TRUE(call && output);
+}
+
+TEST(ModelApi, ChatShapeToolMessageThenImagesInAUserMessage) {
+  auto p = make_model_provider(options("openai-chat", "http://127.0.0.1:1"));
+  const json b = p->build_body(sample_conversation(true));
+  const auto& m = b["messages"];
+  EXPECT_EQ(m[0]["role"], "system");
+  EXPECT_EQ(b["tools"][0]["function"]["name"], "move_to");
+  size_t tool_at = 0;
+  for (size_t i = 0; i < m.size(); ++i)
+    if (m[i]["role"] == "tool") tool_at = i;
+  ASSERT_GT(tool_at, 0u);
+  EXPECT_EQ(m[tool_at]["tool_call_id"], "call_7");
+  EXPECT_TRUE(m[tool_at]["content"].is_string());
+  EXPECT_EQ(m[tool_at - 1]["tool_calls"][0]["id"], "call_7");
+  EXPECT_EQ(m[tool_at + 1]["role"], "user");
+  EXPECT_EQ(m[tool_at + 1]["content"][2]["type"], "image_url");
+}
+
+TEST(ModelApi, AnthropicShapeAlternatesWithToolResultFirst) {
+  auto p = make_model_provider(options("anthropic", "http://127.0.0.1:1"));
+  const json b = p->build_body(sample_conversation(true));
+  EXPECT_EQ(b["system"], "system text");
+  EXPECT_TRUE(b.contains("max_tokens"));
+  EXPECT_TRUE(b["tools"][0].contains("input_schema"));
+  const auto& m = b["messages"];
+  for (size_t i = 1; i < m.size(); ++i) EXPECT_NE(m[i]["role"], m[i - 1]["role"]);
+  EXPECT_EQ(m[0]["role"], "user");
+  EXPECT_EQ(m[1]["content"][0]["type"], "tool_use");
+  EXPECT_EQ(m[1]["content"][0]["input"]["note"], "open");
+  EXPECT_EQ(m[2]["content"][0]["type"], "tool_result");
+  EXPECT_EQ(m[2]["content"][0]["tool_use_id"], "call_7");
+  bool image = false;
+  for (const auto& blk : m[2]["content"])
+    if (blk["type"] == "image") image = blk["source"]["media_type"] == "image/jpeg";
+  EXPECT_TRUE(image);
+}
+
+TEST(ModelApi, JsonToolModeSendsNoToolsAndSpellsTheCatalogOut) {
+  auto o = options("openai-chat", "http://127.0.0.1:1");
+  o.tool_mode = "json";
+  const json b = make_model_provider(o)->build_body(sample_conversation(false));
+  EXPECT_FALSE(b.contains("tools"));
+  EXPECT_NE(b["messages"][0]["content"].get<std::string>().find("move_eef_chunk"), std::string::npos);
+}
+
+TEST(ModelApi, RepliesParseToOneCallWithUsage) {
+  FakeApiServer server;
+  server.push_json(testing::responses_call("set_gripper", {{"positions", {{"left", 1}, {"right", nullptr}}}, {"note", "n"}}, "9"));
+  auto r = make_model_provider(options("openai-responses", server.url()))->decide(sample_conversation(false));
+  ASSERT_TRUE(r);
+  EXPECT_EQ(*r->tool_name, "set_gripper");
+  EXPECT_EQ(r->call_id, "call_9");
+  EXPECT_EQ(r->tool_calls, 1);
+  EXPECT_EQ(r->usage["input_tokens"], 1200);
+  EXPECT_EQ(r->usage["cached_tokens"], 1000);
+  EXPECT_EQ(r->usage["reasoning_tokens"], 12);
+  // A local server: arguments as an object, no call id, no usage.
+  server.push_json(testing::chat_call("done", {{"summary", "s"}, {"hindsight", ""}}, "", true));
+  auto c = make_model_provider(options("openai-chat", server.url()))->decide(sample_conversation(false));
+  ASSERT_TRUE(c);
+  EXPECT_TRUE(c->tool_arguments.is_object());
+  EXPECT_FALSE(c->call_id.empty());
+  EXPECT_EQ(c->usage["usage_reported"], false);
+  // Two tool calls are counted (the runner refuses them).
+  json two = testing::anthropic_call("done", {{"summary", "s"}, {"hindsight", ""}}, "1");
+  two["content"].push_back(two["content"][0]);
+  server.push_json(two);
+  auto a = make_model_provider(options("anthropic", server.url()))->decide(sample_conversation(false));
+  ASSERT_TRUE(a);
+  EXPECT_EQ(a->tool_calls, 2);
+}
+
+TEST(ModelApi, FailuresAreClassifiedAndNeverShowTheKey) {
+  FakeApiServer server;
+  server.push({429, R"({"error": {"message": "slow down", "type": "rate_limit"}})", {{"retry-after", "0"}}, 0, false});
+  server.push({529, R"({"type": "error", "error": {"type": "overloaded_error", "message": "Overloaded"}})", {}, 0, false});
+  server.push({500, R"({"error": {"message": "boom"}})", {}, 0, false});
+  server.push({200, "{}", {}, 2.0, false});  // hangs past the 1 s timeout
+  server.push({200, testing::chat_call("done", {}, "1").dump(), {}, 0, true});
+  server.push({200, "<html>gateway</html>", {}, 0, false});
+  server.push({401, R"({"error": {"message": "Incorrect API key provided"}})", {}, 0, false});
+  server.push({429, R"({"error": {"message": "You exceeded your current quota", "code": "insufficient_quota"}})", {}, 0, false});
+  server.push({400, R"({"error": {"message": "Invalid schema"}})", {}, 0, false});
+  auto p = make_model_provider(options("openai-chat", server.url()));
+  const auto conv = sample_conversation(false);
+  struct Expect { bool retryable; std::string code; };
+  const std::vector<Expect> expected = {{true, "rate_limited"}, {true, "server_error"}, {true, "server_error"},
+                                        {true, "unavailable"}, {true, "unavailable"}, {true, "bad_response"},
+                                        {false, "unauthorized"}, {false, "insufficient_quota"}, {false, "bad_request"}};
+  for (size_t i = 0; i < expected.size(); ++i) {
+    auto r = p->decide(conv);
+    ASSERT_FALSE(r) << i;
+    EXPECT_EQ(r.error().retryable, expected[i].retryable) << i << " " << r.error().message;
+    EXPECT_EQ(r.error().code, expected[i].code) << i << " " << r.error().message;
+    EXPECT_EQ(r.error().message.find(kKey), std::string::npos);
+    if (i == 0) {
+      EXPECT_DOUBLE_EQ(*r.error().retry_after_s, 0.0);
+    }
+    if (i == 6) {
+      EXPECT_NE(r.error().message.find("Incorrect API key"), std::string::npos);
+    }
+  }
+}
+
+TEST(ModelApi, KeysComeFromTheEnvironmentOrAPrivateKeyFile) {
+  ::setenv("ANTHROPIC_API_KEY", "ant-env", 1);
+  EXPECT_EQ(resolve_api_key("anthropic"), "ant-env");
+  ::unsetenv("OPENAI_API_KEY");
+  EXPECT_THROW(resolve_api_key("openai-chat"), std::runtime_error);
+  const auto file = std::filesystem::temp_directory_path() / ("key_" + std::to_string(::getpid()));
+  std::ofstream(file) << "sk-file\n";
+  ::chmod(file.c_str(), 0644);
+  try {
+    resolve_api_key("openai-chat", file.string());
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("chmod 600"), std::string::npos);
+    EXPECT_EQ(std::string(e.what()).find("sk-file"), std::string::npos);
+  }
+  ::chmod(file.c_str(), 0600);
+  EXPECT_EQ(resolve_api_key("openai-chat", file.string()), "sk-file");
+  std::filesystem::remove(file);
+  EXPECT_EQ(options("anthropic", "x").to_json().dump().find(kKey), std::string::npos);
+}
+
+}  // namespace
+}  // namespace gptpolicy::providers
