@@ -12,6 +12,7 @@
 #include "gptpolicy/providers/openai_chat.hpp"
 #include "gptpolicy/providers/openai_responses.hpp"
 #include "gptpolicy/providers/retry.hpp"
+#include "gptpolicy/providers/usage.hpp"
 
 namespace gptpolicy::providers {
 
@@ -90,6 +91,8 @@ Expected<Reply, ProviderError> ModelApiProvider::decide(const context::Conversat
   req.body = build_body(conversation).dump(-1, ' ', false, json::error_handler_t::replace);
   req.timeout_s = options_.timeout_s;
   req.connect_timeout_s = options_.connect_timeout_s;
+  // Budgeting before the request is sent.
+  const int image_tokens = estimate_conversation_image_tokens(options_.api, conversation, options_.image_detail);
   const auto start = std::chrono::steady_clock::now();
   auto resp = http_post(req);
   const double latency = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -123,7 +126,13 @@ Expected<Reply, ProviderError> ModelApiProvider::decide(const context::Conversat
                                                         std::to_string(resp->body.size()) + " bytes)",
                                     true, std::nullopt, resp->status});
   auto reply = parse(body);
-  if (reply) reply->usage["latency_s"] = latency;
+  if (reply) {
+    reply->usage["latency_s"] = latency;
+    reply->usage["model"] = options_.model;
+    reply->usage["estimated_image_tokens"] = image_tokens;
+    const auto cost = estimate_cost(price_table(), options_.model, reply->usage);
+    reply->usage["estimated_cost_usd"] = cost ? json(*cost) : json(nullptr);
+  }
   return reply;
 }
 
