@@ -152,6 +152,44 @@ TEST(Episode, ScriptedOracleCompletesTheTShape) {
   EXPECT_EQ(r.host_overhead_s.size(), static_cast<size_t>(r.decisions));
 }
 
+TEST(Episode, CompletionReviewSendsAnUnconfirmedDoneBackToTheLoop) {
+  Fixture f;
+  ListProvider model({kDone, kDone});
+  ListProvider reviewer({R"({"verdict": "reject", "reason": "the blocks are not in a T"})",
+                         R"({"verdict": "accept", "reason": "looks complete"})"});
+  MemoryObserver obs;
+  EpisodeOptions o;
+  o.instruction = "arrange";
+  o.reviewer = &reviewer;
+  const auto r = EpisodeRunner(f.robot, model, obs, o).run();
+  EXPECT_EQ(r.model_outcome, "done");
+  EXPECT_EQ(r.decisions, 2);
+  const auto results = obs.of("tool_result");
+  ASSERT_EQ(results.size(), 2u);
+  EXPECT_EQ(results[0]["result"]["reason"], "completion_rejected");
+  EXPECT_NE(results[0]["result"]["message"].get<std::string>().find("not in a T"), std::string::npos);
+  EXPECT_EQ(obs.of("completion_review").size(), 2u);
+  // The reviewer saw fresh images and the model's summary, and no tools.
+  ASSERT_FALSE(reviewer.conversations.empty());
+  EXPECT_TRUE(reviewer.conversations[0].tools.is_null() || reviewer.conversations[0].tools.empty());
+  EXPECT_NE(reviewer.conversations[0].turns[0].blocks[0].text.find("finished"), std::string::npos);
+}
+
+TEST(Episode, CompletionReviewsAreBounded) {
+  Fixture f;
+  ListProvider model({kDone, kDone, kDone});
+  ListProvider reviewer({R"({"verdict": "reject", "reason": "no"})", R"({"verdict": "reject", "reason": "no"})"});
+  MemoryObserver obs;
+  EpisodeOptions o;
+  o.instruction = "arrange";
+  o.reviewer = &reviewer;
+  o.max_reviews = 1;
+  const auto r = EpisodeRunner(f.robot, model, obs, o).run();
+  EXPECT_EQ(r.model_outcome, "done");
+  EXPECT_EQ(r.decisions, 2);
+  EXPECT_EQ(obs.of("completion_review").size(), 1u);
+}
+
 TEST(Episode, ReturnHomeBringsBothArmsHome) {
   Fixture f;
   ListProvider p({R"({"name": "move_to", "arguments": {"target": {"left": null, "right": {"pose_xyzquat": [0.3, 0, 0.15, 0, 1, 0, 0]}}, "note": "down"}})", kDone});

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <thread>
 
+#include "gptpolicy/data_paths.hpp"
 #include "gptpolicy/perception/image.hpp"
 #include "gptpolicy/protocol/envelope.hpp"
 
@@ -81,6 +82,32 @@ void EpisodeRunner::observe(int step, const std::optional<json>& previous_result
   conversation.turns.push_back(std::move(turn));
   conversation.step = step;
   observer_.event({{"type", "observation"}, {"step", step}, {"envelope", envelope}});
+}
+
+std::optional<std::string> EpisodeRunner::review(const protocol::Done& done, int step) {
+  context::Conversation c;
+  c.system = context::load_system_prompt((asset_dir() / "prompts" / "review.md").string());
+  c.step = step;
+  observe(step, std::nullopt, c);
+  c.turns.back().blocks.insert(c.turns.back().blocks.begin(),
+                               context::Block::make_text("Robot's summary: " + done.summary));
+  ++reviews_;
+  const auto reply = options_.reviewer->decide(c);
+  json verdict = json::object();
+  std::string outcome = "accept", reason;
+  if (!reply) {
+    reason = "review unavailable (" + reply.error().message + "); done stands";
+  } else {
+    const auto obj = protocol::extract_object(reply->text);
+    if (obj && obj->value("verdict", "") == "reject") outcome = "reject";
+    reason = obj ? obj->value("reason", "") : "unreadable review reply; done stands";
+    verdict = {{"raw", reply->text}};
+  }
+  verdict.update({{"type", "completion_review"}, {"step", step}, {"verdict", outcome},
+                  {"reason", reason}, {"review", reviews_}});
+  observer_.event(verdict);
+  if (outcome == "reject") return reason.empty() ? "the reviewer did not see the task done" : reason;
+  return std::nullopt;
 }
 
 EpisodeResult EpisodeRunner::run() {
@@ -199,6 +226,15 @@ EpisodeResult EpisodeRunner::run() {
       tool_result = std::move(ex.result);
       ends = ex.ends_episode;
       fault = ex.fault;
+      const auto* done_request = std::get_if<protocol::Done>(&call->request);
+      if (ends && done_request && options_.reviewer && reviews_ < options_.max_reviews) {
+        if (auto why = review(*done_request, step)) {
+          // An unconfirmed done goes back to the loop as the result of done.
+          tool_result = protocol::rejected("done", {protocol::Reason::completion_rejected,
+                                                    "completion review: " + *why, ""});
+          ends = false;
+        }
+      }
       if (ends) {
         if (const auto* d = std::get_if<protocol::Done>(&call->request)) finish("done", d->summary);
         if (const auto* g = std::get_if<protocol::GiveUp>(&call->request)) finish("give_up", g->reason);

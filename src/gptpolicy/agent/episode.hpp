@@ -33,6 +33,8 @@ struct EpisodeOptions {
   std::vector<context::Block> references{};
   providers::RetryPolicy retry{};        //!< retries of retryable provider failures
   context::HistoryPolicy history{};      //!< what of the interaction each request carries
+  providers::Provider* reviewer = nullptr;  //!< completion review of done (paper), optional
+  int max_reviews = 2;                   //!< reviews per episode; later done requests stand
 };
 
 //! Where the runner reports what happens (the run recorder implements it).
@@ -74,10 +76,14 @@ class EpisodeRunner {
   Executor executor_;
   static std::atomic<bool> interrupted_;
   std::mt19937 rng_{12345};  //!< retry jitter
+  int reviews_ = 0;
 
   //! Captures state and images for a step and appends the observation turn (F1 + images).
   void observe(int step, const std::optional<nlohmann::json>& previous_result,
                context::Conversation& conversation);
+  //! A separate review of a done request from a fresh observation: nullopt accepts, a value
+  //! is the rejection reason.
+  std::optional<std::string> review(const protocol::Done& done, int step);
   //! Sleeps up to seconds, waking early on an interrupt.
   void pause(double seconds) const;
 };

@@ -46,6 +46,9 @@ struct RunOptions {
   int retries = 2;
   double retry_deadline_s = 300.0;
   int max_output_tokens = 4096;
+  std::string review_policy;  //!< empty: no completion review
+  std::string review_model, review_base_url;
+  int max_reviews = 2;
 };
 
 const std::vector<std::string> kContexts = {"none", "human_video", "robot_video",
@@ -158,6 +161,15 @@ int run_episode(const RunOptions& o) {
   task->reset(robot, o.seed);
   std::unique_ptr<sim::PickPlaceOracle> oracle;
   auto provider = make_provider(o, robot, *task, oracle);
+  std::unique_ptr<providers::Provider> reviewer;
+  if (!o.review_policy.empty()) {
+    RunOptions r = o;
+    r.policy = o.review_policy;
+    r.model = o.review_model.empty() ? o.model : o.review_model;
+    r.base_url = o.review_base_url.empty() ? o.base_url : o.review_base_url;
+    r.tool_mode = "json";  // the review answers with a verdict object, not a tool call
+    reviewer = providers::make_model_provider(model_options(r));
+  }
 
   const std::filesystem::path dir =
       o.out.empty() ? std::filesystem::path("runs") /
@@ -173,7 +185,9 @@ int run_episode(const RunOptions& o) {
                        {"return_home", o.return_home}, {"instruction", instruction},
                        {"tool_mode", o.tool_mode}, {"history", o.history}, {"timeout_s", o.timeout_s},
                        {"retries", o.retries}, {"retry_deadline_s", o.retry_deadline_s},
-                       {"key_file", o.key_file.empty() ? json(nullptr) : json(o.key_file)}};
+                       {"key_file", o.key_file.empty() ? json(nullptr) : json(o.key_file)},
+                       {"review_policy", o.review_policy}, {"review_model", o.review_model},
+                       {"max_reviews", o.max_reviews}};
   const json protocol = {{"system", context::load_system_prompt()},
                          {"tools", catalog.to_json()},
                          {"instruction", instruction},
@@ -194,6 +208,8 @@ int run_episode(const RunOptions& o) {
   eo.history = context::parse_history_policy(o.history);
   eo.retry.max_retries = o.retries;
   eo.retry.total_deadline_s = o.retry_deadline_s;
+  eo.reviewer = reviewer.get();
+  eo.max_reviews = o.max_reviews;
   agent::EpisodeRunner runner(robot, *provider, observer, eo);
   agent::EpisodeRunner::clear_interrupt();
   auto previous = std::signal(SIGINT, on_sigint);
@@ -284,6 +300,55 @@ void add_run_commands(CLI::App& app) {
       ->capture_default_str();
   run->add_option("--max-output-tokens", o->max_output_tokens, "Output token limit per call")
       ->capture_default_str();
+  run->add_option("--review-policy", o->review_policy,
+                  "Model API for a separate completion review of done (default: none)")
+      ->check(CLI::IsMember({"openai-responses", "openai-chat", "anthropic"}));
+  run->add_option("--review-model", o->review_model, "Review model (default: --model)");
+  run->add_option("--review-base-url", o->review_base_url, "Review API base URL (default: --base-url)");
+  run->add_option("--max-reviews", o->max_reviews, "Completion reviews per episode")->capture_default_str();
+
+  // `check`: the configuration loads; with --ping, one minimal request to the provider.
+  auto c = std::make_shared<RunOptions>();
+  auto ping = std::make_shared<bool>(false);
+  auto* check = app.add_subcommand("check", "Validate the configuration (and --ping the provider)");
+  check->add_option("--policy", c->policy, "Policy")->check(CLI::IsMember(kPolicies))->capture_default_str();
+  check->add_option("--model", c->model, "Model name");
+  check->add_option("--base-url", c->base_url, "API base URL");
+  check->add_option("--robot", c->robot, "Robot profile")->capture_default_str();
+  check->add_option("--task", c->task, "Task")->capture_default_str();
+  check->add_option("--key-file", c->key_file, "API key file (mode 0600)");
+  check->add_option("--timeout", c->timeout_s, "Request timeout (s)")->capture_default_str();
+  check->add_flag("--ping", *ping, "Make one minimal request to the provider");
+  check->callback([c, ping] {
+    const auto profile = motion::load_robot_profile(c->robot);
+    std::cout << "robot profile: " << profile.name << " (" << profile.model.dof() << " joints per arm)\n";
+    std::cout << "tool catalog: " << protocol::ToolCatalog::builtin(protocol::Embodiment::bimanual).tools().size()
+              << " tools\n";
+    std::cout << "task: " << sim::make_task(c->task)->id() << "\n";
+    context::load_system_prompt();
+    if (c->policy == "scripted" || c->policy == "noop" || c->policy == "replay" || c->policy == "human") {
+      std::cout << "policy: " << c->policy << " (offline)\n";
+      return;
+    }
+    auto opts = model_options(*c);
+    opts.max_output_tokens = 16;
+    opts.tool_mode = "json";
+    auto provider = providers::make_model_provider(opts);
+    std::cout << "policy: " << c->policy << ", model " << opts.model << ", " << opts.to_json()["base_url"].get<std::string>()
+              << ", key " << (opts.api_key.empty() ? "none" : "set") << "\n";
+    if (!*ping) return;
+    context::Conversation conv;
+    conv.system = "Reply with the word ok.";
+    context::Turn t;
+    t.blocks.push_back(context::Block::make_text("ping"));
+    conv.turns.push_back(t);
+    const auto r = provider->decide(conv);
+    if (!r) {
+      std::cout << "ping: failed: " << r.error().code << ": " << r.error().message << "\n";
+      throw CLI::RuntimeError(1);
+    }
+    std::cout << "ping: ok (" << std::fixed << std::setprecision(2) << r->usage.value("latency_s", 0.0) << " s)\n";
+  });
   run->callback([o] { run_episode(*o); });
 
   auto json_out = std::make_shared<bool>(false);

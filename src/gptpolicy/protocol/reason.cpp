@@ -37,6 +37,8 @@ constexpr std::array kReasons = {
                "planning refused the motion (IK residual, joint limit); nothing moved"},
     ReasonInfo{Reason::provider_error, "provider_error",
                "the reply had several tool calls, none, or an unusable shape"},
+    ReasonInfo{Reason::completion_rejected, "completion_rejected",
+               "the completion review found the task not done; the episode goes on"},
 };
 
 const ReasonInfo& info(Reason r) {

@@ -29,6 +29,7 @@ enum class Reason {
   conflicting_fields,   //!< a pose given both as pose_xyzquat and pose_xyzrpy
   motion_not_executed,  //!< valid request, but planning refused it (IK, limits); nothing moved
   provider_error,       //!< the provider gave no usable reply (several calls, none, bad shape)
+  completion_rejected,  //!< a separate completion review did not confirm done
 };
 
 //! The wire name of a reason ("too_large", ...).

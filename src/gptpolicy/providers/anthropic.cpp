@@ -58,7 +58,7 @@ json AnthropicProvider::build_body(const context::Conversation& c) const {
   }
   json body = {{"model", options_.model}, {"max_tokens", options_.max_output_tokens},
                {"system", system_text(c)}, {"messages", messages}};
-  if (options_.tool_mode != "json") {
+  if (options_.tool_mode != "json" && !c.tools.empty()) {
     json tools = json::array();
     for (const auto& tool : c.tools)
       tools.push_back({{"name", tool["name"]}, {"description", tool["description"]}, {"input_schema", tool["parameters"]}});

@@ -48,7 +48,7 @@ json OpenAiChatProvider::build_body(const context::Conversation& c) const {
     }
   }
   json body = {{"model", options_.model}, {"messages", messages}, {"max_tokens", options_.max_output_tokens}};
-  if (options_.tool_mode != "json") {
+  if (options_.tool_mode != "json" && !c.tools.empty()) {
     json tools = json::array();
     for (const auto& tool : c.tools)
       tools.push_back({{"type", "function"},

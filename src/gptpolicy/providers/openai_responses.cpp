@@ -45,7 +45,7 @@ json OpenAiResponsesProvider::build_body(const context::Conversation& c) const {
   }
   json body = {{"model", options_.model}, {"instructions", system_text(c)}, {"input", input},
                {"max_output_tokens", options_.max_output_tokens}, {"store", false}};
-  if (options_.tool_mode != "json") {
+  if (options_.tool_mode != "json" && !c.tools.empty()) {
     json tools = json::array();
     for (const auto& tool : c.tools)
       tools.push_back({{"type", "function"}, {"name", tool["name"]}, {"description", tool["description"]},
