@@ -9,7 +9,7 @@ FUZZ_RUNS ?= 1000000
 # Debian 12 packages the build and tests need (ARCHITECTURE.md, "Dependencies").
 DEB_PACKAGES := build-essential cmake pkg-config \
   libeigen3-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev \
-  liburdfdom-dev liborocos-kdl-dev libkdl-parser-dev \
+  liburdfdom-dev liborocos-kdl-dev libkdl-parser-dev libtinyxml-dev libtinyxml2-dev \
   libmujoco-dev libqhull-dev libosmesa6-dev \
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-videoio-dev \
   libcurl4-openssl-dev libcpp-httplib-dev libssl-dev zlib1g-dev libbrotli-dev \
@@ -28,7 +28,7 @@ deps:
 	if [ -n "$$missing" ]; then \
 	  echo "installing Debian packages:" $$missing; \
 	  SUDO=$$( [ $$(id -u) -eq 0 ] || echo sudo ); \
-	  $$SUDO apt-get update && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y --no-install-recommends $$missing; \
+	  $$SUDO apt-get update && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y $$missing; \
 	else echo "Debian packages: all present"; fi
 
 fuzz-deps:
