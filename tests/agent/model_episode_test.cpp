@@ -37,7 +37,21 @@ json call_for(const std::string& api, const std::string& name, const json& args,
   return testing::anthropic_call(name, args, id);
 }
 
-class ModelEpisode : public ::testing::TestWithParam<std::string> {};
+class ModelEpisode : public ::testing::TestWithParam<std::string> {
+ protected:
+  std::unique_ptr<sim::Task> task = sim::make_task("arrange_t_shape");
+  sim::SimRobot robot{motion::load_robot_profile("yam"), task->objects_xml(), {.image_width = 160, .image_height = 120}};
+  //! The provider of this test's API, pointed at server.
+  std::unique_ptr<providers::ModelApiProvider> provider_for(const FakeApiServer& server) const {
+    providers::ModelApiOptions o;
+    o.api = GetParam();
+    o.model = "loopback";
+    o.base_url = o.api == "anthropic" ? server.url() : server.url("/v1");
+    o.api_key = "sk-never-in-a-record";
+    o.timeout_s = 5;
+    return providers::make_model_provider(o);
+  }
+};
 
 TEST_P(ModelEpisode, RetriesThenMovesThenDoneWithLinkedResults) {
   const std::string api = GetParam();
@@ -46,16 +60,8 @@ TEST_P(ModelEpisode, RetriesThenMovesThenDoneWithLinkedResults) {
   server.push({api == "anthropic" ? 529 : 500, R"({"type": "error", "error": {"type": "overloaded_error", "message": "Overloaded"}})", {{"retry-after", "0"}}, 0, false});
   server.push_json(call_for(api, "move_to", kMove, "a"));
   server.push_json(call_for(api, "done", kDone, "b"));
-  const auto task = sim::make_task("arrange_t_shape");
-  sim::SimRobot robot(motion::load_robot_profile("yam"), task->objects_xml(), {.image_width = 160, .image_height = 120});
   task->reset(robot, 0);
-  providers::ModelApiOptions o;
-  o.api = api;
-  o.model = "loopback";
-  o.base_url = api == "anthropic" ? server.url() : server.url("/v1");
-  o.api_key = "sk-never-in-a-record";
-  o.timeout_s = 5;
-  auto provider = providers::make_model_provider(o);
+  auto provider = provider_for(server);
   Recorder rec;
   EpisodeOptions eo;
   eo.instruction = task->instruction();
@@ -98,14 +104,7 @@ TEST_P(ModelEpisode, NonRetryableErrorEndsAsAFaultWithTheApiMessage) {
   const std::string api = GetParam();
   FakeApiServer server;
   server.push({401, R"({"error": {"type": "authentication_error", "message": "invalid x-api-key"}})", {}, 0, false});
-  const auto task = sim::make_task("arrange_t_shape");
-  sim::SimRobot robot(motion::load_robot_profile("yam"), task->objects_xml(), {.image_width = 160, .image_height = 120});
-  providers::ModelApiOptions o;
-  o.api = api;
-  o.model = "loopback";
-  o.base_url = server.url("/v1");
-  o.api_key = "k";
-  auto provider = providers::make_model_provider(o);
+  auto provider = provider_for(server);
   Recorder rec;
   const auto result = EpisodeRunner(robot, *provider, rec, {.instruction = "x"}).run();
   EXPECT_EQ(result.model_outcome, "fault");
@@ -123,14 +122,7 @@ TEST_P(ModelEpisode, SeveralToolCallsInOneReplyAreARefusedDecision) {
   else two["content"].push_back(two["content"][0]);
   server.push_json(two);
   server.push_json(call_for(api, "done", kDone, "b"));
-  const auto task = sim::make_task("arrange_t_shape");
-  sim::SimRobot robot(motion::load_robot_profile("yam"), task->objects_xml(), {.image_width = 160, .image_height = 120});
-  providers::ModelApiOptions o;
-  o.api = api;
-  o.model = "loopback";
-  o.base_url = server.url("/v1");
-  o.api_key = "k";
-  auto provider = providers::make_model_provider(o);
+  auto provider = provider_for(server);
   Recorder rec;
   const auto result = EpisodeRunner(robot, *provider, rec, {.instruction = "x"}).run();
   EXPECT_EQ(result.decisions, 2);

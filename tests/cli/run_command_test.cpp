@@ -45,6 +45,26 @@ std::vector<json> events(const fs::path& run) {
 
 std::string bin() { return GPTPOLICY_BINARY; }
 
+// Starts a scripted episode in a child process and returns once it has executed n tools.
+pid_t start_run(const fs::path& out, const char* video_fps, int n) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const std::string b = bin(), o = out.string();
+    ::freopen("/dev/null", "w", stdout);
+    ::freopen("/dev/null", "w", stderr);
+    ::execl(b.c_str(), b.c_str(), "run", "--task", "arrange_t_shape", "--policy", "scripted",
+            "--video-fps", video_fps, "--out", o.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  for (int i = 0; i < 600; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    int results = 0;
+    for (const auto& e : events(out)) results += e.value("type", "") == "tool_result";
+    if (results >= n) break;
+  }
+  return pid;
+}
+
 TEST(Run, ReplayEpisodeWritesTheWholeRunDirectory) {
   const auto out = fresh("replay");
   const auto replies = fresh("replies.txt");
@@ -116,22 +136,7 @@ TEST(Run, SecretsInTheEnvironmentNeverReachTheRecord) {
 
 TEST(Run, KilledRunKeepsEveryEventAndRecovers) {
   const auto out = fresh("kill");
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const std::string b = bin(), o = out.string();
-    ::freopen("/dev/null", "w", stdout);
-    ::freopen("/dev/null", "w", stderr);
-    ::execl(b.c_str(), b.c_str(), "run", "--task", "arrange_t_shape", "--policy", "scripted",
-            "--video-fps", "5", "--out", o.c_str(), static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
-  // Wait for a few decisions, then kill -9.
-  for (int i = 0; i < 600; ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    int n = 0;
-    for (const auto& e : events(out)) n += e.value("type", "") == "tool_result";
-    if (n >= 3) break;
-  }
+  const pid_t pid = start_run(out, "5", 3);  // a few decisions, then kill -9
   ::kill(pid, SIGKILL);
   ::waitpid(pid, nullptr, 0);
   std::ifstream in(out / "events.jsonl");
@@ -166,21 +171,7 @@ TEST(Run, HumanLabelAsksTheOperatorAfterTheEpisode) {
 
 TEST(Run, CtrlCStopsAndFinishesTheRecordCleanly) {
   const auto out = fresh("sigint");
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const std::string b = bin(), o = out.string();
-    ::freopen("/dev/null", "w", stdout);
-    ::freopen("/dev/null", "w", stderr);
-    ::execl(b.c_str(), b.c_str(), "run", "--task", "arrange_t_shape", "--policy", "scripted",
-            "--video-fps", "0", "--out", o.c_str(), static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
-  for (int i = 0; i < 600; ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    int n = 0;
-    for (const auto& e : events(out)) n += e.value("type", "") == "tool_result";
-    if (n >= 2) break;
-  }
+  const pid_t pid = start_run(out, "0", 2);
   ::kill(pid, SIGINT);
   int status = 0;
   ::waitpid(pid, &status, 0);

@@ -17,6 +17,20 @@ std::string camera_label(const std::string& tool_camera) {
   return tool_camera;
 }
 
+// Runs a robot command and times it; a fault is put into out. Returns the command's result.
+template <class Command>
+auto run_on_robot(Execution& out, Command&& command) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto report = command();
+  out.dispatch_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  out.result.status = protocol::ResultStatus::executed;
+  if (!report) {
+    out.fault = report.error();
+    out.result.execution_feedback = {{"fault", report.error().to_json()}};
+  }
+  return report;
+}
+
 }  // namespace
 
 Executor::Executor(robot::Robot& robot) : robot_(robot), planner_(robot.profile()) {}
@@ -79,17 +93,9 @@ Execution Executor::motion(const std::vector<motion::Waypoint>& waypoints, const
                          {"collision_checked", false}};
     return out;
   }
-  const auto t0 = std::chrono::steady_clock::now();
-  auto report = robot_.execute(plan);
-  out.dispatch_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  auto report = run_on_robot(out, [&] { return robot_.execute(plan); });
   out.result.result = {{"plan", summary}, {"executed", report.has_value()}};
-  if (!report) {
-    out.fault = report.error();
-    out.result.status = protocol::ResultStatus::executed;
-    out.result.execution_feedback = {{"fault", report.error().to_json()}};
-    return out;
-  }
-  out.result.status = protocol::ResultStatus::executed;
+  if (!report) return out;
   json fb = json::object();
   for (const auto& a : report->arms)
     if (a.moved) fb[a.arm] = a.to_json();
@@ -101,17 +107,8 @@ Execution Executor::motion(const std::vector<motion::Waypoint>& waypoints, const
 Execution Executor::gripper(const protocol::SetGripper& g) {
   Execution out;
   out.result.tool = "set_gripper";
-  const auto t0 = std::chrono::steady_clock::now();
-  auto report = robot_.set_gripper(g.openings);
-  out.dispatch_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (!report) {
-    out.fault = report.error();
-    out.result.status = protocol::ResultStatus::executed;
-    out.result.execution_feedback = {{"fault", report.error().to_json()}};
-    return out;
-  }
-  out.result.status = protocol::ResultStatus::executed;
-  out.result.execution_feedback = report->to_json();
+  auto report = run_on_robot(out, [&] { return robot_.set_gripper(g.openings); });
+  if (report) out.result.execution_feedback = report->to_json();
   return out;
 }
 
@@ -251,15 +248,9 @@ Execution Executor::return_home() {
       plan.arms.push_back(std::move(idle));
     }
   }
-  out.result.status = protocol::ResultStatus::executed;
   robot_.set_gripper(std::vector<std::optional<double>>(state.size(), 1.0));
-  auto report = robot_.execute(plan);
-  if (!report) {
-    out.fault = report.error();
-    out.result.execution_feedback = {{"fault", report.error().to_json()}};
-  } else {
-    out.result.execution_feedback = report->to_json();
-  }
+  auto report = run_on_robot(out, [&] { return robot_.execute(plan); });
+  if (report) out.result.execution_feedback = report->to_json();
   return out;
 }
 

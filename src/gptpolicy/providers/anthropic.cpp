@@ -83,7 +83,7 @@ Expected<Reply, ProviderError> AnthropicProvider::parse(const json& body) const 
       text += block.value("text", "");
     }
   }
-  r.text = r.tool_name ? json{{"name", *r.tool_name}, {"arguments", r.tool_arguments}}.dump() : text;
+  set_reply_text(r, text);
   const json u = body.value("usage", json::object());
   r.usage = {{"input_tokens", u.value("input_tokens", 0)},
              {"cached_tokens", u.value("cache_read_input_tokens", 0)},

@@ -63,6 +63,20 @@ bool strict_compatible(const json& s) {
   return true;
 }
 
+void set_reply_text(Reply& r, const std::string& text) {
+  r.text = r.tool_name ? json{{"name", *r.tool_name}, {"arguments", r.tool_arguments}}.dump() : text;
+}
+
+json openai_usage(const json& body, const char* input_key, const char* output_key) {
+  const json u = body.value("usage", json::object());
+  const std::string in(input_key), out(output_key);
+  return {{"input_tokens", u.value(in, 0)},
+          {"cached_tokens", u.value(in + "_details", json::object()).value("cached_tokens", 0)},
+          {"output_tokens", u.value(out, 0)},
+          {"reasoning_tokens", u.value(out + "_details", json::object()).value("reasoning_tokens", 0)},
+          {"usage_reported", body.contains("usage")}};
+}
+
 std::string jpeg_data_url(const context::Block& b) {
   return "data:image/jpeg;base64," +
          base64_encode({reinterpret_cast<const char*>(b.jpeg.data()), b.jpeg.size()});

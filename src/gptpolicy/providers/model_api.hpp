@@ -58,6 +58,12 @@ class ModelApiProvider : public Provider {
 //! The provider for options.api; throws std::invalid_argument for an unknown API.
 std::unique_ptr<ModelApiProvider> make_model_provider(ModelApiOptions options);
 
+//! Sets reply.text: the native call as {"name", "arguments"}, or the model's text.
+void set_reply_text(Reply& reply, const std::string& text);
+
+//! Usage of an OpenAI-style body: input/output token fields and their *_details objects.
+nlohmann::json openai_usage(const nlohmann::json& body, const char* input_key, const char* output_key);
+
 //! Data URL of a JPEG block.
 std::string jpeg_data_url(const context::Block& b);
 //! The caption put before every image so the model knows its source and camera.

@@ -79,13 +79,8 @@ Expected<Reply, ProviderError> OpenAiChatProvider::parse(const json& body) const
     }
   const json content = msg.value("content", json());
   const std::string text = content.is_string() ? content.get<std::string>() : "";
-  r.text = r.tool_name ? json{{"name", *r.tool_name}, {"arguments", r.tool_arguments}}.dump() : text;
-  const json u = body.value("usage", json::object());
-  r.usage = {{"input_tokens", u.value("prompt_tokens", 0)},
-             {"cached_tokens", u.value("prompt_tokens_details", json::object()).value("cached_tokens", 0)},
-             {"output_tokens", u.value("completion_tokens", 0)},
-             {"reasoning_tokens", u.value("completion_tokens_details", json::object()).value("reasoning_tokens", 0)},
-             {"usage_reported", body.contains("usage")}};
+  set_reply_text(r, text);
+  r.usage = openai_usage(body, "prompt_tokens", "completion_tokens");
   return r;
 }
 

@@ -73,13 +73,8 @@ Expected<Reply, ProviderError> OpenAiResponsesProvider::parse(const json& body) 
         if (part.value("type", "") == "output_text") text += part.value("text", "");
     }
   }
-  r.text = r.tool_name ? json{{"name", *r.tool_name}, {"arguments", r.tool_arguments}}.dump() : text;
-  const json u = body.value("usage", json::object());
-  r.usage = {{"input_tokens", u.value("input_tokens", 0)},
-             {"cached_tokens", u.value("input_tokens_details", json::object()).value("cached_tokens", 0)},
-             {"output_tokens", u.value("output_tokens", 0)},
-             {"reasoning_tokens", u.value("output_tokens_details", json::object()).value("reasoning_tokens", 0)},
-             {"usage_reported", body.contains("usage")}};
+  set_reply_text(r, text);
+  r.usage = openai_usage(body, "input_tokens", "output_tokens");
   return r;
 }
 
