@@ -9,32 +9,16 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "support/run_binary.hpp"
+
 namespace {
 
 using nlohmann::json;
 
-struct Result {
-  int exit_code;
-  std::string out;
-};
+using gptpolicy::testing::temp_file;
 
-std::filesystem::path temp_file(const std::string& name, const std::string& text) {
-  const auto p = std::filesystem::temp_directory_path() /
-                 ("gptpolicy_motion_cli_" + std::to_string(::getpid()) + "_" + name);
-  std::ofstream(p) << text;
-  return p;
-}
-
-Result run(const std::string& args, const std::string& input = "") {
-  const auto in = temp_file("stdin", input);
-  const std::string cmd = std::string(GPTPOLICY_BINARY) + " " + args + " < " + in.string() + " 2>&1";
-  FILE* p = ::popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-  const int status = ::pclose(p);
-  return {WEXITSTATUS(status), out};
+gptpolicy::testing::CommandResult run(const std::string& args, const std::string& input = "") {
+  return gptpolicy::testing::run_binary(args, input, true);
 }
 
 std::vector<json> lines(const std::string& out) {

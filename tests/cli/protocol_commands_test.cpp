@@ -9,26 +9,12 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "support/run_binary.hpp"
+
 namespace {
 
-struct Result {
-  int exit_code;
-  std::string out;
-};
-
-Result run(const std::string& args, const std::string& input) {
-  const auto in = std::filesystem::temp_directory_path() /
-                  ("gptpolicy_cli_" + std::to_string(::getpid()) + ".txt");
-  std::ofstream(in, std::ios::binary) << input;
-  const std::string cmd = std::string(GPTPOLICY_BINARY) + " " + args + " < " + in.string();
-  FILE* p = ::popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-  const int status = ::pclose(p);
-  std::filesystem::remove(in);
-  return {WEXITSTATUS(status), out};
+gptpolicy::testing::CommandResult run(const std::string& args, const std::string& input) {
+  return gptpolicy::testing::run_binary(args, input);
 }
 
 TEST(ProtocolValidate, PrintsTheNormalizedCallAndExitsZero) {
