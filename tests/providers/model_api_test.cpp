@@ -91,6 +91,12 @@ TEST(ModelApi, ResponsesShapeToolsImagesAndResultLinkage) {
   EXPECT_TRUE(b["tools"][0].contains("parameters"));
   EXPECT_FALSE(b["tools"][0].contains("function"));  // flat, not nested
   EXPECT_EQ(b["tools"][0]["strict"], true);            // move_to lists every field as required
+  EXPECT_EQ(b["tools"][0]["parameters"].dump().find("minItems"), std::string::npos);
+  EXPECT_NE(b["tools"][0]["parameters"].dump().find("pose_xyzquat"), std::string::npos);
+  bool locate_strict = true;
+  for (const auto& t : b["tools"])
+    if (t["name"] == "locate_point") locate_strict = t["strict"];
+  EXPECT_FALSE(locate_strict);  // optional reference fields
   const auto& input = b["input"];
   int images = 0;
   for (const auto& item : input)
@@ -115,6 +121,10 @@ TEST(ModelApi, ChatShapeToolMessageThenImagesInAUserMessage) {
   const auto& m = b["messages"];
   EXPECT_EQ(m[0]["role"], "system");
   EXPECT_EQ(b["tools"][0]["function"]["name"], "move_to");
+  EXPECT_FALSE(b["tools"][0]["function"].contains("strict"));  // a local server: plain schemas
+  auto openai = options("openai-chat", "https://api.openai.com/v1");
+  const json ob = make_model_provider(openai)->build_body(sample_conversation(false));
+  EXPECT_EQ(ob["tools"][0]["function"]["strict"], true);
   size_t tool_at = 0;
   for (size_t i = 0; i < m.size(); ++i)
     if (m[i]["role"] == "tool") tool_at = i;

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
+#include <set>
 #include <stdexcept>
 
 #include "gptpolicy/base64.hpp"
@@ -75,6 +76,28 @@ json openai_usage(const json& body, const char* input_key, const char* output_ke
           {"output_tokens", u.value(out, 0)},
           {"reasoning_tokens", u.value(out + "_details", json::object()).value("reasoning_tokens", 0)},
           {"usage_reported", body.contains("usage")}};
+}
+
+json strict_schema(const json& s) {
+  static const std::set<std::string> dropped = {"minLength", "maxLength", "minimum", "maximum",
+                                                "minItems", "maxItems"};
+  if (s.is_array()) {
+    json out = json::array();
+    for (const auto& v : s) out.push_back(strict_schema(v));
+    return out;
+  }
+  if (!s.is_object()) return s;
+  json out = json::object();
+  for (const auto& [k, v] : s.items()) {
+    if (k == "properties" && v.is_object()) {
+      json props = json::object();
+      for (const auto& [name, sub] : v.items()) props[name] = strict_schema(sub);
+      out[k] = std::move(props);
+    } else if (!dropped.count(k)) {
+      out[k] = strict_schema(v);
+    }
+  }
+  return out;
 }
 
 std::string jpeg_data_url(const context::Block& b) {

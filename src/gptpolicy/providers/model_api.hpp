@@ -37,6 +37,10 @@ std::string default_base_url(const std::string& api);
 //! Tool definitions are sent "strict" where every object lists all its properties as required.
 bool strict_compatible(const nlohmann::json& schema);
 
+//! The schema without the length and range keywords strict decoding does not take everywhere
+//! (minLength, maxLength, minimum, maximum, minItems, maxItems); our validator still checks them.
+nlohmann::json strict_schema(const nlohmann::json& schema);
+
 class ModelApiProvider : public Provider {
  public:
   explicit ModelApiProvider(ModelApiOptions options);

@@ -50,10 +50,16 @@ json OpenAiChatProvider::build_body(const context::Conversation& c) const {
   json body = {{"model", options_.model}, {"messages", messages}, {"max_tokens", options_.max_output_tokens}};
   if (options_.tool_mode != "json" && !c.tools.empty()) {
     json tools = json::array();
-    for (const auto& tool : c.tools)
-      tools.push_back({{"type", "function"},
-                       {"function", {{"name", tool["name"]}, {"description", tool["description"]},
-                                     {"parameters", tool["parameters"]}}}});
+    // OpenAI itself takes strict function schemas; local servers are sent plain ones.
+    const bool openai = options_.base_url.find("api.openai.com") != std::string::npos;
+    for (const auto& tool : c.tools) {
+      json fn = {{"name", tool["name"]}, {"description", tool["description"]}, {"parameters", tool["parameters"]}};
+      if (openai && strict_compatible(tool["parameters"])) {
+        fn["parameters"] = strict_schema(tool["parameters"]);
+        fn["strict"] = true;
+      }
+      tools.push_back({{"type", "function"}, {"function", fn}});
+    }
     body["tools"] = tools;
     body["tool_choice"] = "auto";  // "required" is not understood by every local server
   }

@@ -47,9 +47,12 @@ json OpenAiResponsesProvider::build_body(const context::Conversation& c) const {
                {"max_output_tokens", options_.max_output_tokens}, {"store", false}};
   if (options_.tool_mode != "json" && !c.tools.empty()) {
     json tools = json::array();
-    for (const auto& tool : c.tools)
+    for (const auto& tool : c.tools) {
+      const bool strict = strict_compatible(tool["parameters"]);
       tools.push_back({{"type", "function"}, {"name", tool["name"]}, {"description", tool["description"]},
-                       {"parameters", tool["parameters"]}, {"strict", strict_compatible(tool["parameters"])}});
+                       {"parameters", strict ? strict_schema(tool["parameters"]) : tool["parameters"]},
+                       {"strict", strict}});
+    }
     body["tools"] = tools;
     body["tool_choice"] = "required";
     body["parallel_tool_calls"] = false;
