@@ -17,7 +17,7 @@ TEST(Replay, ObjectLinesAreSentAsObjectsOtherLinesAsTheyAreThenExhausted) {
                       << "{\"broken\": \n";
   ReplayProvider p(path.string());
   context::Conversation c;
-  EXPECT_EQ(p.decide(c)->text, R"({"arguments":{},"name":"done"})");
+  EXPECT_EQ(p.decide(c)->text, R"({"name": "done",   "arguments": {}})");
   EXPECT_EQ(p.decide(c)->text, "```json");
   EXPECT_EQ(p.decide(c)->text, "I think I should move");
   EXPECT_EQ(p.decide(c)->text, "{\"broken\": ");

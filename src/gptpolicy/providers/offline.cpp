@@ -31,10 +31,10 @@ Expected<Reply, ProviderError> ReplayProvider::decide(const context::Conversatio
   if (next_ >= lines_.size())
     return unexpected(ProviderError{"replay_exhausted", "the replay file has no more replies", false});
   const std::string& line = lines_[next_++];
+  // Every line goes as it was recorded: a JSON object line is that object's text, and fenced,
+  // broken or prose lines are the raw text a model might send.
   Reply r;
-  // A JSON object line is that object's text; fenced, broken or prose lines go as they are.
-  const auto j = nlohmann::json::parse(line, nullptr, false);
-  r.text = (!j.is_discarded() && j.is_object()) ? j.dump() : line;
+  r.text = line;
   return r;
 }
 

@@ -31,8 +31,9 @@ class NoopProvider : public Provider {
   Expected<Reply, ProviderError> decide(const context::Conversation&) override;
 };
 
-//! One reply per line of a file: a JSON object line is sent as that object's text, any other
-//! line as raw text. The end of the file is the error replay_exhausted.
+//! One reply per line of a file, sent as it is: a JSON object line is that object's text, any
+//! other line (fenced, broken, prose) raw text. The end of the file is the error
+//! replay_exhausted.
 class ReplayProvider : public Provider {
  public:
   //! Throws std::runtime_error when the file cannot be read.
