@@ -100,6 +100,10 @@ TEST_P(SimRobotTest, GripperClosesOnABoxAndLiftsItWithoutSlip) {
   ASSERT_TRUE(grip);
   EXPECT_TRUE(grip->arms[1].contact);
   EXPECT_GT(grip->arms[1].measured, 0.3);  // held open by the 4 cm box
+  // The blocked finger's reference is brought near the measured opening (a squeeze margin).
+  const double margin = robot.profile().gripper_contact_margin_m / robot.profile().gripper_travel_m;
+  EXPECT_NEAR(grip->arms[1].submitted, grip->arms[1].measured - margin, 1e-9);
+  EXPECT_DOUBLE_EQ(*grip->arms[1].requested, 0.0);
   EXPECT_FALSE(grip->arms[0].requested.has_value());
   const auto tcp_world = [&] {
     return robot.profile().arms[1].base_in_world * robot.measure()[1].tcp;
