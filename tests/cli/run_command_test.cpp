@@ -158,6 +158,20 @@ TEST(Run, KilledRunKeepsEveryEventAndRecovers) {
   fs::remove_all(out);
 }
 
+TEST(Tasks, ListsEveryTaskWithItsInstruction) {
+  const auto list = fresh("tasks.json");
+  ASSERT_EQ(sh(bin() + " tasks --json > " + list.string()), 0);
+  const auto tasks = read_json(list);
+  ASSERT_GE(tasks.size(), 2u);
+  bool t_shape = false;
+  for (const auto& t : tasks)
+    if (t["id"] == "arrange_t_shape") t_shape = t["success_criterion"] == true && !t["instruction"].get<std::string>().empty();
+  EXPECT_TRUE(t_shape);
+  EXPECT_NE(sh(bin() + " run --task juggle --policy noop --out " + list.string() + ".run > /dev/null 2>&1"), 0);
+  EXPECT_NE(sh(bin() + " run --context human_video --policy noop --out " + list.string() + ".run2 > /dev/null 2>&1"), 0);
+  fs::remove(list);
+}
+
 TEST(Run, HumanLabelAsksTheOperatorAfterTheEpisode) {
   const auto out = fresh("label");
   ASSERT_EQ(sh("echo y | " + bin() + " run --task arrange_t_shape --policy noop --label human --video-fps 0 --out " +
