@@ -52,23 +52,22 @@ DerivativeRatios checked_ratios(const ArmPlan& arm, const JointRateLimits& limit
   return derivative_ratios(t, q, limits);
 }
 
+Eigen::VectorXd joints_at(const ArmPlan& p, double t) {
+  if (t <= p.times.front()) return p.joints.front();
+  if (t >= p.times.back()) return p.joints.back();
+  const auto it = std::upper_bound(p.times.begin(), p.times.end(), t);
+  const size_t k = static_cast<size_t>(it - p.times.begin());
+  const double t0 = p.times[k - 1], t1 = p.times[k];
+  const double s = t1 > t0 ? (t - t0) / (t1 - t0) : 1.0;
+  return (1.0 - s) * p.joints[k - 1] + s * p.joints[k];
+}
+
 std::vector<Eigen::VectorXd> resample(const ArmPlan& arm, double rate_hz, double hold_s) {
   std::vector<Eigen::VectorXd> out;
   if (arm.times.empty()) return out;
   const double end = arm.times.back();
   const int n = static_cast<int>(std::ceil(end * rate_hz - 1e-9));
-  size_t k = 0;
-  for (int i = 0; i <= n; ++i) {
-    const double t = std::min(i / rate_hz, end);
-    while (k + 1 < arm.times.size() && arm.times[k + 1] < t) ++k;
-    if (k + 1 >= arm.times.size()) {
-      out.push_back(arm.joints.back());
-      continue;
-    }
-    const double t0 = arm.times[k], t1 = arm.times[k + 1];
-    const double s = t1 > t0 ? std::clamp((t - t0) / (t1 - t0), 0.0, 1.0) : 1.0;
-    out.push_back((1.0 - s) * arm.joints[k] + s * arm.joints[k + 1]);
-  }
+  for (int i = 0; i <= n; ++i) out.push_back(joints_at(arm, std::min(i / rate_hz, end)));
   const int hold = static_cast<int>(std::ceil(hold_s * rate_hz - 1e-9));
   for (int i = 0; i < hold; ++i) out.push_back(arm.joints.back());
   return out;

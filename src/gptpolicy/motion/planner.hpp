@@ -75,6 +75,9 @@ class Planner {
 //! Finite-difference ratios of an arm's timed samples including one rest tick before and after.
 DerivativeRatios checked_ratios(const ArmPlan& arm, const JointRateLimits& limits, double rate_hz);
 
+//! Joints of a timed plan at time t, linear between samples, clamped to its ends.
+Eigen::VectorXd joints_at(const ArmPlan& arm, double t);
+
 //! The reference at the trajectory rate (linear in joints between timed samples), final hold
 //! appended: what a streaming backend sends.
 std::vector<Eigen::VectorXd> resample(const ArmPlan& arm, double rate_hz, double hold_s);

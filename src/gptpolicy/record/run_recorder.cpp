@@ -90,7 +90,7 @@ void RunRecorder::event(json e) {
 }
 
 void RunRecorder::frame(int step, const std::string& camera, const std::vector<std::uint8_t>& jpeg) {
-  std::ofstream out(dir_ / "frames" / ("step-" + zero_pad(step, 5) + "-" + camera + ".jpg"),
+  std::ofstream out(dir_ / "frames" / (frame_prefix(step) + camera + ".jpg"),
                     std::ios::binary);
   out.write(reinterpret_cast<const char*>(jpeg.data()), static_cast<std::streamsize>(jpeg.size()));
 }
@@ -124,6 +124,8 @@ void RunRecorder::finish(const json& final_status, double video_fps) {
   if (video_fps > 0.0) encode_videos(dir_, video_fps);
   write_viewer(dir_);
 }
+
+std::string frame_prefix(int step) { return "step-" + zero_pad(step, 5) + "-"; }
 
 std::vector<std::string> encode_videos(const fs::path& run, double fps) {
   std::vector<std::string> done;

@@ -54,6 +54,9 @@ class RunRecorder {
   std::map<std::string, int> video_count_;
 };
 
+//! "step-NNNNN-": the start of every frame file of a step.
+std::string frame_prefix(int step);
+
 //! Encodes video/.parts/<camera>/ into video/<camera>.mp4 and removes the parts. Returns the
 //! cameras encoded.
 std::vector<std::string> encode_videos(const std::filesystem::path& run, double fps);

@@ -89,8 +89,7 @@ void write_viewer(const fs::path& run) {
   }
   for (auto& [step, s] : steps) {
     json images = json::object();
-    const std::string prefix = "step-" + std::string(5 - std::min<size_t>(5, std::to_string(step).size()), '0') +
-                               std::to_string(step) + "-";
+    const std::string prefix = frame_prefix(step);
     if (fs::exists(run / "frames"))
       for (const auto& f : fs::directory_iterator(run / "frames")) {
         const std::string name = f.path().filename().string();

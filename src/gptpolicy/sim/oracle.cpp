@@ -15,16 +15,6 @@ constexpr double kRelease = 0.7;       //!< opening at release: clears neighbour
 //! Tool-down pose in an arm's base frame, reachable from home, away from the table's middle.
 const Eigen::Vector3d kPark(0.3, 0.0, 0.15);
 
-double wrap_quarter(double yaw) {
-  // The cube is symmetric under quarter turns: grasp at the smallest equivalent yaw.
-  return yaw - M_PI / 2 * std::round(yaw / (M_PI / 2));
-}
-
-double yaw_of(const Eigen::Quaterniond& q) {
-  const Eigen::Vector3d x = q * Eigen::Vector3d::UnitX();
-  return std::atan2(x.y(), x.x());
-}
-
 // Tool down (tool +z along base -z), turned about the vertical by yaw.
 std::array<double, 4> down_quat(double yaw) {
   const Eigen::Quaterniond q =
@@ -53,7 +43,7 @@ bool PickPlaceOracle::in_place(int block) const {
   const auto& b = task_.blocks()[static_cast<size_t>(block)];
   const auto truth = robot_.body(b.name);
   const double err = (truth.pose.position.head<2>() - b.target->head<2>()).norm();
-  double yaw = std::abs(wrap_quarter(yaw_of(truth.pose.orientation) - b.target->z()));
+  double yaw = std::abs(quarter_turn_wrap(block_yaw(truth.pose.orientation) - b.target->z()));
   return err < 0.008 && yaw < 0.15 && std::abs(truth.pose.position.z() - b.half_size.z()) < 0.004;
 }
 
@@ -113,7 +103,8 @@ std::string PickPlaceOracle::next_reply() {
   const double half = task_.blocks()[static_cast<size_t>(block_)].half_size.z();
   switch (phase_) {
     case Phase::approach: {
-      yaw_ = wrap_quarter(yaw_of(robot_.body(name).pose.orientation));
+      // Grasp at the smallest equivalent yaw of the cube.
+      yaw_ = quarter_turn_wrap(block_yaw(robot_.body(name).pose.orientation));
       std::vector<Eigen::Vector4d> path;
       if (tcp.z() > 0.25) path.push_back({kPark.x(), kPark.y(), kPark.z(), 0.0});  // from home
       else if (tcp.z() < kCruiseZ - 0.01) path.push_back({tcp.x(), tcp.y(), kCruiseZ, yaw_});

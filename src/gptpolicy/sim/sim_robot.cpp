@@ -22,17 +22,6 @@ geometry::Pose site_pose(const mjModel*, const mjData* d, int site) {
   return p;
 }
 
-// Linear interpolation of a timed plan at time t (clamped to its ends).
-Eigen::VectorXd sample_plan(const motion::ArmPlan& p, double t) {
-  if (t <= p.times.front()) return p.joints.front();
-  if (t >= p.times.back()) return p.joints.back();
-  const auto it = std::upper_bound(p.times.begin(), p.times.end(), t);
-  const size_t k = static_cast<size_t>(it - p.times.begin());
-  const double t0 = p.times[k - 1], t1 = p.times[k];
-  const double s = t1 > t0 ? (t - t0) / (t1 - t0) : 1.0;
-  return (1.0 - s) * p.joints[k - 1] + s * p.joints[k];
-}
-
 robot::Fault fault(std::string code, std::string message, std::string arm = {}) {
   return {std::move(code), std::move(message), std::move(arm)};
 }
@@ -306,7 +295,7 @@ Expected<robot::ExecutionReport, robot::Fault> SimRobot::execute(const motion::P
     // YAM streams references at the trajectory rate; ARX's SDK interpolates timestamps.
     if (streaming) t = std::floor(t / tick + 1e-9) * tick;
     for (size_t i = 0; i < arms_.size(); ++i)
-      if (plan.arms[i].moves) arms_[i].target = sample_plan(plan.arms[i], t);
+      if (plan.arms[i].moves) arms_[i].target = motion::joints_at(plan.arms[i], t);
     apply_references();
     physics_step();
     for (size_t i = 0; i < arms_.size(); ++i) {

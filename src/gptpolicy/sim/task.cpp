@@ -104,20 +104,12 @@ void Task::reset(SimRobot& robot, std::uint32_t seed) const {
   robot.hold(0.2);  // let the blocks rest on the table
 }
 
-namespace {
-
-double yaw_of(const Eigen::Quaterniond& q) {
+double block_yaw(const Eigen::Quaterniond& q) {
   const Eigen::Vector3d x = q * Eigen::Vector3d::UnitX();
   return std::atan2(x.y(), x.x());
 }
 
-// Yaw difference modulo a quarter turn (a cube looks the same), in [0, pi/4].
-double cube_yaw_error(double a, double b) {
-  double d = std::fmod(std::abs(a - b), M_PI / 2);
-  return std::min(d, M_PI / 2 - d);
-}
-
-}  // namespace
+double quarter_turn_wrap(double yaw) { return yaw - M_PI / 2 * std::round(yaw / (M_PI / 2)); }
 
 TaskCheck Task::check(SimRobot& robot) const {
   TaskCheck c;
@@ -129,7 +121,7 @@ TaskCheck Task::check(SimRobot& robot) const {
     const auto truth = robot.body(b.name);
     const Eigen::Vector3d& p = truth.pose.position;
     const double err = (p.head<2>() - b.target->head<2>()).norm();
-    const double yaw_err = cube_yaw_error(yaw_of(truth.pose.orientation), b.target->z());
+    const double yaw_err = std::abs(quarter_turn_wrap(block_yaw(truth.pose.orientation) - b.target->z()));
     // Upright: the block's z axis stays vertical.
     const double tilt = std::acos(std::clamp((truth.pose.orientation * Eigen::Vector3d::UnitZ()).z(), -1.0, 1.0));
     const double tilt_err = std::min(tilt, std::abs(M_PI / 2 - tilt));

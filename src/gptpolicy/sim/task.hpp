@@ -37,6 +37,11 @@ struct TaskCheck {
   nlohmann::json details;
 };
 
+//! Heading (rad) of a body's x axis about the world vertical.
+double block_yaw(const Eigen::Quaterniond& q);
+//! yaw in [-pi/4, pi/4]: a cube looks the same after a quarter turn.
+double quarter_turn_wrap(double yaw);
+
 class Task {
  public:
   virtual ~Task() = default;
