@@ -1,10 +1,14 @@
 #include "gptpolicy/sim/sim_robot.hpp"
 
+#include <cstdlib>
+#include <functional>
 #include <random>
+#include <set>
 
 #include <gtest/gtest.h>
 
 #include "gptpolicy/geometry/so3.hpp"
+#include "gptpolicy/interrupt.hpp"
 
 namespace gptpolicy::sim {
 namespace {
@@ -28,6 +32,51 @@ motion::Plan plan_right(SimRobot& robot, const std::vector<geometry::Pose>& pose
   for (const auto& p : poses) way.push_back({std::nullopt, p});
   const auto m = robot.measure();
   return planner.plan(way, {m[0].joint_pos, m[1].joint_pos}, kArms, scratch);
+}
+
+// A plan written by hand (no planner): the right arm's first joint follows offset(t) from its
+// measured position at every 10 ms sample for duration_s.
+motion::Plan hand_made_plan(SimRobot& robot, const std::function<double(double)>& offset,
+                            double duration_s) {
+  motion::Plan plan;
+  plan.accepted = true;
+  plan.duration_s = duration_s;
+  plan.start_delay_s = 0.1;
+  plan.final_hold_s = 0.12;
+  const auto m = robot.measure();
+  motion::ArmPlan left, right;
+  left.arm = "left";
+  right.arm = "right";
+  right.moves = true;
+  const int n = static_cast<int>(std::lround(duration_s / 0.01));
+  for (int k = 0; k <= n; ++k) {
+    Eigen::VectorXd q = m[1].joint_pos;
+    q[0] += offset(k * 0.01);
+    right.times.push_back(k * 0.01);
+    right.joints.push_back(q);
+  }
+  plan.arms = {left, right};
+  return plan;
+}
+
+// 0.2 rad from rest to rest as a half cosine: peak acceleration 0.1 (pi / T)^2.
+std::function<double(double)> half_cosine(double duration_s) {
+  return [duration_s](double t) { return 0.1 * (1.0 - std::cos(M_PI * std::min(t, duration_s) / duration_s)); };
+}
+
+// Clears the process-wide interrupt flag however a test ends.
+struct InterruptGuard {
+  ~InterruptGuard() { interrupt::clear(); }
+};
+
+// Calls what() once, at the first observer tick at or after simulated time at_s.
+void once_at(SimRobot& robot, double at_s, std::function<void(SimRobot&)> what) {
+  auto done = std::make_shared<bool>(false);
+  robot.set_observer(0.002, [=](SimRobot& r) {
+    if (*done || r.now() < at_s) return;
+    *done = true;
+    what(r);
+  });
 }
 
 class SimRobotTest : public ::testing::TestWithParam<std::string> {
@@ -185,6 +234,200 @@ TEST_P(SimRobotTest, InvalidTrajectoriesAreRefusedAndTheArmsHold) {
   const auto after = robot.measure();
   for (int a = 0; a < 2; ++a)
     EXPECT_LT((after[a].joint_pos - before[a].joint_pos).cwiseAbs().maxCoeff(), 0.01);
+}
+
+TEST_P(SimRobotTest, HandMadeStreamsOverTheAccelerationLimitAreRefusedBeforeAnythingMoves) {
+  SimRobot robot(profile(), "", {.cameras = false});
+  const double limit = robot.profile().motion.joint_limits.acceleration[0];
+  const double vmax = robot.profile().motion.joint_limits.velocity[0];
+  // Duration for a peak acceleration of factor x the limit: T = pi sqrt(0.1 / (x limit)).
+  auto duration_for = [&](double x) { return M_PI * std::sqrt(0.1 / (x * limit)); };
+  ASSERT_LT(0.1 * M_PI / duration_for(1.1), vmax) << "the velocity check alone must pass";
+  const auto before = robot.measure()[1].joint_pos;
+  auto over = robot.execute(hand_made_plan(robot, half_cosine(duration_for(1.1)), duration_for(1.1)));
+  ASSERT_FALSE(over);
+  EXPECT_EQ(over.error().code, "invalid_trajectory");
+  EXPECT_EQ(over.error().arm, "right");
+  EXPECT_NE(over.error().message.find("acceleration"), std::string::npos) << over.error().message;
+  // Constant velocity from the first sample: a step from rest.
+  auto jump = robot.execute(hand_made_plan(robot, [&](double t) { return 0.5 * vmax * t; }, 0.4));
+  ASSERT_FALSE(jump);
+  EXPECT_NE(jump.error().message.find("acceleration"), std::string::npos) << jump.error().message;
+  EXPECT_TRUE(robot.measure()[1].joint_pos == before) << "a refused plan moves nothing";
+  // The same shape slow enough is accepted and executed.
+  auto within = robot.execute(hand_made_plan(robot, half_cosine(duration_for(0.8)), duration_for(0.8)));
+  ASSERT_TRUE(within) << within.error().message;
+  EXPECT_NEAR(robot.measure()[1].joint_pos[0] - before[0], 0.2, 0.02);
+}
+
+TEST_P(SimRobotTest, PlannedMotionsPassTheSimulatorsStreamCheck) {
+  SimRobot robot(profile(), "", {.cameras = false});
+  const auto& ms = robot.profile().motion;
+  int accepted = 0;
+  for (double x : {0.22, 0.3, 0.36})
+    for (double y : {-0.08, 0.0, 0.08})
+      for (double z : {0.08, 0.2}) {
+        const motion::Plan plan = plan_right(robot, {down(x, y, z)});
+        if (!plan.accepted) continue;
+        ++accepted;
+        const double tick = 1.0 / ms.sampling.rate_hz;
+        const auto stream = reference_stream(plan.arms[1], tick, plan.duration_s + plan.final_hold_s);
+        const auto v = check_stream(stream, tick, ms.joint_limits);
+        EXPECT_FALSE(v) << x << " " << y << " " << z << ": " << v->message();
+      }
+  EXPECT_GE(accepted, 12);
+}
+
+TEST_P(SimRobotTest, UnstablePhysicsIsAFaultWithMujocosTextNotASilentReset) {
+  SimRobot robot(profile(), "", {.cameras = false});
+  const motion::Plan plan = plan_right(robot, {down(0.3, 0.0, 0.15)});
+  ASSERT_TRUE(plan.accepted);
+  const double t_push = robot.now() + plan.start_delay_s + 0.4 * plan.duration_s;
+  Eigen::VectorXd at_push;
+  const int link = mj_name2id(robot.model(), mjOBJ_BODY, "right_link_6");
+  ASSERT_GE(link, 0);
+  once_at(robot, t_push, [&](SimRobot& r) {
+    at_push = r.measure()[1].joint_pos;
+    r.data()->xfrc_applied[6 * link + 2] = 1e15;  // a force no solver survives
+  });
+  auto r = robot.execute(plan);
+  robot.set_observer(0.0, nullptr);
+  ASSERT_FALSE(r) << "MuJoCo reset the state and the motion went on";
+  EXPECT_EQ(r.error().code, "simulator_warning");
+  EXPECT_NE(r.error().message.find("QACC"), std::string::npos) << r.error().message;
+  // Not MuJoCo's reset: time went on, the arms stay where they were, and hold there.
+  EXPECT_GE(robot.now(), t_push);
+  ASSERT_EQ(at_push.size(), robot.measure()[1].joint_pos.size());
+  EXPECT_LT((robot.measure()[1].joint_pos - at_push).cwiseAbs().maxCoeff(), 0.01);
+  robot.hold(0.3);
+  EXPECT_LT((robot.measure()[1].joint_pos - at_push).cwiseAbs().maxCoeff(), 0.02);
+  EXPECT_LT(robot.measure()[1].joint_vel.cwiseAbs().maxCoeff(), 0.05);
+  // And the next command runs.
+  EXPECT_TRUE(robot.execute(plan_right(robot, {down(0.3, 0.05, 0.15)})));
+}
+
+TEST_P(SimRobotTest, NanInTheStateIsAFaultNotASilentReset) {
+  SimRobot robot(profile(), "", {.cameras = false});
+  ASSERT_TRUE(robot.set_gripper({std::nullopt, 1.0}));
+  once_at(robot, robot.now() + 0.1, [](SimRobot& r) { r.data()->qvel[r.model()->nv - 1] = NAN; });
+  auto g = robot.set_gripper({std::nullopt, 0.0});
+  robot.set_observer(0.0, nullptr);
+  ASSERT_FALSE(g);
+  EXPECT_EQ(g.error().code, "simulator_warning");
+  EXPECT_NE(g.error().message.find("QVEL"), std::string::npos) << g.error().message;
+  EXPECT_GT(robot.now(), 0.05) << "time was not reset";
+}
+
+TEST_P(SimRobotTest, AFatalMujocoErrorDuringMotionIsAFaultAndTheArmsHold) {
+  SimRobot robot(profile(), "", {.cameras = false});
+  const motion::Plan plan = plan_right(robot, {down(0.3, 0.0, 0.15)});
+  ASSERT_TRUE(plan.accepted);
+  Eigen::VectorXd at_error;
+  once_at(robot, robot.now() + plan.start_delay_s + 0.5 * plan.duration_s, [&](SimRobot& r) {
+    at_error = r.measure()[1].joint_pos;
+    r.data()->pstack = r.data()->nstack - 2;  // the engine's stack overflows in the next step
+  });
+  auto r = robot.execute(plan);
+  robot.set_observer(0.0, nullptr);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, "simulator_error");
+  EXPECT_NE(r.error().message.find("MuJoCo"), std::string::npos) << r.error().message;
+  robot.hold(0.3);
+  EXPECT_LT((robot.measure()[1].joint_pos - at_error).cwiseAbs().maxCoeff(), 0.02);
+  EXPECT_LT(robot.measure()[1].joint_vel.cwiseAbs().maxCoeff(), 0.05);
+}
+
+TEST_P(SimRobotTest, AnInterruptStopsTheArmShortOfTheTargetAndHoldsIt) {
+  InterruptGuard guard;
+  SimRobot robot(profile(), "", {.cameras = false});
+  const motion::Plan plan = plan_right(robot, {down(0.3, 0.0, 0.15), down(0.28, 0.05, 0.1)});
+  ASSERT_TRUE(plan.accepted);
+  const Eigen::VectorXd start = robot.measure()[1].joint_pos;
+  const Eigen::VectorXd target = plan.arms[1].joints.back();
+  const double travel = (target - start).cwiseAbs().maxCoeff();
+  Eigen::VectorXd at_interrupt;
+  once_at(robot, robot.now() + plan.start_delay_s + 0.5 * plan.duration_s, [&](SimRobot& r) {
+    at_interrupt = r.measure()[1].joint_pos;
+    interrupt::request();
+  });
+  auto r = robot.execute(plan);
+  robot.set_observer(0.0, nullptr);
+  ASSERT_FALSE(r) << "the motion ran to its end";
+  EXPECT_EQ(r.error().code, "interrupted");
+  EXPECT_TRUE(r.error().interrupted());
+  const auto m = robot.measure()[1];
+  EXPECT_LT(m.joint_vel.cwiseAbs().maxCoeff(), 0.02) << "at rest";
+  EXPECT_GT((m.joint_pos - target).cwiseAbs().maxCoeff(), 0.2 * travel) << "short of the target";
+  EXPECT_LT((m.joint_pos - at_interrupt).cwiseAbs().maxCoeff(), 0.1 * travel) << "stopped promptly";
+  interrupt::clear();
+  robot.hold(0.5);
+  EXPECT_LT((robot.measure()[1].joint_pos - m.joint_pos).cwiseAbs().maxCoeff(), 0.005) << "holding";
+  // Cleared, the next motion runs to its end.
+  EXPECT_TRUE(robot.execute(plan_right(robot, {down(0.3, 0.0, 0.15)})));
+}
+
+TEST_P(SimRobotTest, AnInterruptStopsTheGripper) {
+  InterruptGuard guard;
+  SimRobot robot(profile(), "", {.cameras = false});
+  once_at(robot, robot.now() + 0.05, [](SimRobot&) { interrupt::request(); });
+  auto g = robot.set_gripper({0.0, 0.0});
+  robot.set_observer(0.0, nullptr);
+  ASSERT_FALSE(g);
+  EXPECT_EQ(g.error().code, "interrupted");
+  EXPECT_GT(robot.measure()[0].gripper_normalized, 0.2) << "stopped before it closed";
+}
+
+// MuJoCo's allocations (mju_malloc / mju_free) between install() and the destructor.
+struct MujocoAllocations {
+  static inline std::set<void*>* live = nullptr;
+  std::set<void*> blocks;
+  MujocoAllocations() {
+    live = &blocks;
+    mju_user_malloc = [](size_t n) -> void* {
+      void* p = std::aligned_alloc(64, (n + 63) / 64 * 64);
+      if (live && p) live->insert(p);
+      return p;
+    };
+    mju_user_free = [](void* p) {
+      if (live) live->erase(p);
+      std::free(p);
+    };
+  }
+  ~MujocoAllocations() {
+    mju_user_malloc = nullptr;
+    mju_user_free = nullptr;
+    live = nullptr;
+  }
+};
+
+TEST_P(SimRobotTest, ConstructorsThatThrowFreeEveryMujocoObject) {
+  const auto p = profile();
+  {
+    MujocoAllocations a;
+    // The renderer refuses after the model and the data exist.
+    EXPECT_THROW(SimRobot(p, "", {.image_width = 100000, .image_height = 480}), std::runtime_error);
+    EXPECT_TRUE(a.blocks.empty()) << a.blocks.size() << " MuJoCo blocks leaked";
+  }
+  {
+    MujocoAllocations a;
+    EXPECT_THROW(SimRobot(p, "<body><geom type=\"sphere\" size=\"-1\"/></body>", {.cameras = false}),
+                 std::runtime_error);
+    EXPECT_TRUE(a.blocks.empty()) << a.blocks.size() << " MuJoCo blocks leaked";
+  }
+  {
+    MujocoAllocations a;
+    { SimRobot fine(p, "", {.cameras = false}); }
+    EXPECT_TRUE(a.blocks.empty()) << a.blocks.size() << " MuJoCo blocks leaked";
+  }
+}
+
+TEST_P(SimRobotTest, MalformedObjectsGiveMujocosMessage) {
+  try {
+    SimRobot robot(profile(), "<body name=\"x\"><geom type=\"box\"/>", {.cameras = false});
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("MuJoCo could not compile"), std::string::npos) << e.what();
+  }
 }
 
 TEST_P(SimRobotTest, CameraModelProjectsWorldPointsOntoTheirPixels) {

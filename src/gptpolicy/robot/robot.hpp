@@ -42,9 +42,14 @@ struct CameraFrame {
 
 //! Why a backend refused or aborted a command (the arms hold afterwards).
 struct Fault {
-  std::string code;  //!< invalid_trajectory, tracking_fault, stopped, invalid_command
+  //! invalid_trajectory, tracking_fault, invalid_command; interrupted (the operator's interrupt
+  //! stopped the command: not a failure of the robot); simulator_error (a MuJoCo error),
+  //! simulator_warning (MuJoCo found the physics unstable).
+  std::string code;
   std::string message;
   std::string arm;
+  //! The command was cut short by interrupt::request(); the arms hold where they stopped.
+  bool interrupted() const { return code == "interrupted"; }
   nlohmann::json to_json() const;
 };
 
@@ -95,7 +100,8 @@ class Robot {
   virtual std::vector<ArmMeasurement> measure() = 0;
   virtual std::vector<CameraFrame> capture() = 0;
   //! Executes an accepted plan; refuses (and holds) a plan that is not accepted, not finite or
-  //! outside joint limits. Returns when every arm has settled or timed out, or on a fault.
+  //! outside joint limits. Returns when every arm has settled or timed out, or on a fault; an
+  //! interrupt::request() during the motion stops it at the next control tick (code interrupted).
   virtual Expected<ExecutionReport, Fault> execute(const motion::Plan& plan) = 0;
   //! Normalized openings per arm slot; nullopt keeps that gripper's command.
   virtual Expected<GripperReport, Fault> set_gripper(const std::vector<std::optional<double>>& openings) = 0;

@@ -8,44 +8,56 @@
 
 namespace gptpolicy::sim {
 
+// Frees what it made, in reverse order, also when the constructor throws half-way.
 struct Renderer::Gl {
   OSMesaContext context = nullptr;
-  std::vector<unsigned char> framebuffer;
+  std::vector<unsigned char> framebuffer;  // on the heap: 640 x 480 RGBA is 1.2 MB
   mjvScene scene;
   mjvCamera camera;
   mjvOption option;
   mjrContext render;
   std::vector<unsigned char> pixels;
+  int width = 0, height = 0;
+
+  Gl() {
+    mjv_defaultScene(&scene);
+    mjv_defaultCamera(&camera);
+    mjv_defaultOption(&option);
+    mjr_defaultContext(&render);
+  }
+  ~Gl() {
+    // Both free functions accept a default or half-made struct (MuJoCo's make functions call
+    // them first); mjr_freeContext deletes GL objects, so it needs the context current.
+    if (context && OSMesaMakeCurrent(context, framebuffer.data(), GL_UNSIGNED_BYTE, width, height))
+      mjr_freeContext(&render);
+    mjv_freeScene(&scene);
+    if (context) OSMesaDestroyContext(context);
+  }
+  Gl(const Gl&) = delete;
+  Gl& operator=(const Gl&) = delete;
 };
 
 Renderer::Renderer(const mjModel* model, int width, int height)
     : model_(model), width_(width), height_(height), gl_(std::make_unique<Gl>()) {
-  if (width > model->vis.global.offwidth || height > model->vis.global.offheight)
+  if (width <= 0 || height <= 0 || width > model->vis.global.offwidth ||
+      height > model->vis.global.offheight)
     throw std::runtime_error("renderer: " + std::to_string(width) + "x" + std::to_string(height) +
-                             " exceeds the model's offscreen buffer");
+                             " is empty or exceeds the model's offscreen buffer");
+  gl_->width = width;
+  gl_->height = height;
   gl_->context = OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, nullptr);
   if (!gl_->context) throw std::runtime_error("renderer: OSMesa could not create a context");
   gl_->framebuffer.resize(static_cast<size_t>(width) * height * 4);
-  if (!OSMesaMakeCurrent(gl_->context, gl_->framebuffer.data(), GL_UNSIGNED_BYTE, width, height)) {
-    OSMesaDestroyContext(gl_->context);
+  if (!OSMesaMakeCurrent(gl_->context, gl_->framebuffer.data(), GL_UNSIGNED_BYTE, width, height))
     throw std::runtime_error("renderer: OSMesa could not make its context current");
-  }
-  mjv_defaultScene(&gl_->scene);
-  mjv_defaultCamera(&gl_->camera);
-  mjv_defaultOption(&gl_->option);
-  mjr_defaultContext(&gl_->render);
+  // Either may raise a MuJoCo error (a SimulatorError); ~Gl frees what was made.
   mjv_makeScene(model, &gl_->scene, 2000);
   mjr_makeContext(model, &gl_->render, mjFONTSCALE_100);
   mjr_setBuffer(mjFB_OFFSCREEN, &gl_->render);
   gl_->pixels.resize(static_cast<size_t>(width) * height * 3);
 }
 
-Renderer::~Renderer() {
-  OSMesaMakeCurrent(gl_->context, gl_->framebuffer.data(), GL_UNSIGNED_BYTE, width_, height_);
-  mjr_freeContext(&gl_->render);
-  mjv_freeScene(&gl_->scene);
-  OSMesaDestroyContext(gl_->context);
-}
+Renderer::~Renderer() = default;
 
 perception::Image Renderer::render(const mjData* data, int camera_id) {
   if (camera_id < 0 || camera_id >= model_->ncam)
@@ -70,15 +82,10 @@ perception::Image Renderer::render(const mjData* data, int camera_id) {
 }
 
 perception::CameraModel Renderer::camera_model(const mjData* data, int camera_id) const {
-  perception::CameraModel c;
-  c.name = mj_id2name(model_, mjOBJ_CAMERA, camera_id);
-  c.width = width_;
-  c.height = height_;
-  const double fovy = model_->cam_fovy[camera_id] * M_PI / 180.0;
-  c.fy = 0.5 * height_ / std::tan(0.5 * fovy);
-  c.fx = c.fy;
-  c.cx = 0.5 * width_;
-  c.cy = 0.5 * height_;
+  perception::CameraModel c =
+      perception::pinhole_from_fovy(width_, height_, model_->cam_fovy[camera_id] * M_PI / 180.0);
+  const char* name = mj_id2name(model_, mjOBJ_CAMERA, camera_id);
+  c.name = name ? name : "";
   Eigen::Matrix3d r;
   for (int i = 0; i < 9; ++i) r(i / 3, i % 3) = data->cam_xmat[9 * camera_id + i];
   // MuJoCo cameras look along -z with y up; OpenCV looks along +z with y down.

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "gptpolicy/data_paths.hpp"
+#include "gptpolicy/sim/simulator_error.hpp"
 
 namespace gptpolicy::sim {
 namespace {
@@ -87,18 +88,27 @@ std::string build_scene_xml(const motion::RobotProfile& profile, const std::stri
 }
 
 std::shared_ptr<SimModel> SimModel::from_xml(const std::string& xml) {
-  mjVFS vfs;
-  mj_defaultVFS(&vfs);
+  install_mujoco_handlers();
+  // mjVFS holds 2000 file names of 1000 bytes: 2 MB, too large for the stack.
+  auto vfs_deleter = [](mjVFS* v) {
+    mj_deleteVFS(v);
+    delete v;
+  };
+  std::unique_ptr<mjVFS, decltype(vfs_deleter)> vfs(new mjVFS, vfs_deleter);
+  mj_defaultVFS(vfs.get());
   const char* name = "scene.xml";
-  if (mj_makeEmptyFileVFS(&vfs, name, static_cast<int>(xml.size())) != 0)
+  if (mj_makeEmptyFileVFS(vfs.get(), name, static_cast<int>(xml.size())) != 0)
     throw std::runtime_error("scene: MuJoCo VFS is full");
-  const int i = mj_findFileVFS(&vfs, name);
-  std::memcpy(vfs.filedata[i], xml.data(), xml.size());
+  const int i = mj_findFileVFS(vfs.get(), name);
+  std::memcpy(vfs->filedata[i], xml.data(), xml.size());
   char error[1024] = {0};
-  mjModel* m = mj_loadXML(name, &vfs, error, sizeof error);
-  mj_deleteVFS(&vfs);
+  mjModel* m = mj_loadXML(name, vfs.get(), error, sizeof error);
   if (!m) throw std::runtime_error(std::string("scene: MuJoCo could not compile the scene: ") + error);
-  return std::shared_ptr<SimModel>(new SimModel(m));
+  // Owned from here, so that a throwing constructor cannot leak it.
+  std::unique_ptr<mjModel, void (*)(mjModel*)> owned(m, mj_deleteModel);
+  auto model = std::shared_ptr<SimModel>(new SimModel(owned.get()));
+  owned.release();
+  return model;
 }
 
 SimModel::~SimModel() { mj_deleteModel(model_); }

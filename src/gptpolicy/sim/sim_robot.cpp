@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "gptpolicy/interrupt.hpp"
+
 namespace gptpolicy::sim {
 namespace {
 
@@ -31,9 +33,12 @@ robot::Fault fault(std::string code, std::string message, std::string arm = {}) 
 SimRobot::SimRobot(motion::RobotProfile profile, const std::string& objects_xml,
                    SimOptions options)
     : profile_(std::move(profile)), options_(options) {
+  install_mujoco_handlers();
   model_ = SimModel::from_xml(build_scene_xml(profile_, objects_xml));
   const mjModel* m = model_->get();
-  data_ = mj_makeData(m);
+  data_.reset(mj_makeData(m));
+  good_qpos_.resize(static_cast<size_t>(m->nq));
+  good_act_.resize(static_cast<size_t>(m->na));
   for (const auto& mount : profile_.arms) {
     Arm a;
     a.name = mount.name;
@@ -63,21 +68,18 @@ SimRobot::SimRobot(motion::RobotProfile profile, const std::string& objects_xml,
   reset();
 }
 
-SimRobot::~SimRobot() {
-  renderer_.reset();
-  mj_deleteData(data_);
-}
+SimRobot::~SimRobot() = default;
 
 void SimRobot::reset() {
   const mjModel* m = model_->get();
-  mj_resetData(m, data_);
+  mj_resetData(m, data_.get());
   steps_ = 0;
   for (size_t i = 0; i < arms_.size(); ++i) {
     arms_[i].gripper_command = arms_[i].gripper_reference = 1.0;
     arms_[i].gripper_contact = false;
     set_arm_joints(static_cast<int>(i), profile_.home_joints);
   }
-  mj_forward(m, data_);
+  mj_forward(m, data_.get());
 }
 
 void SimRobot::set_arm_joints(int index, const Eigen::VectorXd& q) {
@@ -91,7 +93,7 @@ void SimRobot::set_arm_joints(int index, const Eigen::VectorXd& q) {
   data_->qpos[a.finger_qpos] = f;
   data_->qpos[a.finger_qpos + 1] = f;  // finger_b follows finger_a in the model
   apply_references();
-  mj_forward(model_->get(), data_);
+  mj_forward(model_->get(), data_.get());
   for (const auto& arm : arms_)
     for (int d : arm.dof) data_->qfrc_applied[d] = data_->qfrc_bias[d];
 }
@@ -111,7 +113,7 @@ void SimRobot::set_body_pose(const std::string& body, const geometry::Pose& pose
   q[5] = pose.orientation.y();
   q[6] = pose.orientation.z();
   std::fill_n(data_->qvel + m->jnt_dofadr[j], 6, 0.0);
-  mj_forward(m, data_);
+  mj_forward(m, data_.get());
 }
 
 BodyTruth SimRobot::body(const std::string& name) const {
@@ -150,8 +152,22 @@ void SimRobot::apply_references() {
 
 void SimRobot::physics_step() {
   const mjModel* m = model_->get();
-  mj_step(m, data_);
+  mjData* d = data_.get();
+  std::copy_n(d->qpos, m->nq, good_qpos_.data());
+  std::copy_n(d->act, m->na, good_act_.data());
+  good_time_ = d->time;
+  try {
+    mj_step(m, d);
+  } catch (const SimulatorError&) {
+    recover();
+    throw;
+  }
   ++steps_;
+  // MuJoCo resets the state after a bad qpos / qvel / qacc and counts a warning; that is a fault.
+  if (std::string warning = take_physics_warnings(d); !warning.empty()) {
+    recover();
+    throw SimulatorError("simulator_warning", warning);
+  }
   // Gravity compensation as the real arms run it (MuJoCo 2.2.2 has no gravcomp): the bias
   // forces of this state are applied at the next step.
   for (const auto& a : arms_)
@@ -160,6 +176,25 @@ void SimRobot::physics_step() {
     observer_next_ += observer_period_;
     observer_(*this);
   }
+}
+
+// The state of before the failed step, at rest, without external forces, the references at the
+// arms: no jump back to MuJoCo's reset pose, and no second blow-up from the same cause.
+void SimRobot::recover() {
+  const mjModel* m = model_->get();
+  mjData* d = data_.get();
+  d->pstack = 0;  // an error thrown out of mj_step leaves its stack frames allocated
+  std::copy_n(good_qpos_.data(), m->nq, d->qpos);
+  std::copy_n(good_act_.data(), m->na, d->act);
+  std::fill_n(d->qvel, m->nv, 0.0);
+  std::fill_n(d->qfrc_applied, m->nv, 0.0);
+  std::fill_n(d->xfrc_applied, 6 * m->nbody, 0.0);
+  d->time = good_time_;
+  mj_forward(m, d);
+  take_physics_warnings(d);
+  stop();
+  for (const auto& a : arms_)
+    for (int k : a.dof) d->qfrc_applied[k] = d->qfrc_bias[k];
 }
 
 void SimRobot::set_observer(double period_s, std::function<void(SimRobot&)> observer) {
@@ -200,7 +235,7 @@ Eigen::VectorXd SimRobot::velocities(const Arm& a) const {
 double SimRobot::finger(const Arm& a) const { return data_->qpos[a.finger_qpos]; }
 
 geometry::Pose SimRobot::tcp_in_base(const Arm& a) const {
-  return a.base_in_world.inverse() * site_pose(model_->get(), data_, a.tcp_site);
+  return a.base_in_world.inverse() * site_pose(model_->get(), data_.get(), a.tcp_site);
 }
 
 std::vector<robot::ArmMeasurement> SimRobot::measure() {
@@ -234,68 +269,113 @@ std::vector<robot::CameraFrame> SimRobot::capture() {
   for (const auto& [name, id] : cameras_) {
     robot::CameraFrame f;
     f.camera = name;
-    f.image = renderer_->render(data_, id);
-    f.model = renderer_->camera_model(data_, id);
+    f.image = renderer_->render(data_.get(), id);
+    f.model = renderer_->camera_model(data_.get(), id);
     f.capture_s = data_->time;
     out.push_back(std::move(f));
   }
   return out;
 }
 
-Expected<robot::ExecutionReport, robot::Fault> SimRobot::execute(const motion::Plan& plan) {
+int SimRobot::steps_per_tick() const {
+  return std::max(1, static_cast<int>(std::lround(1.0 / profile_.motion.sampling.rate_hz / timestep())));
+}
+
+std::optional<robot::Fault> SimRobot::check_plan(
+    const motion::Plan& plan, std::vector<std::vector<Eigen::VectorXd>>& streams) const {
   // Defence in depth: the planner checked this plan, and the backend checks it again.
-  if (!plan.accepted) return unexpected(fault("invalid_trajectory", "the plan was not accepted"));
+  if (!plan.accepted) return fault("invalid_trajectory", "the plan was not accepted");
   if (plan.arms.size() != arms_.size())
-    return unexpected(fault("invalid_trajectory", "the plan has " + std::to_string(plan.arms.size()) +
-                                                      " arms, the robot " +
-                                                      std::to_string(arms_.size())));
+    return fault("invalid_trajectory", "the plan has " + std::to_string(plan.arms.size()) +
+                                           " arms, the robot " + std::to_string(arms_.size()));
+  if (!std::isfinite(plan.duration_s) || plan.duration_s < 0.0 || !std::isfinite(plan.final_hold_s) ||
+      plan.final_hold_s < 0.0 || !std::isfinite(plan.start_delay_s) || plan.start_delay_s < 0.0)
+    return fault("invalid_trajectory", "durations must be finite and not negative");
   const auto& model = profile_.model;
+  const double tick = 1.0 / profile_.motion.sampling.rate_hz;
+  streams.assign(arms_.size(), {});
   for (size_t i = 0; i < arms_.size(); ++i) {
     const auto& p = plan.arms[i];
-    if (p.arm != arms_[i].name)
-      return unexpected(fault("invalid_trajectory", "arm order differs: " + p.arm, p.arm));
+    if (p.arm != arms_[i].name) return fault("invalid_trajectory", "arm order differs: " + p.arm, p.arm);
     if (!p.moves) continue;
     if (p.times.size() != p.joints.size() || p.times.empty())
-      return unexpected(fault("invalid_trajectory", "times and joints differ in length", p.arm));
+      return fault("invalid_trajectory", "times and joints differ in length", p.arm);
     for (size_t k = 0; k < p.joints.size(); ++k) {
       if (!std::isfinite(p.times[k]) || (k > 0 && !(p.times[k] > p.times[k - 1])))
-        return unexpected(fault("invalid_trajectory",
-                                "time stamps must be finite and increasing (sample " +
-                                    std::to_string(k) + ")",
-                                p.arm));
+        return fault("invalid_trajectory",
+                     "time stamps must be finite and increasing (sample " + std::to_string(k) + ")",
+                     p.arm);
       if (p.joints[k].size() != model.dof() || !p.joints[k].allFinite())
-        return unexpected(fault("invalid_trajectory",
-                                "sample " + std::to_string(k) + " is not " +
-                                    std::to_string(model.dof()) + " finite joint values",
-                                p.arm));
+        return fault("invalid_trajectory",
+                     "sample " + std::to_string(k) + " is not " + std::to_string(model.dof()) +
+                         " finite joint values",
+                     p.arm);
       if (!model.within_limits(p.joints[k], 1e-6))
-        return unexpected(fault("invalid_trajectory",
-                                "sample " + std::to_string(k) + " violates a joint limit", p.arm));
+        return fault("invalid_trajectory", "sample " + std::to_string(k) + " violates a joint limit",
+                     p.arm);
     }
-    const auto ratios = motion::checked_ratios(p, profile_.motion.joint_limits,
-                                               profile_.motion.sampling.rate_hz);
-    if (ratios.velocity > 1.0 + 1e-9)
-      return unexpected(fault("invalid_trajectory",
-                              "the trajectory exceeds a joint velocity limit by a factor " +
-                                  std::to_string(ratios.velocity),
-                              p.arm));
+    // The references exactly as they will be sent (ARX's interpolator checked at the same tick).
+    streams[i] = reference_stream(p, tick, plan.duration_s + plan.final_hold_s);
+    if (auto v = check_stream(streams[i], tick, profile_.motion.joint_limits))
+      return fault("invalid_trajectory", v->message(), p.arm);
   }
+  return std::nullopt;
+}
 
+Expected<robot::ExecutionReport, robot::Fault> SimRobot::execute(const motion::Plan& plan) {
+  std::vector<std::vector<Eigen::VectorXd>> streams;
+  if (auto refused = check_plan(plan, streams)) return unexpected(*refused);
+  try {
+    return run_plan(plan, streams);
+  } catch (const SimulatorError& e) {
+    return unexpected(fault(e.code(), e.what()));
+  }
+}
+
+robot::Fault SimRobot::halt_on_interrupt() {
+  stop();
+  // The servos brake the arms onto the references; wait for rest, at most 0.5 s.
+  const int per_tick = steps_per_tick();
+  for (double waited = 0.0; waited < 0.5; waited += per_tick * timestep()) {
+    step(per_tick);
+    double speed = 0.0;
+    for (const auto& a : arms_) speed = std::max(speed, velocities(a).cwiseAbs().maxCoeff());
+    if (speed < 0.01) break;
+  }
+  return fault("interrupted", "the operator interrupted the motion; the arms hold where they are");
+}
+
+Expected<robot::ExecutionReport, robot::Fault> SimRobot::run_plan(
+    const motion::Plan& plan, const std::vector<std::vector<Eigen::VectorXd>>& streams) {
+  const auto& model = profile_.model;
   robot::ExecutionReport report;
   report.started_s = data_->time;
   const double dt = timestep();
   const auto& ms = profile_.motion;
   const bool streaming = ms.submission != "timestamped_trajectory";
   const double tick = 1.0 / ms.sampling.rate_hz;
-  hold(plan.start_delay_s);
+  const int per_tick = steps_per_tick();
+  // Start delay, a control tick at a time, so that an interrupt is seen.
+  const int delay_steps = static_cast<int>(std::lround(plan.start_delay_s / dt));
+  for (int k = 0; k < delay_steps; ++k) {
+    if (k % per_tick == 0 && interrupt::requested()) return unexpected(halt_on_interrupt());
+    step(1);
+  }
   std::vector<double> max_error(arms_.size(), 0.0);
   const int n = static_cast<int>(std::ceil((plan.duration_s + plan.final_hold_s) / dt - 1e-9));
   for (int k = 1; k <= n; ++k) {
-    double t = k * dt;
-    // YAM streams references at the trajectory rate; ARX's SDK interpolates timestamps.
-    if (streaming) t = std::floor(t / tick + 1e-9) * tick;
-    for (size_t i = 0; i < arms_.size(); ++i)
-      if (plan.arms[i].moves) arms_[i].target = motion::joints_at(plan.arms[i], t);
+    if ((k - 1) % per_tick == 0 && interrupt::requested()) return unexpected(halt_on_interrupt());
+    const double t = k * dt;
+    for (size_t i = 0; i < arms_.size(); ++i) {
+      if (!plan.arms[i].moves) continue;
+      // YAM streams references at the trajectory rate; ARX's SDK interpolates timestamps.
+      if (streaming) {
+        const auto tick_index = static_cast<size_t>(std::floor(t / tick + 1e-9));
+        arms_[i].target = streams[i][std::min(tick_index, streams[i].size() - 1)];
+      } else {
+        arms_[i].target = motion::joints_at(plan.arms[i], t);
+      }
+    }
     apply_references();
     physics_step();
     for (size_t i = 0; i < arms_.size(); ++i) {
@@ -317,13 +397,13 @@ Expected<robot::ExecutionReport, robot::Fault> SimRobot::execute(const motion::P
     settle.push_back(plan.arms[i].moves ? std::make_unique<motion::SettleDetector>(
                                               profile_.settling, plan.arms[i].joints.back())
                                         : nullptr);
-  const int per_tick = std::max(1, static_cast<int>(std::lround(tick / dt)));
   bool pending = true;
   while (pending) {
     pending = false;
     for (size_t i = 0; i < arms_.size(); ++i)
       if (settle[i] && !settle[i]->decided())
         pending |= !settle[i]->add(data_->time, joints(arms_[i]), velocities(arms_[i]));
+    if (pending && interrupt::requested()) return unexpected(halt_on_interrupt());
     if (pending) step(per_tick);
   }
   for (size_t i = 0; i < arms_.size(); ++i) {
@@ -351,6 +431,15 @@ Expected<robot::GripperReport, robot::Fault> SimRobot::set_gripper(
   for (const auto& o : openings)
     if (o && !(std::isfinite(*o) && *o >= 0.0 && *o <= 1.0))
       return unexpected(fault("invalid_command", "gripper openings must be within [0, 1]"));
+  try {
+    return run_gripper(openings);
+  } catch (const SimulatorError& e) {
+    return unexpected(fault(e.code(), e.what()));
+  }
+}
+
+Expected<robot::GripperReport, robot::Fault> SimRobot::run_gripper(
+    const std::vector<std::optional<double>>& openings) {
   const double travel = profile_.gripper_travel_m;
   for (size_t i = 0; i < arms_.size(); ++i) {
     if (!openings[i]) continue;
@@ -361,6 +450,7 @@ Expected<robot::GripperReport, robot::Fault> SimRobot::set_gripper(
   const double dt = timestep();
   double still = 0.0, elapsed = 0.0;
   while (elapsed < 1.5) {
+    if (interrupt::requested()) return unexpected(halt_on_interrupt());
     step(5);
     elapsed += 5 * dt;
     double speed = 0.0;

@@ -1,6 +1,7 @@
 // The MuJoCo backend of robot::Robot: two arms of an embodiment on the tabletop, servoed like the
 // real rigs (100 Hz streaming for YAM, timestamped trajectories for ARX), with gravity
-// compensation, settling detection, gripper contact handling and headless cameras.
+// compensation, settling detection, gripper contact handling and headless cameras. A MuJoCo error
+// or physics warning and an operator interrupt end a command as a robot::Fault.
 #pragma once
 
 #include <functional>
@@ -15,6 +16,8 @@
 #include "gptpolicy/robot/robot.hpp"
 #include "gptpolicy/sim/renderer.hpp"
 #include "gptpolicy/sim/scene.hpp"
+#include "gptpolicy/sim/simulator_error.hpp"
+#include "gptpolicy/sim/stream_check.hpp"
 
 namespace gptpolicy::sim {
 
@@ -32,9 +35,15 @@ struct BodyTruth {
 
 class SimRobot : public robot::Robot {
  public:
-  //! objects_xml: MJCF bodies inserted into the worldbody (a task's objects).
+  //! objects_xml: MJCF bodies inserted into the worldbody (a task's objects). Throws
+  //! std::runtime_error (MuJoCo's message for a scene that does not compile), leaking nothing.
   SimRobot(motion::RobotProfile profile, const std::string& objects_xml, SimOptions options = {});
   ~SimRobot() override;
+
+  // execute() and set_gripper() return a Fault for a MuJoCo error or physics warning
+  // (simulator_error, simulator_warning) and for an operator interrupt (interrupted). The other
+  // operations that step the physics (hold, step, reset, ...) throw SimulatorError instead.
+  // After either, the state is the last good one, at rest, the references at the arms.
 
   const motion::RobotProfile& profile() const override { return profile_; }
   const std::vector<std::string>& arm_names() const override { return names_; }
@@ -49,7 +58,7 @@ class SimRobot : public robot::Robot {
 
   // Simulator-only access (tasks, scripted oracles, tests).
   const mjModel* model() const { return model_->get(); }
-  mjData* data() { return data_; }
+  mjData* data() { return data_.get(); }
   //! Back to the initial state: arms at home, grippers open, time 0.
   void reset();
   //! Places an arm at joints (and its reference there), for test set-up and task resets.
@@ -81,7 +90,9 @@ class SimRobot : public robot::Robot {
   motion::RobotProfile profile_;
   SimOptions options_;
   std::shared_ptr<SimModel> model_;
-  mjData* data_ = nullptr;
+  std::unique_ptr<mjData, void (*)(mjData*)> data_{nullptr, mj_deleteData};
+  std::vector<double> good_qpos_, good_act_;  //!< the state before the current physics step
+  double good_time_ = 0.0;
   std::vector<Arm> arms_;
   std::vector<std::string> names_;
   std::vector<std::pair<std::string, int>> cameras_;
@@ -93,6 +104,17 @@ class SimRobot : public robot::Robot {
 
   void apply_references();
   void physics_step();
+  void recover();
+  //! The plan checked again; the streams each moving arm will receive, per arm slot.
+  std::optional<robot::Fault> check_plan(const motion::Plan& plan,
+                                         std::vector<std::vector<Eigen::VectorXd>>& streams) const;
+  Expected<robot::ExecutionReport, robot::Fault> run_plan(
+      const motion::Plan& plan, const std::vector<std::vector<Eigen::VectorXd>>& streams);
+  Expected<robot::GripperReport, robot::Fault> run_gripper(
+      const std::vector<std::optional<double>>& openings);
+  //! Stops on an operator interrupt and lets the servos brake the arms to rest.
+  robot::Fault halt_on_interrupt();
+  int steps_per_tick() const;
   Eigen::VectorXd joints(const Arm& a) const;
   Eigen::VectorXd velocities(const Arm& a) const;
   geometry::Pose tcp_in_base(const Arm& a) const;
