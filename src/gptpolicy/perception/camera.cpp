@@ -1,5 +1,7 @@
 #include "gptpolicy/perception/camera.hpp"
 
+#include <cmath>
+
 namespace gptpolicy::perception {
 
 std::optional<Eigen::Vector2d> CameraModel::project(const Eigen::Vector3d& world_point) const {
@@ -11,6 +13,17 @@ std::optional<Eigen::Vector2d> CameraModel::project(const Eigen::Vector3d& world
 Eigen::Vector3d CameraModel::ray(const Eigen::Vector2d& pixel) const {
   const Eigen::Vector3d c((pixel.x() - cx) / fx, (pixel.y() - cy) / fy, 1.0);
   return (world_from_camera.orientation * c).normalized();
+}
+
+CameraModel pinhole_from_fovy(int width, int height, double fovy_rad) {
+  CameraModel c;
+  c.width = width;
+  c.height = height;
+  c.fy = 0.5 * height / std::tan(0.5 * fovy_rad);
+  c.fx = c.fy;
+  c.cx = 0.5 * width;
+  c.cy = 0.5 * height;
+  return c;
 }
 
 nlohmann::json CameraModel::to_json() const {

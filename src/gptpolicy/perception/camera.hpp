@@ -26,4 +26,8 @@ struct CameraModel {
   nlohmann::json to_json() const;
 };
 
+//! Square-pixel pinhole intrinsics of a width x height image with vertical field of view
+//! fovy_rad, principal point at the centre: fy = height / 2 / tan(fovy / 2), fx = fy.
+CameraModel pinhole_from_fovy(int width, int height, double fovy_rad);
+
 }  // namespace gptpolicy::perception
