@@ -53,7 +53,8 @@ TEST(ArmExecution, JsonResidualsAndErrorsAreRecomputedFromRequestedAndMeasured) 
   EXPECT_NEAR(residuals[0], -0.02, 1e-12);
   EXPECT_NEAR(residuals[1], 0.03, 1e-12);
   EXPECT_NEAR(residuals[2], 0.0, 1e-12);
-  EXPECT_EQ(j["submitted_joints"].get<std::vector<double>>(), (std::vector<double>{0.1, 0.2, 0.29}));
+  EXPECT_EQ(j["submitted_joints"].get<std::vector<double>>(),
+            (std::vector<double>{0.1, 0.2, 0.29}));
   const auto xyz = j["xyz_error_m"].get<std::vector<double>>();
   ASSERT_EQ(xyz.size(), 3u);
   EXPECT_NEAR(xyz[0], 0.003, 1e-12);

@@ -61,7 +61,9 @@ motion::Plan hand_made_plan(SimRobot& robot, const std::function<double(double)>
 
 // 0.2 rad from rest to rest as a half cosine: peak acceleration 0.1 (pi / T)^2.
 std::function<double(double)> half_cosine(double duration_s) {
-  return [duration_s](double t) { return 0.1 * (1.0 - std::cos(M_PI * std::min(t, duration_s) / duration_s)); };
+  return [duration_s](double t) {
+    return 0.1 * (1.0 - std::cos(M_PI * std::min(t, duration_s) / duration_s));
+  };
 }
 
 // Clears the process-wide interrupt flag however a test ends.
@@ -91,7 +93,8 @@ TEST_P(SimRobotTest, MjcfKinematicsMatchTheUrdfModel) {
   for (int trial = 0; trial < 200; ++trial) {
     Eigen::VectorXd q(model.dof());
     for (int i = 0; i < model.dof(); ++i)
-      q[i] = std::uniform_real_distribution<double>(model.limits().lower[i], model.limits().upper[i])(rng);
+      q[i] = std::uniform_real_distribution<double>(model.limits().lower[i],
+                                                    model.limits().upper[i])(rng);
     robot.set_arm_joints(trial % 2, q);
     const auto m = robot.measure()[trial % 2];
     const geometry::Pose fk = model.fk(q);
@@ -177,8 +180,8 @@ TEST_P(SimRobotTest, CamerasRenderDistinctImagesAndWristViewsMoveWithTheWrists) 
     EXPECT_EQ(f.image.width, 640);
     EXPECT_EQ(f.image.height, 480);
     EXPECT_GT(f.image.contrast(), 5.0) << f.camera;
-    EXPECT_NEAR(f.model.fy, 0.5 * 480 / std::tan(0.5 * (f.camera == "top" ? 60.0 : 58.0) * M_PI / 180),
-                1e-9);
+    EXPECT_NEAR(f.model.fy,
+                0.5 * 480 / std::tan(0.5 * (f.camera == "top" ? 60.0 : 58.0) * M_PI / 180), 1e-9);
   }
   EXPECT_GT(perception::mean_abs_difference(frames[0].image, frames[1].image), 5.0);
   EXPECT_GT(perception::mean_abs_difference(frames[0].image, frames[2].image), 5.0);
@@ -244,18 +247,21 @@ TEST_P(SimRobotTest, HandMadeStreamsOverTheAccelerationLimitAreRefusedBeforeAnyt
   auto duration_for = [&](double x) { return M_PI * std::sqrt(0.1 / (x * limit)); };
   ASSERT_LT(0.1 * M_PI / duration_for(1.1), vmax) << "the velocity check alone must pass";
   const auto before = robot.measure()[1].joint_pos;
-  auto over = robot.execute(hand_made_plan(robot, half_cosine(duration_for(1.1)), duration_for(1.1)));
+  auto over =
+      robot.execute(hand_made_plan(robot, half_cosine(duration_for(1.1)), duration_for(1.1)));
   ASSERT_FALSE(over);
   EXPECT_EQ(over.error().code, "invalid_trajectory");
   EXPECT_EQ(over.error().arm, "right");
   EXPECT_NE(over.error().message.find("acceleration"), std::string::npos) << over.error().message;
   // Constant velocity from the first sample: a step from rest.
-  auto jump = robot.execute(hand_made_plan(robot, [&](double t) { return 0.5 * vmax * t; }, 0.4));
+  auto jump = robot.execute(hand_made_plan(
+      robot, [&](double t) { return 0.5 * vmax * t; }, 0.4));
   ASSERT_FALSE(jump);
   EXPECT_NE(jump.error().message.find("acceleration"), std::string::npos) << jump.error().message;
   EXPECT_TRUE(robot.measure()[1].joint_pos == before) << "a refused plan moves nothing";
   // The same shape slow enough is accepted and executed.
-  auto within = robot.execute(hand_made_plan(robot, half_cosine(duration_for(0.8)), duration_for(0.8)));
+  auto within =
+      robot.execute(hand_made_plan(robot, half_cosine(duration_for(0.8)), duration_for(0.8)));
   ASSERT_TRUE(within) << within.error().message;
   EXPECT_NEAR(robot.measure()[1].joint_pos[0] - before[0], 0.2, 0.02);
 }
@@ -271,7 +277,8 @@ TEST_P(SimRobotTest, PlannedMotionsPassTheSimulatorsStreamCheck) {
         if (!plan.accepted) continue;
         ++accepted;
         const double tick = 1.0 / ms.sampling.rate_hz;
-        const auto stream = reference_stream(plan.arms[1], tick, plan.duration_s + plan.final_hold_s);
+        const auto stream =
+            reference_stream(plan.arms[1], tick, plan.duration_s + plan.final_hold_s);
         const auto v = check_stream(stream, tick, ms.joint_limits);
         EXPECT_FALSE(v) << x << " " << y << " " << z << ": " << v->message();
       }
@@ -410,8 +417,9 @@ TEST_P(SimRobotTest, ConstructorsThatThrowFreeEveryMujocoObject) {
   }
   {
     MujocoAllocations a;
-    EXPECT_THROW(SimRobot(p, "<body><geom type=\"sphere\" size=\"-1\"/></body>", {.cameras = false}),
-                 std::runtime_error);
+    EXPECT_THROW(
+        SimRobot(p, "<body><geom type=\"sphere\" size=\"-1\"/></body>", {.cameras = false}),
+        std::runtime_error);
     EXPECT_TRUE(a.blocks.empty()) << a.blocks.size() << " MuJoCo blocks leaked";
   }
   {
@@ -426,7 +434,8 @@ TEST_P(SimRobotTest, MalformedObjectsGiveMujocosMessage) {
     SimRobot robot(profile(), "<body name=\"x\"><geom type=\"box\"/>", {.cameras = false});
     FAIL();
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("MuJoCo could not compile"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("MuJoCo could not compile"), std::string::npos)
+        << e.what();
   }
 }
 
@@ -451,7 +460,8 @@ TEST_P(SimRobotTest, CameraModelProjectsWorldPointsOntoTheirPixels) {
 
 TEST(SimRobotArx, TrackingGuardRaisesAMotionFaultWhenTheArmIsBlocked) {
   // A fixed post where the right gripper goes down: the arm stalls, the reference runs away.
-  const char* post = R"(<body name="post" pos="0.3 -0.25 0.05"><geom type="box" size="0.05 0.05 0.05" rgba="0.4 0.4 0.4 1"/></body>)";
+  const char* post =
+      R"(<body name="post" pos="0.3 -0.25 0.05"><geom type="box" size="0.05 0.05 0.05" rgba="0.4 0.4 0.4 1"/></body>)";
   SimRobot robot(motion::load_robot_profile("arx_x5"), post, {.cameras = false});
   ASSERT_TRUE(robot.execute(plan_right(robot, {down(0.3, 0.0, 0.2)})));
   auto r = robot.execute(plan_right(robot, {down(0.3, 0.0, 0.03)}));

@@ -47,8 +47,9 @@ TEST(SimulatorError, AStackOverflowInsideMjStepUnwindsThroughMujocosFrames) {
 
 TEST(SimulatorError, MalformedMjcfIsAnExceptionWithMujocosMessage) {
   try {
-    SimModel::from_xml("<mujoco><worldbody><body><geom type=\"sphere\" size=\"-1\"/></body>"
-                       "</worldbody></mujoco>");
+    SimModel::from_xml(
+        "<mujoco><worldbody><body><geom type=\"sphere\" size=\"-1\"/></body>"
+        "</worldbody></mujoco>");
     FAIL();
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("could not compile"), std::string::npos) << e.what();

@@ -23,7 +23,8 @@ std::vector<Eigen::VectorXd> cosine_stream(double amplitude, double duration) {
   std::vector<Eigen::VectorXd> out;
   const int n = static_cast<int>(std::lround(duration / kTick));
   for (int k = 0; k <= n; ++k)
-    out.push_back(Eigen::Vector2d(amplitude / 2 * (1 - std::cos(M_PI * k * kTick / duration)), 0.3));
+    out.push_back(
+        Eigen::Vector2d(amplitude / 2 * (1 - std::cos(M_PI * k * kTick / duration)), 0.3));
   return out;
 }
 

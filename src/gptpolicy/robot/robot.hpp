@@ -104,7 +104,8 @@ class Robot {
   //! interrupt::request() during the motion stops it at the next control tick (code interrupted).
   virtual Expected<ExecutionReport, Fault> execute(const motion::Plan& plan) = 0;
   //! Normalized openings per arm slot; nullopt keeps that gripper's command.
-  virtual Expected<GripperReport, Fault> set_gripper(const std::vector<std::optional<double>>& openings) = 0;
+  virtual Expected<GripperReport, Fault> set_gripper(
+      const std::vector<std::optional<double>>& openings) = 0;
   //! Keeps every arm at its last submitted target for a while.
   virtual void hold(double seconds) = 0;
   //! Stops motion: every reference becomes the measured position.

@@ -65,8 +65,8 @@ perception::Image Renderer::render(const mjData* data, int camera_id) {
   OSMesaMakeCurrent(gl_->context, gl_->framebuffer.data(), GL_UNSIGNED_BYTE, width_, height_);
   gl_->camera.type = mjCAMERA_FIXED;
   gl_->camera.fixedcamid = camera_id;
-  mjv_updateScene(model_, const_cast<mjData*>(data), &gl_->option, nullptr, &gl_->camera,
-                  mjCAT_ALL, &gl_->scene);
+  mjv_updateScene(model_, const_cast<mjData*>(data), &gl_->option, nullptr, &gl_->camera, mjCAT_ALL,
+                  &gl_->scene);
   const mjrRect viewport = {0, 0, width_, height_};
   mjr_render(viewport, &gl_->scene, &gl_->render);
   mjr_readPixels(gl_->pixels.data(), nullptr, viewport, &gl_->render);

@@ -61,7 +61,8 @@ std::string build_scene_xml(const motion::RobotProfile& profile, const std::stri
   std::map<std::string, std::string> blocks;
   for (const auto& mount : profile.arms) {
     const auto& p = mount.base_in_world;
-    const std::string pos = fmt(p.position.x()) + " " + fmt(p.position.y()) + " " + fmt(p.position.z());
+    const std::string pos =
+        fmt(p.position.x()) + " " + fmt(p.position.y()) + " " + fmt(p.position.z());
     const auto& q = p.orientation;
     const std::string quat = fmt(q.w()) + " " + fmt(q.x()) + " " + fmt(q.y()) + " " + fmt(q.z());
     for (const auto& [name, text] : arm) {
@@ -69,8 +70,10 @@ std::string build_scene_xml(const motion::RobotProfile& profile, const std::stri
       replace_all(t, "{arm}", mount.name);
       replace_all(t, "{pos}", pos);
       replace_all(t, "{quat}", quat);
-      if (name == "worldbody") bodies += t;
-      else blocks[name] += t;
+      if (name == "worldbody")
+        bodies += t;
+      else
+        blocks[name] += t;
     }
   }
   std::string extra;
@@ -103,7 +106,8 @@ std::shared_ptr<SimModel> SimModel::from_xml(const std::string& xml) {
   std::memcpy(vfs->filedata[i], xml.data(), xml.size());
   char error[1024] = {0};
   mjModel* m = mj_loadXML(name, vfs.get(), error, sizeof error);
-  if (!m) throw std::runtime_error(std::string("scene: MuJoCo could not compile the scene: ") + error);
+  if (!m)
+    throw std::runtime_error(std::string("scene: MuJoCo could not compile the scene: ") + error);
   // Owned from here, so that a throwing constructor cannot leak it.
   std::unique_ptr<mjModel, void (*)(mjModel*)> owned(m, mj_deleteModel);
   auto model = std::shared_ptr<SimModel>(new SimModel(owned.get()));

@@ -30,8 +30,7 @@ robot::Fault fault(std::string code, std::string message, std::string arm = {}) 
 
 }  // namespace
 
-SimRobot::SimRobot(motion::RobotProfile profile, const std::string& objects_xml,
-                   SimOptions options)
+SimRobot::SimRobot(motion::RobotProfile profile, const std::string& objects_xml, SimOptions options)
     : profile_(std::move(profile)), options_(options) {
   install_mujoco_handlers();
   model_ = SimModel::from_xml(build_scene_xml(profile_, objects_xml));
@@ -208,9 +207,7 @@ void SimRobot::step(int steps) {
   for (int i = 0; i < steps; ++i) physics_step();
 }
 
-void SimRobot::hold(double seconds) {
-  step(static_cast<int>(std::lround(seconds / timestep())));
-}
+void SimRobot::hold(double seconds) { step(static_cast<int>(std::lround(seconds / timestep()))); }
 
 void SimRobot::stop() {
   for (auto& a : arms_) {
@@ -222,7 +219,8 @@ void SimRobot::stop() {
 
 Eigen::VectorXd SimRobot::joints(const Arm& a) const {
   Eigen::VectorXd q(static_cast<Eigen::Index>(a.qpos.size()));
-  for (size_t k = 0; k < a.qpos.size(); ++k) q[static_cast<Eigen::Index>(k)] = data_->qpos[a.qpos[k]];
+  for (size_t k = 0; k < a.qpos.size(); ++k)
+    q[static_cast<Eigen::Index>(k)] = data_->qpos[a.qpos[k]];
   return q;
 }
 
@@ -278,7 +276,8 @@ std::vector<robot::CameraFrame> SimRobot::capture() {
 }
 
 int SimRobot::steps_per_tick() const {
-  return std::max(1, static_cast<int>(std::lround(1.0 / profile_.motion.sampling.rate_hz / timestep())));
+  return std::max(
+      1, static_cast<int>(std::lround(1.0 / profile_.motion.sampling.rate_hz / timestep())));
 }
 
 std::optional<robot::Fault> SimRobot::check_plan(
@@ -288,15 +287,17 @@ std::optional<robot::Fault> SimRobot::check_plan(
   if (plan.arms.size() != arms_.size())
     return fault("invalid_trajectory", "the plan has " + std::to_string(plan.arms.size()) +
                                            " arms, the robot " + std::to_string(arms_.size()));
-  if (!std::isfinite(plan.duration_s) || plan.duration_s < 0.0 || !std::isfinite(plan.final_hold_s) ||
-      plan.final_hold_s < 0.0 || !std::isfinite(plan.start_delay_s) || plan.start_delay_s < 0.0)
+  if (!std::isfinite(plan.duration_s) || plan.duration_s < 0.0 ||
+      !std::isfinite(plan.final_hold_s) || plan.final_hold_s < 0.0 ||
+      !std::isfinite(plan.start_delay_s) || plan.start_delay_s < 0.0)
     return fault("invalid_trajectory", "durations must be finite and not negative");
   const auto& model = profile_.model;
   const double tick = 1.0 / profile_.motion.sampling.rate_hz;
   streams.assign(arms_.size(), {});
   for (size_t i = 0; i < arms_.size(); ++i) {
     const auto& p = plan.arms[i];
-    if (p.arm != arms_[i].name) return fault("invalid_trajectory", "arm order differs: " + p.arm, p.arm);
+    if (p.arm != arms_[i].name)
+      return fault("invalid_trajectory", "arm order differs: " + p.arm, p.arm);
     if (!p.moves) continue;
     if (p.times.size() != p.joints.size() || p.times.empty())
       return fault("invalid_trajectory", "times and joints differ in length", p.arm);
@@ -311,8 +312,8 @@ std::optional<robot::Fault> SimRobot::check_plan(
                          " finite joint values",
                      p.arm);
       if (!model.within_limits(p.joints[k], 1e-6))
-        return fault("invalid_trajectory", "sample " + std::to_string(k) + " violates a joint limit",
-                     p.arm);
+        return fault("invalid_trajectory",
+                     "sample " + std::to_string(k) + " violates a joint limit", p.arm);
     }
     // The references exactly as they will be sent (ARX's interpolator checked at the same tick).
     streams[i] = reference_stream(p, tick, plan.duration_s + plan.final_hold_s);

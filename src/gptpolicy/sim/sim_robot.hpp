@@ -82,7 +82,7 @@ class SimRobot : public robot::Robot {
     std::vector<int> qpos, dof, actuator;
     int finger_qpos = -1, finger_dof = -1, gripper_actuator = -1, tcp_site = -1;
     geometry::Pose base_in_world;
-    Eigen::VectorXd target;  //!< last submitted joint reference (held when idle)
+    Eigen::VectorXd target;        //!< last submitted joint reference (held when idle)
     double gripper_command = 1.0;  //!< normalized
     double gripper_reference = 1.0;
     bool gripper_contact = false;

@@ -32,8 +32,8 @@ std::string take_physics_warnings(mjData* d) {
     if (d->warning[i].number == 0) continue;
     if (i != mjWARN_VGEOMFULL) {
       if (!out.empty()) out += "; ";
-      out += std::string("MuJoCo warning: ") + mju_warningText(i, d->warning[i].lastinfo) +
-             " (" + std::to_string(d->warning[i].number) + " times)";
+      out += std::string("MuJoCo warning: ") + mju_warningText(i, d->warning[i].lastinfo) + " (" +
+             std::to_string(d->warning[i].number) + " times)";
     }
     d->warning[i].number = 0;
     d->warning[i].lastinfo = 0;

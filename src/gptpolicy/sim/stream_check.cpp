@@ -8,8 +8,9 @@ namespace gptpolicy::sim {
 
 std::string StreamViolation::message() const {
   std::ostringstream s;
-  s << "the reference stream exceeds the joint " << joint + 1 << " " << quantity << " limit at tick "
-    << sample << ": " << value << " > " << limit << (quantity == "velocity" ? " rad/s" : " rad/s^2");
+  s << "the reference stream exceeds the joint " << joint + 1 << " " << quantity
+    << " limit at tick " << sample << ": " << value << " > " << limit
+    << (quantity == "velocity" ? " rad/s" : " rad/s^2");
   return s.str();
 }
 
