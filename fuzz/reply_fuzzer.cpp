@@ -12,6 +12,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);
   const auto& catalog = (size > 0 && (data[0] & 1)) ? single : bimanual;
   auto call = normalize_reply(text, catalog);
+  // Every refusal carries a real reason code and a message.
+  if (!call && (!reason_from_string(to_string(call.error().reason)) || call.error().message.empty()))
+    __builtin_trap();
   if (call) {
     // The normalized call must serialize and normalize again to itself.
     const std::string again = call->to_json().dump();

@@ -21,6 +21,24 @@ TEST(Reason, EveryCodeHasAUniqueWireNameAndDescription) {
     EXPECT_TRUE(names.count(required)) << required;
 }
 
+TEST(Reason, EveryCodeRoundTripsThroughItsWireName) {
+  for (Reason r : all_reasons()) {
+    const auto back = reason_from_string(to_string(r));
+    ASSERT_TRUE(back.has_value()) << to_string(r);
+    EXPECT_EQ(*back, r) << to_string(r);
+  }
+  EXPECT_FALSE(reason_from_string("too_larg").has_value());
+  EXPECT_FALSE(reason_from_string("").has_value());
+  EXPECT_FALSE(reason_from_string("invalid_reason").has_value());
+}
+
+TEST(Reason, AValueOutsideTheEnumIsNotReportedAsARealCode) {
+  const Reason bogus = static_cast<Reason>(999);
+  EXPECT_EQ(to_string(bogus), "invalid_reason");
+  EXPECT_NE(describe(bogus), describe(Reason::too_large));
+  EXPECT_EQ(to_json({bogus, "m", ""})["reason"], "invalid_reason");
+}
+
 TEST(Reason, JsonCarriesCodeMessageAndField) {
   const auto j = to_json({Reason::wrong_type, "bad", "arguments.note"});
   EXPECT_EQ(j["reason"], "wrong_type");

@@ -1,5 +1,7 @@
 #include "gptpolicy/protocol/request.hpp"
 
+#include <set>
+
 #include <gtest/gtest.h>
 
 #include "gptpolicy/geometry/rpy.hpp"
@@ -15,7 +17,8 @@ const ToolCatalog& single() { return ToolCatalog::builtin(Embodiment::single); }
 Rejection refuse(const std::string& text, const ToolCatalog& c = bimanual()) {
   auto r = normalize_reply(text, c);
   EXPECT_FALSE(r.has_value()) << text;
-  return r ? Rejection{Reason::too_large, "accepted", ""} : r.error();
+  // An accepted reply carries no real code, so it can never match an expected one.
+  return r ? Rejection{static_cast<Reason>(-1), "accepted", ""} : r.error();
 }
 
 ToolCall accept(const std::string& text, const ToolCatalog& c = bimanual()) {
@@ -122,12 +125,31 @@ TEST(Request, EveryReasonCodeIsReachableFromAReply) {
       {R"({"name": "locate_point", "arguments": {"camera": "left", "pixel_xy": [1, 2], "reference_step": 2, "note": "n"}})",
        Reason::missing_field},
       {R"({"name": "done", "arguments": "{\"summary\": \"x\""})", Reason::malformed_json},
+      {R"({"name": "move_to", "arguments": {"target": {"left": null, "right": {"pose_xyzrpy": [0, 0, 0, 0, 0, 0], "pose_xyzquat": [0, 0, 0, 0, 0, 0, 1]}}, "note": "n"}})",
+       Reason::conflicting_fields},
+      {R"({"name": "done", "arguments": {"summary": ")" + std::string(ReplyLimits{}.max_bytes, 'a') +
+           R"(", "hindsight": ""}})",
+       Reason::too_large},
+      {std::string(100, '[') + std::string(100, ']'), Reason::too_deep},
+      {R"({"name": "locate_point", "arguments": {"camera": "left", "pixel_xy": [1, 2], "reference_step": 3000000000, "reference_pixel_xy": [1, 2], "note": "n"}})",
+       Reason::out_of_range},
   };
+  std::set<Reason> reached;
   for (const auto& c : cases) {
     const Rejection r = refuse(c.text);
-    EXPECT_EQ(to_string(r.reason), to_string(c.reason)) << c.text << "\n" << r.message;
+    EXPECT_EQ(to_string(r.reason), to_string(c.reason)) << c.text.substr(0, 300) << "\n" << r.message;
     EXPECT_FALSE(r.message.empty());
+    reached.insert(r.reason);
   }
+  // The codes protocol/ never produces; each is produced where named (and tested there).
+  const std::set<Reason> produced_elsewhere = {
+      Reason::motion_not_executed,  // agent/executor.cpp: the planner refused a valid request
+      Reason::completion_rejected,  // agent/episode.cpp: the completion review said not done
+      Reason::provider_error,       // not produced by any code today (see docs/protocol.md)
+  };
+  for (Reason r : all_reasons())
+    EXPECT_NE(reached.count(r), produced_elsewhere.count(r))
+        << to_string(r) << ": reachable from a reply xor listed as produced elsewhere";
 }
 
 TEST(Request, RejectionMessagesTellTheModelWhatToFix) {
@@ -171,6 +193,23 @@ TEST(Request, GripperLocateDoneAndGiveUp) {
       accept(R"({"name": "done", "arguments": {"summary": "all blocks in place", "hindsight": ""}})").request));
   EXPECT_TRUE(std::holds_alternative<GiveUp>(
       accept(R"({"name": "give_up", "arguments": {"reason": "unreachable", "hindsight": "h"}})").request));
+}
+
+TEST(Request, HugeOrFractionalReferenceStepsAreOutOfRangeNotCastToInt) {
+  auto with_step = [](const std::string& step) {
+    return R"({"name": "locate_point", "arguments": {"camera": "left", "pixel_xy": [1, 2], "reference_step": )" +
+           step + R"(, "reference_pixel_xy": [1, 2], "note": "n"}})";
+  };
+  for (const std::string bad : {"3000000000", "2147483648", "1000001", "-1", "-3000000000",
+                                "18446744073709551615", "1e300", "3e9", "-1e300"}) {
+    const Rejection r = refuse(with_step(bad));
+    EXPECT_EQ(to_string(r.reason), "out_of_range") << bad << ": " << r.message;
+    EXPECT_EQ(r.field, "arguments.reference_step") << bad;
+  }
+  EXPECT_EQ(refuse(with_step("2.5")).reason, Reason::wrong_type);
+  EXPECT_EQ(*std::get<LocatePoint>(accept(with_step("1000000")).request).reference_step, 1000000);
+  EXPECT_EQ(*std::get<LocatePoint>(accept(with_step("7.0")).request).reference_step, 7);
+  EXPECT_EQ(*std::get<LocatePoint>(accept(with_step("0")).request).reference_step, 0);
 }
 
 TEST(Request, SingleArmEmbodimentUsesBarePosesAndOneGripper) {

@@ -1,6 +1,10 @@
+#include <unistd.h>
+
+#include <cstring>
 #include <iostream>
 #include <string>
 
+#include "gptpolicy/bounded_read.hpp"
 #include "gptpolicy/cli/commands.hpp"
 #include "gptpolicy/protocol/catalog.hpp"
 #include "gptpolicy/protocol/request.hpp"
@@ -9,17 +13,6 @@ namespace gptpolicy::cli {
 namespace {
 
 using nlohmann::json;
-
-// Reads at most limit + 1 bytes so that an endless stream is refused, not buffered.
-std::string read_stdin_bounded(std::size_t limit) {
-  std::string text;
-  char buf[65536];
-  while (text.size() <= limit && std::cin.read(buf, sizeof buf), std::cin.gcount() > 0) {
-    text.append(buf, static_cast<std::size_t>(std::cin.gcount()));
-    if (!std::cin) break;
-  }
-  return text;
-}
 
 struct ValidateOptions {
   std::string embodiment = "bimanual";
@@ -47,8 +40,22 @@ void add_protocol_commands(CLI::App& app) {
         protocol::ToolCatalog::builtin(protocol::embodiment_from_string(opts->embodiment));
     protocol::ReplyLimits limits;
     limits.max_bytes = opts->max_bytes;
-    const std::string text = read_stdin_bounded(limits.max_bytes);
-    auto call = protocol::normalize_reply(text, catalog, limits);
+    // read(2) on the descriptor, not std::cin: at most max_bytes + 1 bytes leave stdin.
+    const BoundedRead input = read_bounded(STDIN_FILENO, limits.max_bytes);
+    if (input.error != 0 || input.interrupted) {
+      std::cerr << "protocol validate: cannot read stdin: "
+                << (input.interrupted ? "interrupted" : std::strerror(input.error)) << "\n";
+      throw CLI::RuntimeError(2);
+    }
+    // Only limit + 1 bytes were read, so the reply's true length is unknown: say "more than".
+    auto call = input.too_large
+                    ? Expected<protocol::ToolCall, protocol::Rejection>(unexpected(
+                          protocol::Rejection{protocol::Reason::too_large,
+                                              "reply is longer than " +
+                                                  std::to_string(limits.max_bytes) +
+                                                  " bytes, the limit",
+                                              ""}))
+                    : protocol::normalize_reply(input.bytes, catalog, limits);
     if (!call) {
       json err = {{"error", protocol::to_string(call.error().reason)},
                   {"message", call.error().message}};

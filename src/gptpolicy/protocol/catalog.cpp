@@ -4,6 +4,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 
 #include "gptpolicy/data_paths.hpp"
@@ -40,34 +41,62 @@ const std::vector<std::string>& arm_names(Embodiment e) {
 }
 
 ToolCatalog ToolCatalog::load(const std::filesystem::path& dir, Embodiment embodiment) {
-  const json index = read_json_file(dir / "catalog.json");
+  const auto index_path = dir / "catalog.json";
+  const json index = read_json_file(index_path);
   const json defs_file = read_json_file(dir / "defs.json");
-  const json defs = defs_file.value("$defs", json::object());
-  if (!index.contains("tools") || !index["tools"].is_array())
-    throw std::runtime_error("tool catalog: " + (dir / "catalog.json").string() +
-                             " needs a \"tools\" array");
+  const json defs = defs_file.is_object() && defs_file.contains("$defs") ? defs_file["$defs"]
+                                                                         : json::object();
+  if (!defs.is_object())
+    throw std::runtime_error("tool catalog: " + (dir / "defs.json").string() +
+                             ": \"$defs\" must be an object");
+  // Shared pieces are checked on their own first, so a typo there names defs.json.
+  for (const auto& [def_name, def] : defs.items()) {
+    const std::string where = "tool catalog: " + (dir / "defs.json").string();
+    std::optional<std::string> problem;
+    try {
+      problem = check_schema(resolve_refs(def, defs), "$defs." + def_name);
+    } catch (const std::exception& e) {
+      problem = "$defs." + def_name + ": " + e.what();
+    }
+    if (problem) throw std::runtime_error(where + ": " + *problem);
+  }
+  if (!index.is_object() || !index.contains("tools") || !index["tools"].is_array())
+    throw std::runtime_error("tool catalog: " + index_path.string() + " needs a \"tools\" array");
   ToolCatalog catalog;
   catalog.embodiment_ = embodiment;
   const std::string key(to_string(embodiment));
   for (const auto& entry : index["tools"]) {
+    if (!entry.is_string())
+      throw std::runtime_error("tool catalog: " + index_path.string() +
+                               ": tools must be names, got " + entry.dump());
     const std::string name = entry.get<std::string>();
     const auto path = dir / (name + ".json");
+    const std::string where = "tool catalog: " + path.string() + " (tool " + name + ")";
     const json tool = read_json_file(path);
-    if (tool.value("name", "") != name)
-      throw std::runtime_error("tool catalog: " + path.string() + " must have \"name\": \"" + name +
-                               "\"");
-    const json& params = tool.at("parameters");
+    if (!tool.is_object() || !tool.contains("name") || tool["name"] != name)
+      throw std::runtime_error(where + " must have \"name\": \"" + name + "\"");
+    if (tool.contains("description") && !tool["description"].is_string())
+      throw std::runtime_error(where + ": \"description\" must be a string");
+    if (!tool.contains("parameters") || !tool["parameters"].is_object())
+      throw std::runtime_error(where + " needs a \"parameters\" object");
+    const json& params = tool["parameters"];
     json schema = params.contains(key) ? params[key] : json();
     // A string names the embodiment whose schema is shared ("single": "bimanual").
-    if (schema.is_string()) schema = params.value(schema.get<std::string>(), json());
-    if (!schema.is_object())
-      throw std::runtime_error("tool catalog: " + path.string() + " has no parameters for " + key);
+    if (schema.is_string()) {
+      const std::string shared = schema.get<std::string>();
+      schema = params.contains(shared) ? params[shared] : json();
+    }
+    if (!schema.is_object()) throw std::runtime_error(where + " has no parameters for " + key);
     try {
       schema = resolve_refs(schema, defs);
     } catch (const std::exception& e) {
-      throw std::runtime_error("tool catalog: " + path.string() + ": " + e.what());
+      throw std::runtime_error(where + ": " + e.what());
     }
-    catalog.tools_.push_back({name, tool.value("description", ""), std::move(schema)});
+    if (auto problem = check_schema(schema, "parameters." + key))
+      throw std::runtime_error(where + ": " + *problem);
+    const std::string description =
+        tool.contains("description") ? tool["description"].get<std::string>() : "";
+    catalog.tools_.push_back({name, description, std::move(schema)});
   }
   return catalog;
 }

@@ -41,16 +41,35 @@ constexpr std::array kReasons = {
                "the completion review found the task not done; the episode goes on"},
 };
 
+constexpr bool in_declaration_order() {
+  for (size_t i = 0; i < kReasons.size(); ++i)
+    if (static_cast<size_t>(kReasons[i].reason) != i) return false;
+  return true;
+}
+static_assert(kReasons.size() == static_cast<size_t>(Reason::completion_rejected) + 1 &&
+                  in_declaration_order(),
+              "one entry per Reason enumerator, in declaration order");
+
+// A value cast from an unknown integer gets a name of its own, never a real code's.
+constexpr ReasonInfo kInvalid{static_cast<Reason>(-1), "invalid_reason",
+                              "not a reason code (a bug in the code that produced it)"};
+
 const ReasonInfo& info(Reason r) {
   for (const auto& i : kReasons)
     if (i.reason == r) return i;
-  return kReasons[0];  // unreachable: every enumerator has an entry (tested)
+  return kInvalid;
 }
 
 }  // namespace
 
 std::string_view to_string(Reason r) { return info(r).name; }
 std::string_view describe(Reason r) { return info(r).description; }
+
+std::optional<Reason> reason_from_string(std::string_view name) {
+  for (const auto& i : kReasons)
+    if (i.name == name) return i.reason;
+  return std::nullopt;
+}
 
 const std::vector<Reason>& all_reasons() {
   static const std::vector<Reason> all = [] {

@@ -1,6 +1,7 @@
 // Why a model reply was refused: a machine-readable code and a message a model can act on.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -32,8 +33,10 @@ enum class Reason {
   completion_rejected,  //!< a separate completion review did not confirm done
 };
 
-//! The wire name of a reason ("too_large", ...).
+//! The wire name of a reason ("too_large", ...); "invalid_reason" for a value outside the enum.
 std::string_view to_string(Reason r);
+//! The reason with that wire name, or nullopt for any other text.
+std::optional<Reason> reason_from_string(std::string_view name);
 //! One line describing when the reason is used.
 std::string_view describe(Reason r);
 //! Every reason, in declaration order.

@@ -1,6 +1,8 @@
 #include "gptpolicy/protocol/request.hpp"
 
+#include <climits>
 #include <cmath>
+#include <cstdint>
 
 #include "gptpolicy/protocol/schema.hpp"
 
@@ -115,6 +117,26 @@ Expected<std::vector<ArmTargets>, Rejection> take_sequence(json& poses, Embodime
   return out;
 }
 
+// A schema-checked integer as an int; refuses values outside int's range before the cast
+// (the schema's bounds should already have, but a cast out of range is undefined behaviour).
+Expected<int, Rejection> to_int(const json& v, const std::string& field) {
+  if (v.is_number_unsigned()) {  // before the signed read: 2^64 - 1 must not wrap to -1
+    const auto u = v.get<std::uint64_t>();
+    if (u <= static_cast<std::uint64_t>(INT_MAX)) return static_cast<int>(u);
+  } else if (v.is_number_integer()) {
+    const auto i = v.get<std::int64_t>();
+    if (i >= INT_MIN && i <= INT_MAX) return static_cast<int>(i);
+  } else if (v.is_number()) {
+    const double d = v.get<double>();
+    if (std::isfinite(d) && d >= INT_MIN && d <= INT_MAX && std::floor(d) == d)
+      return static_cast<int>(d);
+  }
+  return reject(Reason::out_of_range, field + ": " + v.dump() + " is not an integer in [" +
+                                          std::to_string(INT_MIN) + ", " +
+                                          std::to_string(INT_MAX) + "]",
+                field);
+}
+
 Eigen::Vector2d take_pixel(const json& v) { return {v[0].get<double>(), v[1].get<double>()}; }
 
 Expected<Request, Rejection> build_request(const std::string& name, json& args, Embodiment e) {
@@ -168,7 +190,9 @@ Expected<Request, Rejection> build_request(const std::string& name, json& args, 
                     "arguments." + missing);
     }
     if (has_step) {
-      l.reference_step = static_cast<int>(args["reference_step"].get<double>());
+      auto step = to_int(args["reference_step"], "arguments.reference_step");
+      if (!step) return unexpected(step.error());
+      l.reference_step = *step;
       l.reference_pixel_xy = take_pixel(args["reference_pixel_xy"]);
     }
     return Request{std::move(l)};

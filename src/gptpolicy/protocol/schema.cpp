@@ -1,8 +1,11 @@
 #include "gptpolicy/protocol/schema.hpp"
 
+#include <algorithm>
+#include <climits>
 #include <cmath>
 #include <set>
 #include <stdexcept>
+#include <string_view>
 
 namespace gptpolicy::protocol {
 namespace {
@@ -56,12 +59,10 @@ std::string join(const std::vector<std::string>& items, const std::string& sep) 
 
 std::string label(const std::string& path) { return path.empty() ? "value" : path; }
 
+// The names are checked when the catalog is loaded (check_schema), so fallback is only the default.
 Reason reason_from(const json& schema, const char* key, Reason fallback) {
-  if (schema.contains(key) && schema[key].is_string()) {
-    const std::string name = schema[key].get<std::string>();
-    for (Reason r : all_reasons())
-      if (to_string(r) == name) return r;
-  }
+  if (schema.contains(key) && schema[key].is_string())
+    if (auto r = reason_from_string(schema[key].get_ref<const std::string&>())) return *r;
   return fallback;
 }
 
@@ -233,6 +234,101 @@ json resolve(const json& node, const json& defs, std::set<std::string>& active) 
 }
 
 }  // namespace
+
+namespace {
+
+constexpr std::string_view kTypes[] = {"null",   "boolean", "integer", "number",
+                                       "string", "array",   "object"};
+
+bool known_type(const json& t) {
+  if (!t.is_string()) return false;
+  for (auto k : kTypes)
+    if (t.get_ref<const std::string&>() == k) return true;
+  return false;
+}
+
+bool non_negative_integer(const json& v) { return v.is_number_unsigned(); }
+
+std::optional<std::string> check_node(const json& schema, const std::string& path);
+
+std::optional<std::string> check_keyword(const std::string& key, const json& v,
+                                         const std::string& path) {
+  const std::string at = path + "." + key;
+  auto bad = [&](const std::string& what) { return std::optional<std::string>(at + ": " + what); };
+  if (key == "type") {
+    if (known_type(v)) return std::nullopt;
+    if (!v.is_array() || v.empty()) return bad("must be a type name or an array of them");
+    for (const auto& t : v)
+      if (!known_type(t)) return bad("unknown type " + t.dump());
+    return std::nullopt;
+  }
+  if (key == "properties") {
+    if (!v.is_object()) return bad("must be an object");
+    for (const auto& [name, sub] : v.items())
+      if (auto e = check_node(sub, at + "." + name)) return e;
+    return std::nullopt;
+  }
+  if (key == "required") {
+    if (!v.is_array()) return bad("must be an array of field names");
+    for (const auto& r : v)
+      if (!r.is_string()) return bad("must be an array of field names");
+    return std::nullopt;
+  }
+  if (key == "additionalProperties") {
+    // Only the closed form is implemented; true (the default) would be a silent no-op.
+    if (v != false) return bad("only false is supported");
+    return std::nullopt;
+  }
+  if (key == "items") return check_node(v, at);
+  if (key == "anyOf") {
+    if (!v.is_array() || v.empty()) return bad("must be a non-empty array of schemas");
+    for (size_t i = 0; i < v.size(); ++i)
+      if (auto e = check_node(v[i], at + "[" + std::to_string(i) + "]")) return e;
+    return std::nullopt;
+  }
+  if (key == "minItems" || key == "maxItems" || key == "minLength")
+    return non_negative_integer(v) ? std::nullopt : bad("must be a non-negative integer");
+  if (key == "minimum" || key == "maximum") {
+    if (!v.is_number() || !std::isfinite(v.get<double>())) return bad("must be a finite number");
+    return std::nullopt;
+  }
+  if (key == "enum") return v.is_array() && !v.empty() ? std::nullopt : bad("must be a non-empty array");
+  if (key == "description" || key == "$comment")
+    return v.is_string() ? std::nullopt : bad("must be a string");
+  if (key == "x-unknown-key-reason" || key == "x-empty-reason") {
+    if (!v.is_string() || !reason_from_string(v.get_ref<const std::string&>()))
+      return bad("must name a reason code (see `gptpolicy protocol reasons`), got " + v.dump());
+    return std::nullopt;
+  }
+  return at + ": unknown keyword \"" + key + "\"";
+}
+
+std::optional<std::string> check_node(const json& schema, const std::string& path) {
+  if (!schema.is_object()) return path + ": a schema must be an object";
+  for (const auto& [key, v] : schema.items())
+    if (auto e = check_keyword(key, v, path)) return e;
+  // Integers become C++ ints: both bounds are required and must fit.
+  const json& t = schema.contains("type") ? schema["type"] : json();
+  const bool integer =
+      t == "integer" || (t.is_array() && std::find(t.begin(), t.end(), "integer") != t.end());
+  if (integer) {
+    for (const char* bound : {"minimum", "maximum"}) {
+      if (!schema.contains(bound))
+        return path + ": an integer needs \"" + bound + "\" (values become C++ ints)";
+      const double b = schema[bound].get<double>();
+      if (b < static_cast<double>(INT_MIN) || b > static_cast<double>(INT_MAX))
+        return path + "." + bound + ": must lie within [" + std::to_string(INT_MIN) + ", " +
+               std::to_string(INT_MAX) + "]";
+    }
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+std::optional<std::string> check_schema(const json& schema, const std::string& path) {
+  return check_node(schema, path);
+}
 
 json resolve_refs(const json& schema, const json& defs) {
   std::set<std::string> active;
