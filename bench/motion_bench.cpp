@@ -1,19 +1,21 @@
 // Motion figures of issue 3: profile time, IK per solve (ours vs KDL's LMA on the same targets),
 // and a full bimanual 0.3 m move_to plan.
+#include <benchmark/benchmark.h>
+
+#include <kdl/chainiksolverpos_lma.hpp>
 #include <random>
 
-#include <benchmark/benchmark.h>
-#include <kdl/chainiksolverpos_lma.hpp>
-
+#include "gptpolicy/kinematics/kdl_chain.hpp"
 #include "gptpolicy/motion/planner.hpp"
 #include "gptpolicy/motion/profile.hpp"
+#include "gptpolicy/robot/robot_profile.hpp"
 
 namespace {
 
 using namespace gptpolicy;
 
-const motion::RobotProfile& yam() {
-  static const motion::RobotProfile p = motion::load_robot_profile("yam");
+const robot::RobotProfile& yam() {
+  static const robot::RobotProfile p = robot::load_robot_profile("yam");
   return p;
 }
 
@@ -79,7 +81,7 @@ void BM_IkKdlLma(benchmark::State& state) {
   // Same numerical tolerances; LMA weighs rotation like ours (0.2 m per rad).
   Eigen::Matrix<double, 6, 1> w;
   w << 1, 1, 1, 0.2, 0.2, 0.2;
-  KDL::ChainIkSolverPos_LMA lma(m.chain(), w, 1e-5, 100);
+  KDL::ChainIkSolverPos_LMA lma(kdl_chain(m), w, 1e-5, 100);
   KDL::JntArray seed(6), out(6);
   size_t i = 0, ok = 0, n = 0;
   for (auto _ : state) {
@@ -103,7 +105,7 @@ BENCHMARK(BM_IkKdlLma);
 
 void BM_PlanBimanualMoveTo30cm(benchmark::State& state) {
   const auto& prof = yam();
-  motion::Planner planner(prof);
+  motion::Planner planner(prof.model, prof.motion);
   motion::PlanScratch scratch;
   const std::vector<Eigen::VectorXd> q0 = {prof.home_joints, prof.home_joints};
   const geometry::Pose home = prof.model.fk(prof.home_joints);

@@ -13,7 +13,7 @@ using namespace gptpolicy;
 
 std::unique_ptr<sim::SimRobot> make_robot(bool cameras, const std::string& robot = "yam") {
   static const auto task = sim::make_task("tabletop");
-  auto r = std::make_unique<sim::SimRobot>(motion::load_robot_profile(robot), task->objects_xml(),
+  auto r = std::make_unique<sim::SimRobot>(robot::load_robot_profile(robot), task->objects_xml(),
                                            sim::SimOptions{.cameras = cameras});
   task->reset(*r, 1);
   return r;
@@ -39,7 +39,7 @@ BENCHMARK(BM_RenderFrame)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)
 // Two arms move through a bimanual chunk while all three cameras render every 0.1 s of sim time.
 void BM_EpisodeRealTimeFactor(benchmark::State& state) {
   auto robot = make_robot(true);
-  motion::Planner planner(robot->profile());
+  motion::Planner planner(robot->profile().model, robot->profile().motion);
   motion::PlanScratch scratch;
   const auto down = [](double x, double y, double z) {
     return *geometry::pose_from_xyzquat(std::array<double, 7>{x, y, z, 0, 1, 0, 0});

@@ -13,7 +13,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const auto& catalog = (size > 0 && (data[0] & 1)) ? single : bimanual;
   auto call = normalize_reply(text, catalog);
   // Every refusal carries a real reason code and a message.
-  if (!call && (!reason_from_string(to_string(call.error().reason)) || call.error().message.empty()))
+  if (!call &&
+      (!reason_from_string(to_string(call.error().reason)) || call.error().message.empty()))
     __builtin_trap();
   if (call) {
     // The normalized call must serialize and normalize again to itself.

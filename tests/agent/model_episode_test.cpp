@@ -40,7 +40,7 @@ json call_for(const std::string& api, const std::string& name, const json& args,
 class ModelEpisode : public ::testing::TestWithParam<std::string> {
  protected:
   std::unique_ptr<sim::Task> task = sim::make_task("arrange_t_shape");
-  sim::SimRobot robot{motion::load_robot_profile("yam"), task->objects_xml(), {.image_width = 160, .image_height = 120}};
+  sim::SimRobot robot{robot::load_robot_profile("yam"), task->objects_xml(), {.image_width = 160, .image_height = 120}};
   //! The provider of this test's API, pointed at server.
   std::unique_ptr<providers::ModelApiProvider> provider_for(const FakeApiServer& server) const {
     providers::ModelApiOptions o;

@@ -1,5 +1,6 @@
 // Runs the real binary: `gptpolicy protocol validate` reads stdin and answers on stdout.
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -10,11 +11,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
-
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "support/run_binary.hpp"
 
@@ -89,9 +88,10 @@ gptpolicy::testing::CommandResult validate_through_pipe(const std::string& chunk
 }
 
 TEST(ProtocolValidate, PrintsTheNormalizedCallAndExitsZero) {
-  const auto r = run("protocol validate",
-                     "```json\n{\"name\": \"move_to\", \"arguments\": {\"target\": {\"left\": null, "
-                     "\"right\": {\"pose_xyzrpy\": [0.3, 0, 0.2, 0, 0, 0]}}, \"note\": \"go\"}}\n```");
+  const auto r =
+      run("protocol validate",
+          "```json\n{\"name\": \"move_to\", \"arguments\": {\"target\": {\"left\": null, "
+          "\"right\": {\"pose_xyzrpy\": [0.3, 0, 0.2, 0, 0, 0]}}, \"note\": \"go\"}}\n```");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["name"], "move_to");
@@ -125,9 +125,8 @@ TEST(ProtocolValidate, OversizedInputIsTooLarge) {
 }
 
 TEST(ProtocolValidate, TwoMebibyteDoneReplyThroughAPipeIsTooLarge) {
-  const std::string reply =
-      R"({"name":"done","arguments":{"summary":")" + std::string(2 << 20, 'a') +
-      R"(","hindsight":""}})";
+  const std::string reply = R"({"name":"done","arguments":{"summary":")" +
+                            std::string(2 << 20, 'a') + R"(","hindsight":""}})";
   const auto r = validate_through_pipe(reply, 1, 1 << 20);
   ASSERT_EQ(r.exit_code, 1) << r.out;
   const auto j = nlohmann::json::parse(r.out);

@@ -1,8 +1,8 @@
 #include "gptpolicy/geometry/so3.hpp"
 
-#include <random>
-
 #include <gtest/gtest.h>
+
+#include <random>
 
 namespace gptpolicy::geometry {
 namespace {
@@ -91,10 +91,33 @@ TEST(So3, SlerpTakesTheShorterArcWhenSignsDisagree) {
 TEST(So3, NearlyCoincidentOrientationsUseNlerp) {
   const Eigen::Quaterniond a = Eigen::Quaterniond::Identity();
   const Eigen::Quaterniond b(Eigen::AngleAxisd(1e-8, Eigen::Vector3d::UnitY()));
+  // The branch: below the threshold slerp takes nlerp, above it the exponential map.
+  ASSERT_TRUE(slerp_uses_nlerp(a, b));
+  EXPECT_TRUE(
+      slerp_uses_nlerp(a, Eigen::Quaterniond(Eigen::AngleAxisd(0.9e-6, Eigen::Vector3d::UnitX()))));
+  EXPECT_FALSE(
+      slerp_uses_nlerp(a, Eigen::Quaterniond(Eigen::AngleAxisd(1.1e-6, Eigen::Vector3d::UnitX()))));
+  EXPECT_FALSE(
+      slerp_uses_nlerp(a, Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()))));
+  // Its result is nlerp's, bit for bit, and that is the half-way rotation computed by hand:
+  // (0, sin(theta/4), 0, cos(theta/4)) to double precision at theta = 1e-8.
   const Eigen::Quaterniond m = slerp(a, b, 0.5);
+  const Eigen::Quaterniond n = nlerp(a, b, 0.5);
+  EXPECT_EQ(m.coeffs(), n.coeffs());
   EXPECT_NEAR(m.norm(), 1.0, 1e-15);
-  EXPECT_NEAR(angle_between(a, m), 0.5e-8, 1e-12);
-  EXPECT_TRUE(nlerp(a, b, 0.5).coeffs().isApprox(m.coeffs(), 1e-12));
+  EXPECT_NEAR(m.y(), 0.25e-8, 1e-20);
+  EXPECT_EQ(m.x(), 0.0);
+  EXPECT_EQ(m.z(), 0.0);
+  EXPECT_NEAR(m.w(), 1.0, 1e-16);
+  // b on the other hemisphere: nlerp flips it and still lands half-way, w > 0 like a.
+  const Eigen::Quaterniond flipped(-b.w(), -b.x(), -b.y(), -b.z());
+  ASSERT_TRUE(slerp_uses_nlerp(a, flipped));
+  const Eigen::Quaterniond f = slerp(a, flipped, 0.5);
+  EXPECT_GT(f.w(), 0.0);
+  EXPECT_NEAR(f.y(), 0.25e-8, 1e-20);
+  // Ends: s = 0 gives a, s = 1 gives b (up to sign) on the nlerp branch too.
+  EXPECT_TRUE(slerp(a, b, 0.0).coeffs().isApprox(a.coeffs(), 1e-15));
+  EXPECT_TRUE(slerp(a, b, 1.0).coeffs().isApprox(b.coeffs(), 1e-15));
 }
 
 TEST(So3, HalfTurnInterpolatesThroughAValidRotation) {

@@ -1,13 +1,14 @@
 #include "gptpolicy/kinematics/arm_model.hpp"
 
-#include <random>
-
 #include <gtest/gtest.h>
+
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/chainjnttojacsolver.hpp>
+#include <random>
 
 #include "gptpolicy/data_paths.hpp"
 #include "gptpolicy/geometry/so3.hpp"
+#include "gptpolicy/kinematics/kdl_chain.hpp"
 
 namespace gptpolicy::kinematics {
 namespace {
@@ -37,8 +38,8 @@ TEST_P(ArmModelTest, LoadsSixJointsWithTheirLimits) {
 
 TEST_P(ArmModelTest, FkAndJacobianMatchKdl) {
   const ArmModel m = load(GetParam());
-  KDL::ChainFkSolverPos_recursive fk(m.chain());
-  KDL::ChainJntToJacSolver jac(m.chain());
+  KDL::ChainFkSolverPos_recursive fk(kdl_chain(m));
+  KDL::ChainJntToJacSolver jac(kdl_chain(m));
   std::mt19937 rng(21);
   for (int trial = 0; trial < 2000; ++trial) {
     const Eigen::VectorXd q = random_q(m, rng);
@@ -103,8 +104,10 @@ TEST(ArmModel, ArxTcpIsAlongLink6XWithToolZThere) {
   const Eigen::VectorXd q = Eigen::VectorXd::Zero(6);
   const geometry::Pose rel = flange.fk(q).inverse() * tcp.fk(q);
   EXPECT_TRUE(rel.position.isApprox(Eigen::Vector3d(0.145, 0, 0), 1e-12));
-  EXPECT_TRUE((rel.orientation * Eigen::Vector3d::UnitZ()).isApprox(Eigen::Vector3d::UnitX(), 1e-9));
-  EXPECT_TRUE((rel.orientation * Eigen::Vector3d::UnitY()).isApprox(Eigen::Vector3d::UnitY(), 1e-9));
+  EXPECT_TRUE(
+      (rel.orientation * Eigen::Vector3d::UnitZ()).isApprox(Eigen::Vector3d::UnitX(), 1e-9));
+  EXPECT_TRUE(
+      (rel.orientation * Eigen::Vector3d::UnitY()).isApprox(Eigen::Vector3d::UnitY(), 1e-9));
 }
 
 TEST(ArmModel, BrokenModelsAreClearErrors) {

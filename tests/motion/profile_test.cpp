@@ -1,6 +1,9 @@
 #include "gptpolicy/motion/profile.hpp"
 
+#include <cmath>
+#include <limits>
 #include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -60,6 +63,23 @@ TEST(Profile, RandomProfilesRespectLimitsEndAtRestAndAreTight) {
     }
     ASSERT_LE(vmax, v * (1 + 1e-9));
     ASSERT_LE(amax, a * (1 + 1e-9));
+    // Independently of the profile's own derivatives: finite differences of positions only.
+    // With piecewise-constant jerk, the k-th difference is a positive-weight average of the
+    // k-th derivative, so it obeys the same bound; the slack covers rounding of positions.
+    if (trial % 10 == 0) {
+      const int n = 400;
+      const double h = T / n;
+      std::vector<double> x(n + 1);
+      for (int k = 0; k <= n; ++k) x[k] = p->at(k * h).position;
+      const double round = 4 * std::numeric_limits<double>::epsilon() * std::max(1.0, d);
+      for (int k = 0; k + 3 <= n; ++k) {
+        const double d1 = x[k + 1] - x[k], d2 = x[k + 2] - 2 * x[k + 1] + x[k],
+                     d3 = x[k + 3] - 3 * x[k + 2] + 3 * x[k + 1] - x[k];
+        ASSERT_LE(std::abs(d1) / h, v * (1 + 1e-9) + 2 * round / h) << trial;
+        ASSERT_LE(std::abs(d2) / (h * h), a * (1 + 1e-9) + 4 * round / (h * h)) << trial;
+        ASSERT_LE(std::abs(d3) / (h * h * h), j * (1 + 1e-9) + 8 * round / (h * h * h)) << trial;
+      }
+    }
     // Optimality: some limit is active (cruise at v, or acceleration at a, or jerk-only).
     const auto& ph = p->phase_durations();
     const bool at_v = ph[3] > 0 || std::abs(p->at(T / 2).velocity - v) < 1e-9 * v;
@@ -70,8 +90,8 @@ TEST(Profile, RandomProfilesRespectLimitsEndAtRestAndAreTight) {
   }
 }
 
-TEST(Profile, NoFeasibleProfileIsFasterThanTheClosedForm) {
-  // A bang-bang jerk profile of any shorter duration violates a limit: check by shrinking T.
+TEST(Profile, DurationIsNeverBelowAnySingleLimitsLowerBound) {
+  // Necessary conditions only (optimality itself: MatchesRuckigPublishedTimeOptimalDurations).
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(0.2, 3);
   for (int trial = 0; trial < 2000; ++trial) {

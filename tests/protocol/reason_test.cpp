@@ -1,8 +1,8 @@
 #include "gptpolicy/protocol/reason.hpp"
 
-#include <set>
-
 #include <gtest/gtest.h>
+
+#include <set>
 
 namespace gptpolicy::protocol {
 namespace {

@@ -1,8 +1,8 @@
 #include "gptpolicy/protocol/request.hpp"
 
-#include <set>
-
 #include <gtest/gtest.h>
+
+#include <set>
 
 #include "gptpolicy/geometry/rpy.hpp"
 
@@ -66,10 +66,16 @@ TEST(Request, XyzrpyPosesAreConvertedToXyzquat) {
   EXPECT_FALSE(pose.contains("pose_xyzrpy"));
   ASSERT_EQ(pose["pose_xyzquat"].size(), 7u);
   EXPECT_NEAR(std::abs(pose["pose_xyzquat"][3].get<double>()), 1.0, 1e-12);
-  EXPECT_EQ(refuse(R"({"name": "move_to", "arguments": {"target": {"left": null, "right": {"pose_xyzrpy": [0, 0, 0, 0, 0]}}, "note": "n"}})").reason,
-            Reason::wrong_length);
-  EXPECT_EQ(refuse(R"({"name": "move_to", "arguments": {"target": {"left": null, "right": {"pose_xyzrpy": [0, 0, 0, 0, 0, 0], "pose_xyzquat": [0, 0, 0, 0, 0, 0, 1]}}, "note": "n"}})").reason,
-            Reason::conflicting_fields);
+  EXPECT_EQ(
+      refuse(
+          R"({"name": "move_to", "arguments": {"target": {"left": null, "right": {"pose_xyzrpy": [0, 0, 0, 0, 0]}}, "note": "n"}})")
+          .reason,
+      Reason::wrong_length);
+  EXPECT_EQ(
+      refuse(
+          R"({"name": "move_to", "arguments": {"target": {"left": null, "right": {"pose_xyzrpy": [0, 0, 0, 0, 0, 0], "pose_xyzquat": [0, 0, 0, 0, 0, 0, 1]}}, "note": "n"}})")
+          .reason,
+      Reason::conflicting_fields);
 }
 
 TEST(Request, EveryReasonCodeIsReachableFromAReply) {
@@ -79,7 +85,8 @@ TEST(Request, EveryReasonCodeIsReachableFromAReply) {
   };
   const std::vector<Case> cases = {
       {R"({"name": "fly", "arguments": {}})", Reason::unknown_tool},
-      {R"({"name": "done", "arguments": {"summary": "x", "hindsight": "y"})", Reason::malformed_json},
+      {R"({"name": "done", "arguments": {"summary": "x", "hindsight": "y"})",
+       Reason::malformed_json},
       {R"({"name": "done"} {"name": "done"})", Reason::multiple_objects},
       {R"(I will finish. {"name": "done", "arguments": {"summary": "x", "hindsight": ""}})",
        Reason::text_outside_object},
@@ -117,7 +124,8 @@ TEST(Request, EveryReasonCodeIsReachableFromAReply) {
        Reason::unknown_arm},
       {R"({"name": "set_gripper", "arguments": {"positions": {"Left": 1, "right": null}, "note": "n"}})",
        Reason::unknown_arm},
-      {R"({"name": "move_eef_chunk", "arguments": {"poses": [], "note": "n"}})", Reason::wrong_length},
+      {R"({"name": "move_eef_chunk", "arguments": {"poses": [], "note": "n"}})",
+       Reason::wrong_length},
       {R"({"name": "locate_point", "arguments": {"camera": "side", "pixel_xy": [1, 2], "note": "n"}})",
        Reason::out_of_range},
       {R"({"name": "locate_point", "arguments": {"camera": "top", "pixel_xy": [-1, 2], "note": "n"}})",
@@ -127,8 +135,8 @@ TEST(Request, EveryReasonCodeIsReachableFromAReply) {
       {R"({"name": "done", "arguments": "{\"summary\": \"x\""})", Reason::malformed_json},
       {R"({"name": "move_to", "arguments": {"target": {"left": null, "right": {"pose_xyzrpy": [0, 0, 0, 0, 0, 0], "pose_xyzquat": [0, 0, 0, 0, 0, 0, 1]}}, "note": "n"}})",
        Reason::conflicting_fields},
-      {R"({"name": "done", "arguments": {"summary": ")" + std::string(ReplyLimits{}.max_bytes, 'a') +
-           R"(", "hindsight": ""}})",
+      {R"({"name": "done", "arguments": {"summary": ")" +
+           std::string(ReplyLimits{}.max_bytes, 'a') + R"(", "hindsight": ""}})",
        Reason::too_large},
       {std::string(100, '[') + std::string(100, ']'), Reason::too_deep},
       {R"({"name": "locate_point", "arguments": {"camera": "left", "pixel_xy": [1, 2], "reference_step": 3000000000, "reference_pixel_xy": [1, 2], "note": "n"}})",
@@ -137,7 +145,8 @@ TEST(Request, EveryReasonCodeIsReachableFromAReply) {
   std::set<Reason> reached;
   for (const auto& c : cases) {
     const Rejection r = refuse(c.text);
-    EXPECT_EQ(to_string(r.reason), to_string(c.reason)) << c.text.substr(0, 300) << "\n" << r.message;
+    EXPECT_EQ(to_string(r.reason), to_string(c.reason)) << c.text.substr(0, 300) << "\n"
+                                                        << r.message;
     EXPECT_FALSE(r.message.empty());
     reached.insert(r.reason);
   }
@@ -153,7 +162,8 @@ TEST(Request, EveryReasonCodeIsReachableFromAReply) {
 }
 
 TEST(Request, RejectionMessagesTellTheModelWhatToFix) {
-  const Rejection r = refuse(R"({"name": "move_to", "arguments": {"target": {"right": null}, "note": "n"}})");
+  const Rejection r =
+      refuse(R"({"name": "move_to", "arguments": {"target": {"right": null}, "note": "n"}})");
   EXPECT_EQ(r.reason, Reason::missing_field);
   EXPECT_EQ(r.field, "arguments.target.left");
   EXPECT_NE(r.message.find("null"), std::string::npos) << r.message;
@@ -179,20 +189,25 @@ TEST(Request, ChunkAndCheckPathKeepEveryWaypointInOrder) {
 
 TEST(Request, GripperLocateDoneAndGiveUp) {
   const auto g = std::get<SetGripper>(
-      accept(R"({"name": "set_gripper", "arguments": {"positions": {"left": null, "right": 0}, "note": "close"}})")
+      accept(
+          R"({"name": "set_gripper", "arguments": {"positions": {"left": null, "right": 0}, "note": "close"}})")
           .request);
   EXPECT_FALSE(g.openings[0].has_value());
   EXPECT_DOUBLE_EQ(*g.openings[1], 0.0);
   const auto l = std::get<LocatePoint>(
-      accept(R"({"name": "locate_point", "arguments": {"camera": "left", "pixel_xy": [320, 240], "reference_step": 3, "reference_pixel_xy": [300.5, 200], "note": "cube corner"}})")
+      accept(
+          R"({"name": "locate_point", "arguments": {"camera": "left", "pixel_xy": [320, 240], "reference_step": 3, "reference_pixel_xy": [300.5, 200], "note": "cube corner"}})")
           .request);
   EXPECT_EQ(l.camera, "left");
   EXPECT_EQ(*l.reference_step, 3);
   EXPECT_DOUBLE_EQ(l.reference_pixel_xy->x(), 300.5);
   EXPECT_TRUE(std::holds_alternative<Done>(
-      accept(R"({"name": "done", "arguments": {"summary": "all blocks in place", "hindsight": ""}})").request));
+      accept(
+          R"({"name": "done", "arguments": {"summary": "all blocks in place", "hindsight": ""}})")
+          .request));
   EXPECT_TRUE(std::holds_alternative<GiveUp>(
-      accept(R"({"name": "give_up", "arguments": {"reason": "unreachable", "hindsight": "h"}})").request));
+      accept(R"({"name": "give_up", "arguments": {"reason": "unreachable", "hindsight": "h"}})")
+          .request));
 }
 
 TEST(Request, HugeOrFractionalReferenceStepsAreOutOfRangeNotCastToInt) {
@@ -214,20 +229,26 @@ TEST(Request, HugeOrFractionalReferenceStepsAreOutOfRangeNotCastToInt) {
 
 TEST(Request, SingleArmEmbodimentUsesBarePosesAndOneGripper) {
   const auto m = std::get<MoveTo>(
-      accept(R"({"name": "move_to", "arguments": {"target": {"pose_xyzquat": [0.3, 0, 0.2, 1, 0, 0, 0]}, "note": "n"}})",
-             single())
+      accept(
+          R"({"name": "move_to", "arguments": {"target": {"pose_xyzquat": [0.3, 0, 0.2, 1, 0, 0, 0]}, "note": "n"}})",
+          single())
           .request);
   ASSERT_EQ(m.target.size(), 1u);
   EXPECT_TRUE(m.target[0].has_value());
-  EXPECT_EQ(refuse(R"({"name": "move_to", "arguments": {"target": null, "note": "n"}})", single()).reason,
-            Reason::wrong_type);
+  EXPECT_EQ(
+      refuse(R"({"name": "move_to", "arguments": {"target": null, "note": "n"}})", single()).reason,
+      Reason::wrong_type);
   EXPECT_EQ(refuse(kMoveTo, single()).reason, Reason::unexpected_field);
   const auto g = std::get<SetGripper>(
-      accept(R"({"name": "set_gripper", "arguments": {"gripper": 0.5, "note": "n"}})", single()).request);
+      accept(R"({"name": "set_gripper", "arguments": {"gripper": 0.5, "note": "n"}})", single())
+          .request);
   EXPECT_DOUBLE_EQ(*g.openings[0], 0.5);
-  EXPECT_EQ(refuse(R"({"name": "locate_point", "arguments": {"camera": "left", "pixel_xy": [1, 2], "note": "n"}})",
-                   single()).reason,
-            Reason::out_of_range);
+  EXPECT_EQ(
+      refuse(
+          R"({"name": "locate_point", "arguments": {"camera": "left", "pixel_xy": [1, 2], "note": "n"}})",
+          single())
+          .reason,
+      Reason::out_of_range);
 }
 
 TEST(Request, StringEncodedArgumentsWithFencesOrProseAreRefused) {

@@ -22,7 +22,7 @@ geometry::Pose down(double x, double y, double z) {
 }
 
 motion::Plan plan_right(SimRobot& robot, const std::vector<geometry::Pose>& poses) {
-  motion::Planner planner(robot.profile());
+  motion::Planner planner(robot.profile().model, robot.profile().motion);
   motion::PlanScratch scratch;
   std::vector<motion::Waypoint> way;
   for (const auto& p : poses) way.push_back({std::nullopt, p});
@@ -32,7 +32,7 @@ motion::Plan plan_right(SimRobot& robot, const std::vector<geometry::Pose>& pose
 
 class SimRobotTest : public ::testing::TestWithParam<std::string> {
  protected:
-  motion::RobotProfile profile() { return motion::load_robot_profile(GetParam()); }
+  robot::RobotProfile profile() { return robot::load_robot_profile(GetParam()); }
 };
 
 TEST_P(SimRobotTest, MjcfKinematicsMatchTheUrdfModel) {
@@ -209,7 +209,7 @@ TEST_P(SimRobotTest, CameraModelProjectsWorldPointsOntoTheirPixels) {
 TEST(SimRobotArx, TrackingGuardRaisesAMotionFaultWhenTheArmIsBlocked) {
   // A fixed post where the right gripper goes down: the arm stalls, the reference runs away.
   const char* post = R"(<body name="post" pos="0.3 -0.25 0.05"><geom type="box" size="0.05 0.05 0.05" rgba="0.4 0.4 0.4 1"/></body>)";
-  SimRobot robot(motion::load_robot_profile("arx_x5"), post, {.cameras = false});
+  SimRobot robot(robot::load_robot_profile("arx_x5"), post, {.cameras = false});
   ASSERT_TRUE(robot.execute(plan_right(robot, {down(0.3, 0.0, 0.2)})));
   auto r = robot.execute(plan_right(robot, {down(0.3, 0.0, 0.03)}));
   ASSERT_FALSE(r);

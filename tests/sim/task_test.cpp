@@ -19,8 +19,8 @@ TEST(Task, TabletopIsListedAndUnknownTasksNameTheKnownOnes) {
 TEST(Task, SameSeedSameSceneAndBlocksRestOnTheTable) {
   const auto task = make_task("tabletop");
   ASSERT_EQ(task->blocks().size(), 5u);
-  SimRobot a(motion::load_robot_profile("yam"), task->objects_xml(), {.cameras = false});
-  SimRobot b(motion::load_robot_profile("yam"), task->objects_xml(), {.cameras = false});
+  SimRobot a(robot::load_robot_profile("yam"), task->objects_xml(), {.cameras = false});
+  SimRobot b(robot::load_robot_profile("yam"), task->objects_xml(), {.cameras = false});
   task->reset(a, 7);
   task->reset(b, 7);
   EXPECT_EQ(std::vector<double>(a.data()->qpos, a.data()->qpos + a.model()->nq),

@@ -33,13 +33,13 @@ auto run_on_robot(Execution& out, Command&& command) {
 
 }  // namespace
 
-Executor::Executor(robot::Robot& robot) : robot_(robot), planner_(robot.profile()) {}
+Executor::Executor(robot::Robot& robot) : robot_(robot), planner_(robot.profile().model, robot.profile().motion) {}
 
 void Executor::remember_cameras(int step, const std::vector<robot::CameraFrame>& frames) {
   for (const auto& f : frames) cameras_[step][f.camera] = f.model;
 }
 
-json plan_summary(const motion::Plan& plan, const motion::RobotProfile& profile) {
+json plan_summary(const motion::Plan& plan, const robot::RobotProfile& profile) {
   json arms = json::object();
   for (const auto& a : plan.arms) {
     if (!a.moves) continue;
@@ -70,18 +70,18 @@ Execution Executor::motion(const std::vector<motion::Waypoint>& waypoints, const
   if (!plan.accepted) {
     const auto& r = *plan.rejection;
     json details = {{"requested_motion", tool}, {"arm", r.arm}, {"segment", r.segment},
-                    {"sample", r.sample}, {"ik_reason", r.reason},
+                    {"sample", r.sample}, {"ik_reason", motion::to_string(r.reason)},
                     {"translation_residual_m", r.residual_m},
                     {"rotation_residual_rad", r.residual_rad},
                     {"best_residual_m", r.residual_m}, {"best_residual_rad", r.residual_rad}};
     if (!dispatch) {
       out.result.status = protocol::ResultStatus::answered;
-      out.result.result = {{"accepted", false}, {"executed", false}, {"reason", r.reason},
+      out.result.result = {{"accepted", false}, {"executed", false}, {"reason", motion::to_string(r.reason)},
                            {"message", r.message}, {"failure", details}};
       return out;
     }
     out.result = protocol::rejected(tool, {protocol::Reason::motion_not_executed,
-                                           r.message + " (" + r.reason + "); nothing was sent",
+                                           r.message + " (" + std::string(motion::to_string(r.reason)) + "); nothing was sent",
                                            ""});
     out.result.result = details;
     return out;

@@ -45,6 +45,6 @@ class Executor {
 };
 
 //! The plan summary shown to the model (durations, tolerances, planned TCP points, errors).
-nlohmann::json plan_summary(const motion::Plan& plan, const motion::RobotProfile& profile);
+nlohmann::json plan_summary(const motion::Plan& plan, const robot::RobotProfile& profile);
 
 }  // namespace gptpolicy::agent

@@ -7,8 +7,8 @@
 #include "gptpolicy/geometry/pose.hpp"
 #include "gptpolicy/motion/planner.hpp"
 #include "gptpolicy/motion/profile.hpp"
-#include "gptpolicy/motion/robot_profile.hpp"
 #include "gptpolicy/protocol/request.hpp"
+#include "gptpolicy/robot/robot_profile.hpp"
 
 namespace gptpolicy::cli {
 namespace {
@@ -62,12 +62,12 @@ Eigen::VectorXd parse_joints(const std::string& csv) {
   return Eigen::Map<Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
 }
 
-json plan_json(const motion::Plan& plan, const motion::RobotProfile& profile, bool check) {
+json plan_json(const motion::Plan& plan, const robot::RobotProfile& profile, bool check) {
   json out = {{"accepted", plan.accepted}};
   if (check) out["executed"] = false;
   if (!plan.accepted) {
     const auto& r = *plan.rejection;
-    out["reason"] = r.reason;
+    out["reason"] = motion::to_string(r.reason);
     out["message"] = r.message;
     out["arm"] = r.arm;
     out["segment"] = r.segment;
@@ -148,7 +148,7 @@ void add_motion_commands(CLI::App& app) {
   fk->add_option("--robot", opts->robot, "yam, arx_x5, or a profile .json")->capture_default_str();
   fk->add_option("--joints", opts->joints, "q1,...,q6 in radians")->required();
   fk->callback([opts] {
-    const auto profile = motion::load_robot_profile(opts->robot);
+    const auto profile = robot::load_robot_profile(opts->robot);
     const Eigen::VectorXd q = parse_joints(opts->joints);
     if (q.size() != profile.model.dof())
       throw std::invalid_argument("--joints needs " + std::to_string(profile.model.dof()) +
@@ -168,7 +168,7 @@ void add_motion_commands(CLI::App& app) {
       ->required();
   plan->add_option("--request", opts->request, "REQUEST.json: one tool call")->required();
   plan->callback([opts] {
-    const auto profile = motion::load_robot_profile(opts->robot);
+    const auto profile = robot::load_robot_profile(opts->robot);
     const json state = read_json_file(opts->state, "state");
     const json request = read_json_file(opts->request, "request");
     const auto& catalog = protocol::ToolCatalog::builtin(protocol::Embodiment::bimanual);
@@ -200,9 +200,10 @@ void add_motion_commands(CLI::App& app) {
       if (!state.contains(arm) || !state[arm].is_array())
         throw std::invalid_argument("state needs \"" + arm + "\": [joints]");
       const auto v = state[arm].get<std::vector<double>>();
-      measured.push_back(Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
+      measured.push_back(
+          Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
     }
-    motion::Planner planner(profile);
+    motion::Planner planner(profile.model, profile.motion);
     motion::PlanScratch scratch;
     const auto result = planner.plan(waypoints, measured, names, scratch);
     std::cout << plan_json(result, profile, check).dump() << "\n";

@@ -48,14 +48,13 @@ void add_protocol_commands(CLI::App& app) {
       throw CLI::RuntimeError(2);
     }
     // Only limit + 1 bytes were read, so the reply's true length is unknown: say "more than".
-    auto call = input.too_large
-                    ? Expected<protocol::ToolCall, protocol::Rejection>(unexpected(
-                          protocol::Rejection{protocol::Reason::too_large,
-                                              "reply is longer than " +
-                                                  std::to_string(limits.max_bytes) +
-                                                  " bytes, the limit",
-                                              ""}))
-                    : protocol::normalize_reply(input.bytes, catalog, limits);
+    auto call =
+        input.too_large
+            ? Expected<protocol::ToolCall, protocol::Rejection>(unexpected(protocol::Rejection{
+                  protocol::Reason::too_large,
+                  "reply is longer than " + std::to_string(limits.max_bytes) + " bytes, the limit",
+                  ""}))
+            : protocol::normalize_reply(input.bytes, catalog, limits);
     if (!call) {
       json err = {{"error", protocol::to_string(call.error().reason)},
                   {"message", call.error().message}};

@@ -143,7 +143,7 @@ std::unique_ptr<providers::Provider> make_provider(const RunOptions& o, sim::Sim
 
 int run_episode(const RunOptions& o) {
   const auto task = sim::make_task(o.task);
-  auto profile = motion::load_robot_profile(o.robot);
+  auto profile = robot::load_robot_profile(o.robot);
   const std::string instruction = o.instruction.empty() ? task->instruction() : o.instruction;
 
   std::vector<context::Block> references;
@@ -320,7 +320,7 @@ void add_run_commands(CLI::App& app) {
   check->add_option("--timeout", c->timeout_s, "Request timeout (s)")->capture_default_str();
   check->add_flag("--ping", *ping, "Make one minimal request to the provider");
   check->callback([c, ping] {
-    const auto profile = motion::load_robot_profile(c->robot);
+    const auto profile = robot::load_robot_profile(c->robot);
     std::cout << "robot profile: " << profile.name << " (" << profile.model.dof() << " joints per arm)\n";
     std::cout << "tool catalog: " << protocol::ToolCatalog::builtin(protocol::Embodiment::bimanual).tools().size()
               << " tools\n";

@@ -37,7 +37,7 @@ void add_sim_commands(CLI::App& app) {
     sim::SimOptions so;
     so.image_width = opts->width;
     so.image_height = opts->height;
-    sim::SimRobot robot(motion::load_robot_profile(opts->robot), task->objects_xml(), so);
+    sim::SimRobot robot(robot::load_robot_profile(opts->robot), task->objects_xml(), so);
     task->reset(robot, opts->seed);
     std::filesystem::create_directories(opts->out);
     nlohmann::json cameras = nlohmann::json::object();

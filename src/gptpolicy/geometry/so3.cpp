@@ -41,12 +41,24 @@ Eigen::Quaterniond nlerp(const Eigen::Quaterniond& a, const Eigen::Quaterniond& 
   return q;
 }
 
+namespace {
+
+// Relative rotation taken on the shorter arc: log_map canonicalizes to w >= 0.
+Eigen::Vector3d relative(const Eigen::Quaterniond& an, const Eigen::Quaterniond& bn) {
+  return log_map(an.conjugate() * bn);
+}
+
+}  // namespace
+
+bool slerp_uses_nlerp(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
+  return relative(a.normalized(), b.normalized()).norm() < kNlerpThreshold;
+}
+
 Eigen::Quaterniond slerp(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b, double s) {
   const Eigen::Quaterniond an = a.normalized();
   const Eigen::Quaterniond bn = b.normalized();
-  // Relative rotation taken on the shorter arc: log_map canonicalizes to w >= 0.
-  const Eigen::Vector3d rel = log_map(an.conjugate() * bn);
-  if (rel.norm() < kNlerpThreshold) return nlerp(an, bn, s);
+  if (slerp_uses_nlerp(an, bn)) return nlerp(an, bn, s);  // one decision, tested on its own
+  const Eigen::Vector3d rel = relative(an, bn);
   Eigen::Quaterniond q = an * exp_map(s * rel);
   q.normalize();
   return q;

@@ -17,6 +17,9 @@ Eigen::Quaterniond exp_map(const Eigen::Vector3d& w);
 //! Rotation angle in [0, pi] of a^-1 b, the norm of Log(R_a^T R_b).
 double angle_between(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b);
 
+//! True when the relative angle of a and b is below kNlerpThreshold: slerp then uses nlerp.
+bool slerp_uses_nlerp(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b);
+
 //! R_a Exp(s Log(R_a^T R_b)) along the shorter arc (paper Eq. 2); nlerp when a ~ b.
 Eigen::Quaterniond slerp(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b, double s);
 

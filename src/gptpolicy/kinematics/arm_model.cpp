@@ -1,12 +1,14 @@
 #include "gptpolicy/kinematics/arm_model.hpp"
 
+#include <urdf_parser/urdf_parser.h>
+
 #include <fstream>
+#include <kdl/tree.hpp>
+#include <kdl_parser/kdl_parser.hpp>
 #include <sstream>
 #include <stdexcept>
 
-#include <kdl/tree.hpp>
-#include <kdl_parser/kdl_parser.hpp>
-#include <urdf_parser/urdf_parser.h>
+#include "gptpolicy/kinematics/kdl_chain.hpp"
 
 namespace gptpolicy::kinematics {
 namespace {
@@ -39,22 +41,31 @@ ArmModel ArmModel::from_urdf_string(const std::string& xml, const std::string& b
   if (!kdl_parser::treeFromUrdfModel(*urdf, tree))
     throw std::runtime_error("robot model: " + origin + " could not be converted to KDL");
   ArmModel m;
-  if (!tree.getChain(base_link, tip_link, m.chain_))
+  auto kdl = std::make_shared<KdlChain>();
+  if (!tree.getChain(base_link, tip_link, kdl->chain))
     throw std::runtime_error("robot model: " + origin + " has no chain from \"" + base_link +
                              "\" to \"" + tip_link + "\"");
   std::vector<double> lo, hi, vel, eff;
-  for (const auto& seg : m.chain_.segments) {
+  m.kdl_ = kdl;
+  for (const auto& seg : kdl->chain.segments) {
     const KDL::Joint& j = seg.getJoint();
     Step step;
     step.tip = to_eigen(seg.getFrameToTip());
     step.origin = Eigen::Vector3d(j.JointOrigin().x(), j.JointOrigin().y(), j.JointOrigin().z());
     step.axis = Eigen::Vector3d(j.JointAxis().x(), j.JointAxis().y(), j.JointAxis().z());
     switch (j.getType()) {
-      case KDL::Joint::None: step.type = JointType::fixed; break;
-      case KDL::Joint::RotAxis: case KDL::Joint::RotX: case KDL::Joint::RotY: case KDL::Joint::RotZ:
+      case KDL::Joint::None:
+        step.type = JointType::fixed;
+        break;
+      case KDL::Joint::RotAxis:
+      case KDL::Joint::RotX:
+      case KDL::Joint::RotY:
+      case KDL::Joint::RotZ:
         step.type = JointType::revolute;
         break;
-      default: step.type = JointType::prismatic; break;
+      default:
+        step.type = JointType::prismatic;
+        break;
     }
     if (step.type != JointType::fixed) {
       step.axis.normalize();

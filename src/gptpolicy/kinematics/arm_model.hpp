@@ -1,17 +1,18 @@
 // One arm's kinematic model from URDF: the immutable description FK, Jacobians and IK share.
 #pragma once
 
-#include <filesystem>
-#include <string>
-#include <vector>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <kdl/chain.hpp>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
 
 #include "gptpolicy/geometry/pose.hpp"
 
 namespace gptpolicy::kinematics {
+
+struct KdlChain;  // kinematics/kdl_chain.hpp
 
 using Jacobian = Eigen::Matrix<double, 6, Eigen::Dynamic>;
 
@@ -35,7 +36,6 @@ class ArmModel {
   int dof() const { return static_cast<int>(names_.size()); }
   const std::vector<std::string>& joint_names() const { return names_; }
   const JointLimits& limits() const { return limits_; }
-  const KDL::Chain& chain() const { return chain_; }
   //! Largest distance from the first joint axis origin to the tip over any configuration (bound).
   double reach() const { return reach_; }
   const Eigen::Vector3d& shoulder() const { return shoulder_; }
@@ -58,7 +58,9 @@ class ArmModel {
   std::vector<std::string> names_;
   std::vector<Step> steps_;
   JointLimits limits_;
-  KDL::Chain chain_;
+  // KDL stays out of this header (kinematics/kdl_chain.hpp gives access); shared, immutable.
+  std::shared_ptr<const KdlChain> kdl_;
+  friend const KdlChain& kdl_chain_of(const ArmModel& model);
   double reach_ = 0.0;
   Eigen::Vector3d shoulder_ = Eigen::Vector3d::Zero();
 };

@@ -12,13 +12,13 @@ namespace {
 // Timed samples of one arm before synchronization, with per-segment start/end times.
 struct ArmDraft {
   ArmPlan plan;
-  std::vector<double> seg_begin, seg_end;  //!< times at segment boundaries
+  std::vector<double> seg_begin, seg_end;     //!< times at segment boundaries
   std::vector<std::vector<int>> seg_samples;  //!< sample indices per segment
 };
 
-PlanRejection reject(std::string reason, std::string message, std::string arm = {}) {
+PlanRejection reject(PlanRejectionReason reason, std::string message, std::string arm = {}) {
   PlanRejection r;
-  r.reason = std::move(reason);
+  r.reason = reason;
   r.message = std::move(message);
   r.arm = std::move(arm);
   return r;
@@ -28,10 +28,47 @@ void scale_times(ArmPlan& a, double s) {
   for (double& t : a.times) t *= s;
 }
 
+PlanRejectionReason reason_of(kinematics::IkFailure f) {
+  switch (f) {
+    case kinematics::IkFailure::ik_residual:
+      return PlanRejectionReason::ik_residual;
+    case kinematics::IkFailure::ik_joint_limit:
+      return PlanRejectionReason::ik_joint_limit;
+    case kinematics::IkFailure::ik_unreachable:
+      return PlanRejectionReason::ik_unreachable;
+    case kinematics::IkFailure::ik_seed_out_of_limits:
+      return PlanRejectionReason::ik_seed_out_of_limits;
+    case kinematics::IkFailure::ik_non_finite:
+      return PlanRejectionReason::ik_non_finite;
+    case kinematics::IkFailure::none:
+      break;
+  }
+  return PlanRejectionReason::ik_residual;  // not accepted without a failure: a residual
+}
+
 }  // namespace
 
-DerivativeRatios checked_ratios(const ArmPlan& arm, const JointRateLimits& limits,
-                                double rate_hz) {
+std::string_view to_string(PlanRejectionReason r) {
+  switch (r) {
+    case PlanRejectionReason::ik_residual:
+      return "ik_residual";
+    case PlanRejectionReason::ik_joint_limit:
+      return "ik_joint_limit";
+    case PlanRejectionReason::ik_unreachable:
+      return "ik_unreachable";
+    case PlanRejectionReason::ik_seed_out_of_limits:
+      return "ik_seed_out_of_limits";
+    case PlanRejectionReason::ik_non_finite:
+      return "ik_non_finite";
+    case PlanRejectionReason::invalid_request:
+      return "invalid_request";
+    case PlanRejectionReason::profile:
+      return "profile";
+  }
+  return "invalid_plan_rejection_reason";
+}
+
+DerivativeRatios checked_ratios(const ArmPlan& arm, const JointRateLimits& limits, double rate_hz) {
   if (arm.times.size() < 2) return {};
   // The reference rests one tick before the start and after the end; the tick is scaled with
   // the trajectory so that stretching time by alpha divides every ratio exactly.
@@ -77,7 +114,7 @@ Plan Planner::plan(const std::vector<Waypoint>& waypoints,
                    const std::vector<Eigen::VectorXd>& measured,
                    const std::vector<std::string>& arm_names, PlanScratch& scratch) const {
   Plan result;
-  const auto& ms = profile_.motion;
+  const auto& ms = settings_;
   result.start_delay_s = ms.start_delay_s;
   result.final_hold_s = ms.final_hold_s;
   const size_t arms = measured.size();
@@ -87,14 +124,16 @@ Plan Planner::plan(const std::vector<Waypoint>& waypoints,
     result.arms.clear();
     return result;
   };
-  if (waypoints.empty()) return fail(reject("invalid_request", "no waypoints"));
+  if (waypoints.empty()) return fail(reject(PlanRejectionReason::invalid_request, "no waypoints"));
   if (arm_names.size() != arms)
-    return fail(reject("invalid_request", "one arm name per measured joint vector is needed"));
+    return fail(reject(PlanRejectionReason::invalid_request,
+                       "one arm name per measured joint vector is needed"));
   for (const auto& w : waypoints)
     if (w.size() != arms)
-      return fail(reject("invalid_request", "every waypoint needs one entry per arm"));
+      return fail(
+          reject(PlanRejectionReason::invalid_request, "every waypoint needs one entry per arm"));
 
-  const auto& model = profile_.model;
+  const auto& model = model_;
   std::vector<ArmDraft> drafts(arms);
   for (size_t a = 0; a < arms; ++a) {
     ArmDraft& d = drafts[a];
@@ -104,12 +143,12 @@ Plan Planner::plan(const std::vector<Waypoint>& waypoints,
     if (!p.moves) continue;
     const Eigen::VectorXd& q0 = measured[a];
     if (q0.size() != model.dof() || !q0.allFinite())
-      return fail(reject("ik_non_finite",
-                         p.arm + ": measured joints must be " + std::to_string(model.dof()) +
-                             " finite numbers",
-                         p.arm));
+      return fail(reject(
+          PlanRejectionReason::ik_non_finite,
+          p.arm + ": measured joints must be " + std::to_string(model.dof()) + " finite numbers",
+          p.arm));
     if (!model.within_limits(q0, 1e-9))
-      return fail(reject("ik_seed_out_of_limits",
+      return fail(reject(PlanRejectionReason::ik_seed_out_of_limits,
                          p.arm + ": measured joints are outside the joint limits; move the arm "
                                  "back inside its range before planning",
                          p.arm));
@@ -129,15 +168,15 @@ Plan Planner::plan(const std::vector<Waypoint>& waypoints,
         const double v = n / segment_min_duration(prev, next, ms.sampling);
         const double acc = v / ms.progress_rise_time_s;
         auto prof = ProgressProfile::rest_to_rest(n, {v, acc, acc / ms.progress_jerk_time_s});
-        if (!prof) return fail(reject("profile", prof.error(), p.arm));
+        if (!prof) return fail(reject(PlanRejectionReason::profile, prof.error(), p.arm));
         for (int k = 1; k <= n; ++k) {
           const auto ik = kinematics::solve_ik(model, poses[k - 1], seed, ms.ik, scratch.ik);
           if (!ik.accepted) {
-            PlanRejection r = reject(
-                std::string(kinematics::to_string(ik.failure)),
-                p.arm + ": no IK solution within tolerance at segment " + std::to_string(s) +
-                    ", sample " + std::to_string(k) + " of " + std::to_string(n),
-                p.arm);
+            PlanRejection r =
+                reject(reason_of(ik.failure),
+                       p.arm + ": no IK solution within tolerance at segment " + std::to_string(s) +
+                           ", sample " + std::to_string(k) + " of " + std::to_string(n),
+                       p.arm);
             r.segment = static_cast<int>(s);
             r.sample = k;
             r.residual_m = ik.error_m;
@@ -215,9 +254,9 @@ Plan Planner::plan(const std::vector<Waypoint>& waypoints,
   double beta = 1.0;
   for (const auto& d : drafts)
     if (d.plan.moves)
-      beta = std::max(beta, stretch_factor(checked_ratios(d.plan, ms.joint_limits,
-                                                          ms.sampling.rate_hz),
-                                           ms.time_scale_margin));
+      beta = std::max(beta,
+                      stretch_factor(checked_ratios(d.plan, ms.joint_limits, ms.sampling.rate_hz),
+                                     ms.time_scale_margin));
   if (beta > 1.0) {
     for (auto& d : drafts) {
       scale_times(d.plan, beta);
@@ -227,8 +266,7 @@ Plan Planner::plan(const std::vector<Waypoint>& waypoints,
     result.duration_s *= beta;
   }
   for (auto& d : drafts) {
-    if (d.plan.moves)
-      d.plan.ratios = checked_ratios(d.plan, ms.joint_limits, ms.sampling.rate_hz);
+    if (d.plan.moves) d.plan.ratios = checked_ratios(d.plan, ms.joint_limits, ms.sampling.rate_hz);
     result.arms.push_back(std::move(d.plan));
   }
   result.accepted = true;

@@ -4,10 +4,26 @@
 
 namespace gptpolicy::motion {
 
+std::string_view to_string(SettleMethod m) {
+  switch (m) {
+    case SettleMethod::span:
+      return "span";
+    case SettleMethod::speed:
+      return "speed";
+  }
+  return "invalid_settle_method";
+}
+
+std::optional<SettleMethod> settle_method_from_string(std::string_view name) {
+  for (auto m : {SettleMethod::span, SettleMethod::speed})
+    if (to_string(m) == name) return m;
+  return std::nullopt;
+}
+
 nlohmann::json SettleReport::to_json() const {
   return {{"settled", settled},
           {"timed_out", timed_out},
-          {"method", method},
+          {"method", to_string(method)},
           {"max_joint_residual_rad", max_joint_residual_rad},
           {"max_joint_velocity_radps", max_joint_velocity_radps},
           {"span_rad", span_rad},
@@ -49,7 +65,7 @@ bool SettleDetector::add(double t, const Eigen::VectorXd& q, const Eigen::Vector
   if (!window_.empty() && t <= window_.back().t) return false;  // only distinct samples count
   const double speed = qd.size() ? qd.cwiseAbs().maxCoeff() : 0.0;
   const bool within = (q - target_).cwiseAbs().maxCoeff() <= rules_.position_tolerance_rad;
-  const bool slow = rules_.method != "speed" || speed <= rules_.max_speed_radps;
+  const bool slow = rules_.method != SettleMethod::speed || speed <= rules_.max_speed_radps;
   // A sample outside the tolerance (or too fast) restarts the window.
   if (!within || !slow) {
     window_.clear();
@@ -58,7 +74,7 @@ bool SettleDetector::add(double t, const Eigen::VectorXd& q, const Eigen::Vector
     window_.push_back({t, q, speed});
   }
   if (within && slow) {
-    if (rules_.method == "speed") {
+    if (rules_.method == SettleMethod::speed) {
       while (static_cast<int>(window_.size()) > rules_.min_samples) window_.pop_front();
       if (static_cast<int>(window_.size()) >= rules_.min_samples) {
         summarize(t);
@@ -73,8 +89,9 @@ bool SettleDetector::add(double t, const Eigen::VectorXd& q, const Eigen::Vector
       const double span_t = window_.back().t - window_.front().t;
       if (static_cast<int>(window_.size()) >= rules_.min_samples && span_t >= rules_.min_window_s) {
         summarize(t);
-        const bool still = report_.span_rad <= rules_.max_span_rad &&
-                           (span_t <= 0.0 || report_.span_rad / span_t <= rules_.max_span_rate_radps);
+        const bool still =
+            report_.span_rad <= rules_.max_span_rad &&
+            (span_t <= 0.0 || report_.span_rad / span_t <= rules_.max_span_rate_radps);
         if (still) {
           report_.settled = decided_ = true;
           return true;

@@ -1,26 +1,48 @@
 // Settling detection over measured joint samples after a reference ends (paper's settling rules).
 #pragma once
 
-#include <deque>
-#include <string>
-
 #include <Eigen/Core>
+#include <deque>
 #include <nlohmann/json.hpp>
-
-#include "gptpolicy/motion/robot_profile.hpp"
+#include <optional>
+#include <string>
+#include <string_view>
 
 namespace gptpolicy::motion {
+
+//! How settling is decided (paper's table): encoder span over a window, or joint speed.
+enum class SettleMethod {
+  span,   //!< YAM
+  speed,  //!< ARX
+};
+
+//! "span" or "speed".
+std::string_view to_string(SettleMethod m);
+//! The method with that name, or nullopt.
+std::optional<SettleMethod> settle_method_from_string(std::string_view name);
+
+//! Settling rules for measured joints after the reference ends (paper's table).
+struct SettleRules {
+  SettleMethod method = SettleMethod::span;
+  double position_tolerance_rad = 0.03;
+  double min_window_s = 0.0;
+  int min_samples = 10;
+  double max_span_rad = 0.002;
+  double max_span_rate_radps = 0.05;
+  double max_speed_radps = 0.05;
+  double timeout_s = 3.0;
+};
 
 struct SettleReport {
   bool settled = false;
   bool timed_out = false;
-  std::string method;
+  SettleMethod method = SettleMethod::span;
   double max_joint_residual_rad = 0.0;  //!< |q - q_target| over the deciding window
   double max_joint_velocity_radps = 0.0;
-  double span_rad = 0.0;                //!< max per-joint encoder span over the window
-  int samples = 0;                      //!< samples in the deciding window
+  double span_rad = 0.0;  //!< max per-joint encoder span over the window
+  int samples = 0;        //!< samples in the deciding window
   double window_s = 0.0;
-  double elapsed_s = 0.0;               //!< from the first sample to the decision
+  double elapsed_s = 0.0;  //!< from the first sample to the decision
 
   nlohmann::json to_json() const;
 };

@@ -44,8 +44,8 @@ ToolCatalog ToolCatalog::load(const std::filesystem::path& dir, Embodiment embod
   const auto index_path = dir / "catalog.json";
   const json index = read_json_file(index_path);
   const json defs_file = read_json_file(dir / "defs.json");
-  const json defs = defs_file.is_object() && defs_file.contains("$defs") ? defs_file["$defs"]
-                                                                         : json::object();
+  const json defs =
+      defs_file.is_object() && defs_file.contains("$defs") ? defs_file["$defs"] : json::object();
   if (!defs.is_object())
     throw std::runtime_error("tool catalog: " + (dir / "defs.json").string() +
                              ": \"$defs\" must be an object");

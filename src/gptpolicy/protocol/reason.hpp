@@ -1,12 +1,11 @@
 // Why a model reply was refused: a machine-readable code and a message a model can act on.
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace gptpolicy::protocol {
 

@@ -17,9 +17,12 @@ Unexpected<Rejection> reject(Reason r, std::string message, std::string field = 
 
 Reason reason_of(geometry::PoseErrorCode c) {
   switch (c) {
-    case geometry::PoseErrorCode::wrong_length: return Reason::wrong_length;
-    case geometry::PoseErrorCode::non_finite: return Reason::non_finite;
-    case geometry::PoseErrorCode::zero_quaternion: return Reason::zero_quaternion;
+    case geometry::PoseErrorCode::wrong_length:
+      return Reason::wrong_length;
+    case geometry::PoseErrorCode::non_finite:
+      return Reason::non_finite;
+    case geometry::PoseErrorCode::zero_quaternion:
+      return Reason::zero_quaternion;
   }
   return Reason::wrong_type;
 }
@@ -48,13 +51,13 @@ std::optional<Rejection> convert_rpy_poses(json& node, const std::string& path) 
     std::vector<double> values;
     for (size_t i = 0; i < v.size(); ++i) {
       if (!v[i].is_number())
-        return Rejection{Reason::wrong_type,
-                         field + "[" + std::to_string(i) + "]: expected number",
+        return Rejection{Reason::wrong_type, field + "[" + std::to_string(i) + "]: expected number",
                          field + "[" + std::to_string(i) + "]"};
       values.push_back(v[i].get<double>());
     }
     auto pose = geometry::pose_from_xyzrpy(values);
-    if (!pose) return Rejection{reason_of(pose.error().code), field + ": " + pose.error().message, field};
+    if (!pose)
+      return Rejection{reason_of(pose.error().code), field + ": " + pose.error().message, field};
     node.erase("pose_xyzrpy");
     node["pose_xyzquat"] = geometry::to_xyzquat(*pose);
     return std::nullopt;
@@ -69,7 +72,8 @@ Expected<geometry::Pose, Rejection> take_pose(json& node, const std::string& pat
   const std::string field = path + ".pose_xyzquat";
   const auto values = node["pose_xyzquat"].get<std::vector<double>>();
   auto pose = geometry::pose_from_xyzquat(values);
-  if (!pose) return reject(reason_of(pose.error().code), field + ": " + pose.error().message, field);
+  if (!pose)
+    return reject(reason_of(pose.error().code), field + ": " + pose.error().message, field);
   node["pose_xyzquat"] = geometry::to_xyzquat(*pose);
   return *pose;
 }
@@ -131,9 +135,9 @@ Expected<int, Rejection> to_int(const json& v, const std::string& field) {
     if (std::isfinite(d) && d >= INT_MIN && d <= INT_MAX && std::floor(d) == d)
       return static_cast<int>(d);
   }
-  return reject(Reason::out_of_range, field + ": " + v.dump() + " is not an integer in [" +
-                                          std::to_string(INT_MIN) + ", " +
-                                          std::to_string(INT_MAX) + "]",
+  return reject(Reason::out_of_range,
+                field + ": " + v.dump() + " is not an integer in [" + std::to_string(INT_MIN) +
+                    ", " + std::to_string(INT_MAX) + "]",
                 field);
 }
 
@@ -197,8 +201,10 @@ Expected<Request, Rejection> build_request(const std::string& name, json& args, 
     }
     return Request{std::move(l)};
   }
-  if (name == "done") return Request{Done{args["summary"].get<std::string>(), args["hindsight"].get<std::string>()}};
-  if (name == "give_up") return Request{GiveUp{args["reason"].get<std::string>(), args["hindsight"].get<std::string>()}};
+  if (name == "done")
+    return Request{Done{args["summary"].get<std::string>(), args["hindsight"].get<std::string>()}};
+  if (name == "give_up")
+    return Request{GiveUp{args["reason"].get<std::string>(), args["hindsight"].get<std::string>()}};
   return reject(Reason::unknown_tool, "tool \"" + name + "\" has no request type", "name");
 }
 
@@ -230,7 +236,8 @@ Expected<ToolCall, Rejection> normalize_call(std::string_view name_view, const j
   if (!args.is_object())
     return reject(Reason::wrong_type, "arguments: expected an object", "arguments");
   if (auto e = convert_rpy_poses(args, "arguments")) return unexpected(std::move(*e));
-  if (auto e = validate_schema(args, tool->parameters, "arguments")) return unexpected(std::move(*e));
+  if (auto e = validate_schema(args, tool->parameters, "arguments"))
+    return unexpected(std::move(*e));
   auto request = build_request(name, args, catalog.embodiment());
   if (!request) return unexpected(request.error());
   return ToolCall{name, std::move(args), std::move(*request)};

@@ -94,10 +94,10 @@ std::optional<Rejection> validate_any_of(const json& value, const json& branches
     if (!first_matching_error) first_matching_error = std::move(err);
   }
   if (first_matching_error) return first_matching_error;
-  return Rejection{Reason::wrong_type,
-                   label(path) + ": expected " + join(expected, " or ") + ", got " +
-                       json_type_name(value),
-                   path};
+  return Rejection{
+      Reason::wrong_type,
+      label(path) + ": expected " + join(expected, " or ") + ", got " + json_type_name(value),
+      path};
 }
 
 }  // namespace
@@ -125,10 +125,9 @@ std::optional<Rejection> validate_schema(const json& value, const json& schema,
         std::vector<std::string> allowed;
         for (const auto& [k, _v] : props.items()) allowed.push_back(k);
         const Reason r = reason_from(schema, "x-unknown-key-reason", Reason::unexpected_field);
-        return Rejection{r,
-                         label(path) + ": unexpected field \"" + key + "\"; allowed: " +
-                             join(allowed, ", "),
-                         path.empty() ? key : path + "." + key};
+        return Rejection{
+            r, label(path) + ": unexpected field \"" + key + "\"; allowed: " + join(allowed, ", "),
+            path.empty() ? key : path + "." + key};
       }
     }
     if (schema.contains("required")) {
@@ -156,7 +155,7 @@ std::optional<Rejection> validate_schema(const json& value, const json& schema,
     const size_t lo = has_min ? schema["minItems"].get<size_t>() : 0;
     const size_t hi = has_max ? schema["maxItems"].get<size_t>() : SIZE_MAX;
     if (n < lo || n > hi) {
-      std::string want = lo == hi ? "exactly " + std::to_string(lo)
+      std::string want = lo == hi  ? "exactly " + std::to_string(lo)
                          : has_max ? std::to_string(lo) + " to " + std::to_string(hi)
                                    : "at least " + std::to_string(lo);
       return Rejection{Reason::wrong_length,
@@ -292,7 +291,8 @@ std::optional<std::string> check_keyword(const std::string& key, const json& v,
     if (!v.is_number() || !std::isfinite(v.get<double>())) return bad("must be a finite number");
     return std::nullopt;
   }
-  if (key == "enum") return v.is_array() && !v.empty() ? std::nullopt : bad("must be a non-empty array");
+  if (key == "enum")
+    return v.is_array() && !v.empty() ? std::nullopt : bad("must be a non-empty array");
   if (key == "description" || key == "$comment")
     return v.is_string() ? std::nullopt : bad("must be a string");
   if (key == "x-unknown-key-reason" || key == "x-empty-reason") {

@@ -5,10 +5,9 @@
 // empty strings. Any other keyword is refused when the catalog is loaded (check_schema).
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "gptpolicy/protocol/reason.hpp"
 

@@ -12,7 +12,7 @@
 #include "gptpolicy/expected.hpp"
 #include "gptpolicy/geometry/pose.hpp"
 #include "gptpolicy/motion/planner.hpp"
-#include "gptpolicy/motion/robot_profile.hpp"
+#include "gptpolicy/robot/robot_profile.hpp"
 #include "gptpolicy/motion/settle.hpp"
 #include "gptpolicy/perception/camera.hpp"
 #include "gptpolicy/perception/image.hpp"
@@ -87,7 +87,7 @@ struct GripperReport {
 class Robot {
  public:
   virtual ~Robot() = default;
-  virtual const motion::RobotProfile& profile() const = 0;
+  virtual const robot::RobotProfile& profile() const = 0;
   //! Arm names in slot order ("left", "right").
   virtual const std::vector<std::string>& arm_names() const = 0;
   //! Robot clock (s). In simulation this is simulated time.

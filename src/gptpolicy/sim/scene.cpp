@@ -50,7 +50,7 @@ std::string fmt(double v) {
 
 }  // namespace
 
-std::string build_scene_xml(const motion::RobotProfile& profile, const std::string& objects_xml,
+std::string build_scene_xml(const robot::RobotProfile& profile, const std::string& objects_xml,
                             const std::string& scene) {
   if (profile.mjcf.empty())
     throw std::runtime_error("scene: robot profile " + profile.name + " names no \"mjcf\"");

@@ -7,13 +7,13 @@
 
 #include <mujoco/mujoco.h>
 
-#include "gptpolicy/motion/robot_profile.hpp"
+#include "gptpolicy/robot/robot_profile.hpp"
 
 namespace gptpolicy::sim {
 
 //! MJCF text of the scene: assets/scenes/<scene>.xml with the arms and objects inserted.
 //! Throws std::runtime_error when a template is missing or malformed.
-std::string build_scene_xml(const motion::RobotProfile& profile, const std::string& objects_xml,
+std::string build_scene_xml(const robot::RobotProfile& profile, const std::string& objects_xml,
                             const std::string& scene = "tabletop");
 
 //! Owns a compiled mjModel.

@@ -28,7 +28,7 @@ robot::Fault fault(std::string code, std::string message, std::string arm = {}) 
 
 }  // namespace
 
-SimRobot::SimRobot(motion::RobotProfile profile, const std::string& objects_xml,
+SimRobot::SimRobot(robot::RobotProfile profile, const std::string& objects_xml,
                    SimOptions options)
     : profile_(std::move(profile)), options_(options) {
   model_ = SimModel::from_xml(build_scene_xml(profile_, objects_xml));

@@ -33,10 +33,10 @@ struct BodyTruth {
 class SimRobot : public robot::Robot {
  public:
   //! objects_xml: MJCF bodies inserted into the worldbody (a task's objects).
-  SimRobot(motion::RobotProfile profile, const std::string& objects_xml, SimOptions options = {});
+  SimRobot(robot::RobotProfile profile, const std::string& objects_xml, SimOptions options = {});
   ~SimRobot() override;
 
-  const motion::RobotProfile& profile() const override { return profile_; }
+  const robot::RobotProfile& profile() const override { return profile_; }
   const std::vector<std::string>& arm_names() const override { return names_; }
   double now() const override { return data_->time; }
   std::vector<robot::ArmMeasurement> measure() override;
@@ -78,7 +78,7 @@ class SimRobot : public robot::Robot {
     double gripper_reference = 1.0;
     bool gripper_contact = false;
   };
-  motion::RobotProfile profile_;
+  robot::RobotProfile profile_;
   SimOptions options_;
   std::shared_ptr<SimModel> model_;
   mjData* data_ = nullptr;

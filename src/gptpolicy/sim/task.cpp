@@ -146,7 +146,7 @@ TaskCheck Task::check(SimRobot& robot) const {
   return c;
 }
 
-perception::Image Task::render_goal(const motion::RobotProfile& profile, int width,
+perception::Image Task::render_goal(const robot::RobotProfile& profile, int width,
                                     int height) const {
   SimOptions options;
   options.image_width = width;

@@ -55,7 +55,7 @@ class Task {
   virtual void reset(SimRobot& robot, std::uint32_t seed) const;
   virtual TaskCheck check(SimRobot& robot) const;
   //! The goal layout seen by the top camera (blocks at their targets, arms home).
-  perception::Image render_goal(const motion::RobotProfile& profile, int width = 640,
+  perception::Image render_goal(const robot::RobotProfile& profile, int width = 640,
                                 int height = 480) const;
   bool has_targets() const { return success_.has_value(); }
   const std::optional<SuccessRule>& success_rule() const { return success_; }

@@ -1,0 +1,25 @@
+// What the planner needs from an embodiment profile: sampling, joint rate limits, IK tolerances
+// and timing. Loaded from configs/robots/*.json by robot::load_robot_profile.
+#pragma once
+
+#include <string>
+
+#include "gptpolicy/kinematics/ik.hpp"
+#include "gptpolicy/motion/path.hpp"
+#include "gptpolicy/motion/time_scaling.hpp"
+
+namespace gptpolicy::motion {
+
+struct MotionSettings {
+  SamplingLimits sampling;
+  JointRateLimits joint_limits;
+  kinematics::IkOptions ik;
+  double start_delay_s = 0.1;
+  double final_hold_s = 0.12;
+  double time_scale_margin = 1.001;
+  double progress_rise_time_s = 0.25;  //!< progress profile: time to reach cruise speed
+  double progress_jerk_time_s = 0.08;  //!< ... and to reach full acceleration
+  std::string submission;              //!< "interpolated_streaming" or "timestamped_trajectory"
+};
+
+}  // namespace gptpolicy::motion
