@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include "gptpolicy/geometry/rpy.hpp"
 
 namespace gptpolicy::protocol {
@@ -15,7 +17,8 @@ const ToolCatalog& single() { return ToolCatalog::builtin(Embodiment::single); }
 Rejection refuse(const std::string& text, const ToolCatalog& c = bimanual()) {
   auto r = normalize_reply(text, c);
   EXPECT_FALSE(r.has_value()) << text;
-  return r ? Rejection{Reason::too_large, "accepted", ""} : r.error();
+  // An accepted reply carries no real code, so it can never match an expected one.
+  return r ? Rejection{static_cast<Reason>(-1), "accepted", ""} : r.error();
 }
 
 ToolCall accept(const std::string& text, const ToolCatalog& c = bimanual()) {
@@ -63,10 +66,16 @@ TEST(Request, XyzrpyPosesAreConvertedToXyzquat) {
   EXPECT_FALSE(pose.contains("pose_xyzrpy"));
   ASSERT_EQ(pose["pose_xyzquat"].size(), 7u);
   EXPECT_NEAR(std::abs(pose["pose_xyzquat"][3].get<double>()), 1.0, 1e-12);
-  EXPECT_EQ(refuse(R"({"name": "move_to", "arguments": {"target": {"left": null, "right": {"pose_xyzrpy": [0, 0, 0, 0, 0]}}, "note": "n"}})").reason,
-            Reason::wrong_length);
-  EXPECT_EQ(refuse(R"({"name": "move_to", "arguments": {"target": {"left": null, "right": {"pose_xyzrpy": [0, 0, 0, 0, 0, 0], "pose_xyzquat": [0, 0, 0, 0, 0, 0, 1]}}, "note": "n"}})").reason,
-            Reason::conflicting_fields);
+  EXPECT_EQ(
+      refuse(
+          R"({"name": "move_to", "arguments": {"target": {"left": null, "right": {"pose_xyzrpy": [0, 0, 0, 0, 0]}}, "note": "n"}})")
+          .reason,
+      Reason::wrong_length);
+  EXPECT_EQ(
+      refuse(
+          R"({"name": "move_to", "arguments": {"target": {"left": null, "right": {"pose_xyzrpy": [0, 0, 0, 0, 0, 0], "pose_xyzquat": [0, 0, 0, 0, 0, 0, 1]}}, "note": "n"}})")
+          .reason,
+      Reason::conflicting_fields);
 }
 
 TEST(Request, EveryReasonCodeIsReachableFromAReply) {
@@ -76,7 +85,8 @@ TEST(Request, EveryReasonCodeIsReachableFromAReply) {
   };
   const std::vector<Case> cases = {
       {R"({"name": "fly", "arguments": {}})", Reason::unknown_tool},
-      {R"({"name": "done", "arguments": {"summary": "x", "hindsight": "y"})", Reason::malformed_json},
+      {R"({"name": "done", "arguments": {"summary": "x", "hindsight": "y"})",
+       Reason::malformed_json},
       {R"({"name": "done"} {"name": "done"})", Reason::multiple_objects},
       {R"(I will finish. {"name": "done", "arguments": {"summary": "x", "hindsight": ""}})",
        Reason::text_outside_object},
@@ -114,7 +124,8 @@ TEST(Request, EveryReasonCodeIsReachableFromAReply) {
        Reason::unknown_arm},
       {R"({"name": "set_gripper", "arguments": {"positions": {"Left": 1, "right": null}, "note": "n"}})",
        Reason::unknown_arm},
-      {R"({"name": "move_eef_chunk", "arguments": {"poses": [], "note": "n"}})", Reason::wrong_length},
+      {R"({"name": "move_eef_chunk", "arguments": {"poses": [], "note": "n"}})",
+       Reason::wrong_length},
       {R"({"name": "locate_point", "arguments": {"camera": "side", "pixel_xy": [1, 2], "note": "n"}})",
        Reason::out_of_range},
       {R"({"name": "locate_point", "arguments": {"camera": "top", "pixel_xy": [-1, 2], "note": "n"}})",
@@ -122,16 +133,37 @@ TEST(Request, EveryReasonCodeIsReachableFromAReply) {
       {R"({"name": "locate_point", "arguments": {"camera": "left", "pixel_xy": [1, 2], "reference_step": 2, "note": "n"}})",
        Reason::missing_field},
       {R"({"name": "done", "arguments": "{\"summary\": \"x\""})", Reason::malformed_json},
+      {R"({"name": "move_to", "arguments": {"target": {"left": null, "right": {"pose_xyzrpy": [0, 0, 0, 0, 0, 0], "pose_xyzquat": [0, 0, 0, 0, 0, 0, 1]}}, "note": "n"}})",
+       Reason::conflicting_fields},
+      {R"({"name": "done", "arguments": {"summary": ")" +
+           std::string(ReplyLimits{}.max_bytes, 'a') + R"(", "hindsight": ""}})",
+       Reason::too_large},
+      {std::string(100, '[') + std::string(100, ']'), Reason::too_deep},
+      {R"({"name": "locate_point", "arguments": {"camera": "left", "pixel_xy": [1, 2], "reference_step": 3000000000, "reference_pixel_xy": [1, 2], "note": "n"}})",
+       Reason::out_of_range},
   };
+  std::set<Reason> reached;
   for (const auto& c : cases) {
     const Rejection r = refuse(c.text);
-    EXPECT_EQ(to_string(r.reason), to_string(c.reason)) << c.text << "\n" << r.message;
+    EXPECT_EQ(to_string(r.reason), to_string(c.reason)) << c.text.substr(0, 300) << "\n"
+                                                        << r.message;
     EXPECT_FALSE(r.message.empty());
+    reached.insert(r.reason);
   }
+  // The codes protocol/ never produces; each is produced where named (and tested there).
+  const std::set<Reason> produced_elsewhere = {
+      Reason::motion_not_executed,  // agent/executor.cpp: the planner refused a valid request
+      Reason::completion_rejected,  // agent/episode.cpp: the completion review said not done
+      Reason::provider_error,       // not produced by any code today (see docs/protocol.md)
+  };
+  for (Reason r : all_reasons())
+    EXPECT_NE(reached.count(r), produced_elsewhere.count(r))
+        << to_string(r) << ": reachable from a reply xor listed as produced elsewhere";
 }
 
 TEST(Request, RejectionMessagesTellTheModelWhatToFix) {
-  const Rejection r = refuse(R"({"name": "move_to", "arguments": {"target": {"right": null}, "note": "n"}})");
+  const Rejection r =
+      refuse(R"({"name": "move_to", "arguments": {"target": {"right": null}, "note": "n"}})");
   EXPECT_EQ(r.reason, Reason::missing_field);
   EXPECT_EQ(r.field, "arguments.target.left");
   EXPECT_NE(r.message.find("null"), std::string::npos) << r.message;
@@ -157,38 +189,66 @@ TEST(Request, ChunkAndCheckPathKeepEveryWaypointInOrder) {
 
 TEST(Request, GripperLocateDoneAndGiveUp) {
   const auto g = std::get<SetGripper>(
-      accept(R"({"name": "set_gripper", "arguments": {"positions": {"left": null, "right": 0}, "note": "close"}})")
+      accept(
+          R"({"name": "set_gripper", "arguments": {"positions": {"left": null, "right": 0}, "note": "close"}})")
           .request);
   EXPECT_FALSE(g.openings[0].has_value());
   EXPECT_DOUBLE_EQ(*g.openings[1], 0.0);
   const auto l = std::get<LocatePoint>(
-      accept(R"({"name": "locate_point", "arguments": {"camera": "left", "pixel_xy": [320, 240], "reference_step": 3, "reference_pixel_xy": [300.5, 200], "note": "cube corner"}})")
+      accept(
+          R"({"name": "locate_point", "arguments": {"camera": "left", "pixel_xy": [320, 240], "reference_step": 3, "reference_pixel_xy": [300.5, 200], "note": "cube corner"}})")
           .request);
   EXPECT_EQ(l.camera, "left");
   EXPECT_EQ(*l.reference_step, 3);
   EXPECT_DOUBLE_EQ(l.reference_pixel_xy->x(), 300.5);
   EXPECT_TRUE(std::holds_alternative<Done>(
-      accept(R"({"name": "done", "arguments": {"summary": "all blocks in place", "hindsight": ""}})").request));
+      accept(
+          R"({"name": "done", "arguments": {"summary": "all blocks in place", "hindsight": ""}})")
+          .request));
   EXPECT_TRUE(std::holds_alternative<GiveUp>(
-      accept(R"({"name": "give_up", "arguments": {"reason": "unreachable", "hindsight": "h"}})").request));
+      accept(R"({"name": "give_up", "arguments": {"reason": "unreachable", "hindsight": "h"}})")
+          .request));
+}
+
+TEST(Request, HugeOrFractionalReferenceStepsAreOutOfRangeNotCastToInt) {
+  auto with_step = [](const std::string& step) {
+    return R"({"name": "locate_point", "arguments": {"camera": "left", "pixel_xy": [1, 2], "reference_step": )" +
+           step + R"(, "reference_pixel_xy": [1, 2], "note": "n"}})";
+  };
+  for (const std::string bad : {"3000000000", "2147483648", "1000001", "-1", "-3000000000",
+                                "18446744073709551615", "1e300", "3e9", "-1e300"}) {
+    const Rejection r = refuse(with_step(bad));
+    EXPECT_EQ(to_string(r.reason), "out_of_range") << bad << ": " << r.message;
+    EXPECT_EQ(r.field, "arguments.reference_step") << bad;
+  }
+  EXPECT_EQ(refuse(with_step("2.5")).reason, Reason::wrong_type);
+  EXPECT_EQ(*std::get<LocatePoint>(accept(with_step("1000000")).request).reference_step, 1000000);
+  EXPECT_EQ(*std::get<LocatePoint>(accept(with_step("7.0")).request).reference_step, 7);
+  EXPECT_EQ(*std::get<LocatePoint>(accept(with_step("0")).request).reference_step, 0);
 }
 
 TEST(Request, SingleArmEmbodimentUsesBarePosesAndOneGripper) {
   const auto m = std::get<MoveTo>(
-      accept(R"({"name": "move_to", "arguments": {"target": {"pose_xyzquat": [0.3, 0, 0.2, 1, 0, 0, 0]}, "note": "n"}})",
-             single())
+      accept(
+          R"({"name": "move_to", "arguments": {"target": {"pose_xyzquat": [0.3, 0, 0.2, 1, 0, 0, 0]}, "note": "n"}})",
+          single())
           .request);
   ASSERT_EQ(m.target.size(), 1u);
   EXPECT_TRUE(m.target[0].has_value());
-  EXPECT_EQ(refuse(R"({"name": "move_to", "arguments": {"target": null, "note": "n"}})", single()).reason,
-            Reason::wrong_type);
+  EXPECT_EQ(
+      refuse(R"({"name": "move_to", "arguments": {"target": null, "note": "n"}})", single()).reason,
+      Reason::wrong_type);
   EXPECT_EQ(refuse(kMoveTo, single()).reason, Reason::unexpected_field);
   const auto g = std::get<SetGripper>(
-      accept(R"({"name": "set_gripper", "arguments": {"gripper": 0.5, "note": "n"}})", single()).request);
+      accept(R"({"name": "set_gripper", "arguments": {"gripper": 0.5, "note": "n"}})", single())
+          .request);
   EXPECT_DOUBLE_EQ(*g.openings[0], 0.5);
-  EXPECT_EQ(refuse(R"({"name": "locate_point", "arguments": {"camera": "left", "pixel_xy": [1, 2], "note": "n"}})",
-                   single()).reason,
-            Reason::out_of_range);
+  EXPECT_EQ(
+      refuse(
+          R"({"name": "locate_point", "arguments": {"camera": "left", "pixel_xy": [1, 2], "note": "n"}})",
+          single())
+          .reason,
+      Reason::out_of_range);
 }
 
 TEST(Request, StringEncodedArgumentsWithFencesOrProseAreRefused) {

@@ -1,6 +1,8 @@
 #include "gptpolicy/protocol/request.hpp"
 
+#include <climits>
 #include <cmath>
+#include <cstdint>
 
 #include "gptpolicy/protocol/schema.hpp"
 
@@ -15,9 +17,12 @@ Unexpected<Rejection> reject(Reason r, std::string message, std::string field = 
 
 Reason reason_of(geometry::PoseErrorCode c) {
   switch (c) {
-    case geometry::PoseErrorCode::wrong_length: return Reason::wrong_length;
-    case geometry::PoseErrorCode::non_finite: return Reason::non_finite;
-    case geometry::PoseErrorCode::zero_quaternion: return Reason::zero_quaternion;
+    case geometry::PoseErrorCode::wrong_length:
+      return Reason::wrong_length;
+    case geometry::PoseErrorCode::non_finite:
+      return Reason::non_finite;
+    case geometry::PoseErrorCode::zero_quaternion:
+      return Reason::zero_quaternion;
   }
   return Reason::wrong_type;
 }
@@ -46,13 +51,13 @@ std::optional<Rejection> convert_rpy_poses(json& node, const std::string& path) 
     std::vector<double> values;
     for (size_t i = 0; i < v.size(); ++i) {
       if (!v[i].is_number())
-        return Rejection{Reason::wrong_type,
-                         field + "[" + std::to_string(i) + "]: expected number",
+        return Rejection{Reason::wrong_type, field + "[" + std::to_string(i) + "]: expected number",
                          field + "[" + std::to_string(i) + "]"};
       values.push_back(v[i].get<double>());
     }
     auto pose = geometry::pose_from_xyzrpy(values);
-    if (!pose) return Rejection{reason_of(pose.error().code), field + ": " + pose.error().message, field};
+    if (!pose)
+      return Rejection{reason_of(pose.error().code), field + ": " + pose.error().message, field};
     node.erase("pose_xyzrpy");
     node["pose_xyzquat"] = geometry::to_xyzquat(*pose);
     return std::nullopt;
@@ -67,7 +72,8 @@ Expected<geometry::Pose, Rejection> take_pose(json& node, const std::string& pat
   const std::string field = path + ".pose_xyzquat";
   const auto values = node["pose_xyzquat"].get<std::vector<double>>();
   auto pose = geometry::pose_from_xyzquat(values);
-  if (!pose) return reject(reason_of(pose.error().code), field + ": " + pose.error().message, field);
+  if (!pose)
+    return reject(reason_of(pose.error().code), field + ": " + pose.error().message, field);
   node["pose_xyzquat"] = geometry::to_xyzquat(*pose);
   return *pose;
 }
@@ -113,6 +119,26 @@ Expected<std::vector<ArmTargets>, Rejection> take_sequence(json& poses, Embodime
     return reject(Reason::empty_motion,
                   path + ": every entry is null for every arm; give at least one pose", path);
   return out;
+}
+
+// A schema-checked integer as an int; refuses values outside int's range before the cast
+// (the schema's bounds should already have, but a cast out of range is undefined behaviour).
+Expected<int, Rejection> to_int(const json& v, const std::string& field) {
+  if (v.is_number_unsigned()) {  // before the signed read: 2^64 - 1 must not wrap to -1
+    const auto u = v.get<std::uint64_t>();
+    if (u <= static_cast<std::uint64_t>(INT_MAX)) return static_cast<int>(u);
+  } else if (v.is_number_integer()) {
+    const auto i = v.get<std::int64_t>();
+    if (i >= INT_MIN && i <= INT_MAX) return static_cast<int>(i);
+  } else if (v.is_number()) {
+    const double d = v.get<double>();
+    if (std::isfinite(d) && d >= INT_MIN && d <= INT_MAX && std::floor(d) == d)
+      return static_cast<int>(d);
+  }
+  return reject(Reason::out_of_range,
+                field + ": " + v.dump() + " is not an integer in [" + std::to_string(INT_MIN) +
+                    ", " + std::to_string(INT_MAX) + "]",
+                field);
 }
 
 Eigen::Vector2d take_pixel(const json& v) { return {v[0].get<double>(), v[1].get<double>()}; }
@@ -168,13 +194,17 @@ Expected<Request, Rejection> build_request(const std::string& name, json& args, 
                     "arguments." + missing);
     }
     if (has_step) {
-      l.reference_step = static_cast<int>(args["reference_step"].get<double>());
+      auto step = to_int(args["reference_step"], "arguments.reference_step");
+      if (!step) return unexpected(step.error());
+      l.reference_step = *step;
       l.reference_pixel_xy = take_pixel(args["reference_pixel_xy"]);
     }
     return Request{std::move(l)};
   }
-  if (name == "done") return Request{Done{args["summary"].get<std::string>(), args["hindsight"].get<std::string>()}};
-  if (name == "give_up") return Request{GiveUp{args["reason"].get<std::string>(), args["hindsight"].get<std::string>()}};
+  if (name == "done")
+    return Request{Done{args["summary"].get<std::string>(), args["hindsight"].get<std::string>()}};
+  if (name == "give_up")
+    return Request{GiveUp{args["reason"].get<std::string>(), args["hindsight"].get<std::string>()}};
   return reject(Reason::unknown_tool, "tool \"" + name + "\" has no request type", "name");
 }
 
@@ -206,7 +236,8 @@ Expected<ToolCall, Rejection> normalize_call(std::string_view name_view, const j
   if (!args.is_object())
     return reject(Reason::wrong_type, "arguments: expected an object", "arguments");
   if (auto e = convert_rpy_poses(args, "arguments")) return unexpected(std::move(*e));
-  if (auto e = validate_schema(args, tool->parameters, "arguments")) return unexpected(std::move(*e));
+  if (auto e = validate_schema(args, tool->parameters, "arguments"))
+    return unexpected(std::move(*e));
   auto request = build_request(name, args, catalog.embodiment());
   if (!request) return unexpected(request.error());
   return ToolCall{name, std::move(args), std::move(*request)};

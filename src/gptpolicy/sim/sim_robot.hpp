@@ -37,7 +37,7 @@ class SimRobot : public robot::Robot {
  public:
   //! objects_xml: MJCF bodies inserted into the worldbody (a task's objects). Throws
   //! std::runtime_error (MuJoCo's message for a scene that does not compile), leaking nothing.
-  SimRobot(motion::RobotProfile profile, const std::string& objects_xml, SimOptions options = {});
+  SimRobot(robot::RobotProfile profile, const std::string& objects_xml, SimOptions options = {});
   ~SimRobot() override;
 
   // execute() and set_gripper() return a Fault for a MuJoCo error or physics warning
@@ -45,7 +45,7 @@ class SimRobot : public robot::Robot {
   // operations that step the physics (hold, step, reset, ...) throw SimulatorError instead.
   // After either, the state is the last good one, at rest, the references at the arms.
 
-  const motion::RobotProfile& profile() const override { return profile_; }
+  const robot::RobotProfile& profile() const override { return profile_; }
   const std::vector<std::string>& arm_names() const override { return names_; }
   double now() const override { return data_->time; }
   std::vector<robot::ArmMeasurement> measure() override;
@@ -87,7 +87,7 @@ class SimRobot : public robot::Robot {
     double gripper_reference = 1.0;
     bool gripper_contact = false;
   };
-  motion::RobotProfile profile_;
+  robot::RobotProfile profile_;
   SimOptions options_;
   std::shared_ptr<SimModel> model_;
   std::unique_ptr<mjData, void (*)(mjData*)> data_{nullptr, mj_deleteData};
