@@ -16,7 +16,7 @@ option(GPTPOLICY_BENCH "Build Google Benchmark targets" ON)
 
 add_compile_options(-Wall -Wextra -Werror)
 if(GPTPOLICY_FUZZ)
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -52,12 +52,18 @@ demo-protocol: build
 bench: build
 	@for b in $(BUILD_DIR)/bin/bench_*; do echo "== $$b"; $$b --benchmark_repetitions=5 --benchmark_report_aggregates_only=true; done
 
-# libFuzzer target for the reply parser (clang, built only here).
+# libFuzzer targets (clang, built only here): the reply parser and the three API response
+# parsers, FUZZ_RUNS executions each, each from its seed corpus in fuzz/corpus/<name>.
+FUZZERS := reply openai_responses openai_chat anthropic
 fuzz: fuzz-deps deps
 	CC=clang CXX=clang++ cmake -S . -B $(FUZZ_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGPTPOLICY_FUZZ=ON
-	cmake --build $(FUZZ_DIR) -j $(JOBS) --target fuzz_reply
-	mkdir -p $(FUZZ_DIR)/corpus && cp -n fuzz/corpus/reply/* $(FUZZ_DIR)/corpus/ 2>/dev/null || true
-	$(FUZZ_DIR)/bin/fuzz_reply -runs=$(FUZZ_RUNS) -max_len=65536 -rss_limit_mb=2048 -timeout=10 $(FUZZ_DIR)/corpus
+	cmake --build $(FUZZ_DIR) -j $(JOBS) --target $(addprefix fuzz_,$(FUZZERS))
+	@set -e; for f in $(FUZZERS); do \
+	  mkdir -p $(FUZZ_DIR)/corpus/$$f && cp -n fuzz/corpus/$$f/* $(FUZZ_DIR)/corpus/$$f/ 2>/dev/null || true; \
+	  echo "== fuzz_$$f"; \
+	  $(FUZZ_DIR)/bin/fuzz_$$f -runs=$(FUZZ_RUNS) -max_len=65536 -rss_limit_mb=2048 -timeout=10 \
+	    -print_final_stats=1 $(FUZZ_DIR)/corpus/$$f; \
+	done
 
 format:
 	clang-format -i $$(git ls-files '*.cpp' '*.hpp')

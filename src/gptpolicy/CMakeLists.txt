@@ -3,17 +3,21 @@ add_library(gptpolicy_common INTERFACE)
 target_include_directories(gptpolicy_common INTERFACE ${CMAKE_SOURCE_DIR}/src)
 target_compile_definitions(gptpolicy_common INTERFACE
   GPTPOLICY_ASSET_DIR="${GPTPOLICY_ASSET_DIR}" GPTPOLICY_CONFIG_DIR="${GPTPOLICY_CONFIG_DIR}")
+# base64.hpp encodes with OpenSSL's EVP_EncodeBlock.
+find_package(OpenSSL REQUIRED)
+target_link_libraries(gptpolicy_common INTERFACE OpenSSL::Crypto)
 
 add_subdirectory(geometry)
 add_subdirectory(protocol)
+# The fuzz build has the response parsers too (providers builds its curl part only outside it).
+add_subdirectory(context)
+add_subdirectory(providers)
 if(NOT GPTPOLICY_FUZZ)
   add_subdirectory(kinematics)
   add_subdirectory(motion)
   add_subdirectory(perception)
   add_subdirectory(robot)
   add_subdirectory(sim)
-  add_subdirectory(context)
-  add_subdirectory(providers)
   add_subdirectory(agent)
   add_subdirectory(record)
 endif()

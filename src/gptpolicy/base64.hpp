@@ -1,29 +1,28 @@
-// Base64 (RFC 4648, with padding): images inline in viewer pages and model requests.
+// Base64 (RFC 4648, standard alphabet, with padding) through OpenSSL's EVP_EncodeBlock: images
+// inline in viewer pages and model requests.
 #pragma once
 
-#include <cstdint>
+#include <openssl/evp.h>
+
+#include <algorithm>
+#include <cstddef>
 #include <string>
 #include <string_view>
 
 namespace gptpolicy {
 
 inline std::string base64_encode(std::string_view bytes) {
-  static constexpr char table[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  out.reserve((bytes.size() + 2) / 3 * 4);
-  size_t i = 0;
-  auto byte = [&](size_t k) { return static_cast<unsigned>(static_cast<unsigned char>(bytes[k])); };
-  for (; i + 2 < bytes.size(); i += 3) {
-    const unsigned v = byte(i) << 16 | byte(i + 1) << 8 | byte(i + 2);
-    out += {table[v >> 18], table[(v >> 12) & 63], table[(v >> 6) & 63], table[v & 63]};
+  // EVP_EncodeBlock takes an int length: encode in chunks of whole 3-byte groups.
+  constexpr std::size_t chunk = std::size_t{3} << 20;
+  std::string out((bytes.size() + 2) / 3 * 4, '\0');
+  std::size_t written = 0;
+  for (std::size_t at = 0; at < bytes.size(); at += chunk) {
+    const std::size_t n = std::min(chunk, bytes.size() - at);
+    written += static_cast<std::size_t>(
+        EVP_EncodeBlock(reinterpret_cast<unsigned char*>(out.data() + written),
+                        reinterpret_cast<const unsigned char*>(bytes.data() + at), static_cast<int>(n)));
   }
-  if (i + 1 == bytes.size()) {
-    const unsigned v = byte(i) << 16;
-    out += {table[v >> 18], table[(v >> 12) & 63], '=', '='};
-  } else if (i + 2 == bytes.size()) {
-    const unsigned v = byte(i) << 16 | byte(i + 1) << 8;
-    out += {table[v >> 18], table[(v >> 12) & 63], table[(v >> 6) & 63], '='};
-  }
+  out.resize(written);
   return out;
 }
 

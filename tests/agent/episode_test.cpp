@@ -41,7 +41,7 @@ class ListProvider : public providers::Provider {
   std::string name() const override { return "list"; }
   Expected<providers::Reply, providers::ProviderError> decide(const context::Conversation& c) override {
     conversations.push_back(c);
-    if (next_ >= replies_.size()) return unexpected(providers::ProviderError{"replay_exhausted", "end", false});
+    if (next_ >= replies_.size()) return unexpected(providers::ProviderError{providers::ProviderErrorCode::replay_exhausted, "end", false});
     providers::Reply r;
     r.text = replies_[next_++];
     return r;

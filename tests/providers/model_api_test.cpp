@@ -5,9 +5,12 @@
 
 #include <filesystem>
 #include <fstream>
+#include <future>
+#include <thread>
 
 #include <gtest/gtest.h>
 
+#include "gptpolicy/interrupt.hpp"
 #include "gptpolicy/protocol/catalog.hpp"
 #include "support/fake_api_server.hpp"
 
@@ -211,7 +214,7 @@ TEST(ModelApi, FailuresAreClassifiedAndNeverShowTheKey) {
     auto r = p->decide(conv);
     ASSERT_FALSE(r) << i;
     EXPECT_EQ(r.error().retryable, expected[i].retryable) << i << " " << r.error().message;
-    EXPECT_EQ(r.error().code, expected[i].code) << i << " " << r.error().message;
+    EXPECT_EQ(to_string(r.error().code), expected[i].code) << i << " " << r.error().message;
     EXPECT_EQ(r.error().message.find(kKey), std::string::npos);
     if (i == 0) {
       EXPECT_DOUBLE_EQ(*r.error().retry_after_s, 0.0);
@@ -233,7 +236,10 @@ TEST(ModelApi, KeysComeFromTheEnvironmentOrAPrivateKeyFile) {
   try {
     resolve_api_key("openai-chat", file.string());
     FAIL();
-  } catch (const std::runtime_error& e) {
+  } catch (const KeyFileError& e) {
+    // The file, its mode and the fix; never the key.
+    EXPECT_NE(std::string(e.what()).find(file.string()), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("0644"), std::string::npos);
     EXPECT_NE(std::string(e.what()).find("chmod 600"), std::string::npos);
     EXPECT_EQ(std::string(e.what()).find("sk-file"), std::string::npos);
   }
@@ -241,6 +247,236 @@ TEST(ModelApi, KeysComeFromTheEnvironmentOrAPrivateKeyFile) {
   EXPECT_EQ(resolve_api_key("openai-chat", file.string()), "sk-file");
   std::filesystem::remove(file);
   EXPECT_EQ(options("anthropic", "x").to_json().dump().find(kKey), std::string::npos);
+}
+
+// The assistant turn the episode runner makes of a reply.
+context::Turn answer_of(const Reply& r) {
+  context::Turn a;
+  a.role = context::Turn::Role::assistant;
+  a.blocks.push_back(context::Block::make_text(r.text));
+  a.call_id = r.call_id;
+  if (r.tool_name) {
+    a.tool_name = *r.tool_name;
+    a.tool_arguments = r.tool_arguments;
+    a.api_items = r.api_items;
+  }
+  return a;
+}
+
+context::Turn result_of(const std::string& call_id) {
+  context::Turn t;
+  t.role = context::Turn::Role::tool;
+  t.call_id = call_id;
+  t.blocks.push_back(context::Block::make_text(R"({"status": "executed"})"));
+  return t;
+}
+
+TEST(ModelApiWire, ResponsesAssistantTextGoesBackAsAnEasyInputMessage) {
+  FakeApiServer server;
+  server.push_json(json::parse(R"({"id": "resp_1", "object": "response", "status": "completed",
+    "output": [{"type": "message", "id": "msg_1", "status": "completed", "role": "assistant",
+      "content": [{"type": "output_text", "text": "{\"name\": \"done\"}", "annotations": []}]}],
+    "usage": {"input_tokens": 10, "output_tokens": 5}})"));
+  server.push_json(testing::responses_call("done", {{"summary", "s"}, {"hindsight", ""}}, "2"));
+  auto o = options("openai-responses", server.url());
+  o.tool_mode = "json";
+  auto p = make_model_provider(o);
+  auto c = sample_conversation(false);
+  const auto first = p->decide(c);
+  ASSERT_TRUE(first) << first.error().message;
+  c.turns.push_back(answer_of(*first));
+  c.turns.push_back(result_of(""));
+  ASSERT_TRUE(p->decide(c));
+  const json sent = server.requests()[1].body;
+  bool assistant = false;
+  for (const auto& item : sent["input"]) {
+    if (item.value("role", "") != "assistant") continue;
+    assistant = true;
+    EXPECT_TRUE(item["content"].is_string());  // input messages may not carry output_text parts
+    EXPECT_EQ(item["content"], "{\"name\": \"done\"}");
+  }
+  EXPECT_TRUE(assistant);
+  EXPECT_EQ(server.requests()[1].raw.find("output_text"), std::string::npos);
+}
+
+TEST(ModelApiWire, ResponsesReasoningBeforeACallIsPassedBackWithEncryptedContent) {
+  FakeApiServer server;
+  json first = testing::responses_call("set_gripper", {{"positions", {{"left", 1}, {"right", nullptr}}}, {"note", "n"}}, "1");
+  first["output"].insert(first["output"].begin(),
+                         json{{"type", "reasoning"}, {"id", "rs_1"}, {"summary", json::array()},
+                              {"encrypted_content", "gAAAA-secret-state"}});
+  server.push_json(first);
+  server.push_json(testing::responses_call("done", {{"summary", "s"}, {"hindsight", ""}}, "2"));
+  auto o = options("openai-responses", server.url());
+  o.model = "o4-mini";
+  auto p = make_model_provider(o);
+  auto c = sample_conversation(false);
+  const auto r = p->decide(c);
+  ASSERT_TRUE(r) << r.error().message;
+  c.turns.push_back(answer_of(*r));
+  c.turns.push_back(result_of(r->call_id));
+  ASSERT_TRUE(p->decide(c));
+  const auto req = server.requests();
+  for (const auto& q : req) {
+    EXPECT_EQ(q.body["store"], false);
+    EXPECT_EQ(q.body["include"], json::array({"reasoning.encrypted_content"}));
+  }
+  const json& input = req[1].body["input"];
+  size_t reasoning_at = input.size(), call_at = input.size();
+  for (size_t i = 0; i < input.size(); ++i) {
+    if (input[i].value("type", "") == "reasoning") reasoning_at = i;
+    if (input[i].value("type", "") == "function_call") call_at = i;
+  }
+  ASSERT_LT(call_at, input.size());
+  ASSERT_EQ(reasoning_at + 1, call_at);  // right before its call
+  EXPECT_EQ(input[reasoning_at]["encrypted_content"], "gAAAA-secret-state");
+  EXPECT_EQ(input[reasoning_at]["id"], "rs_1");
+  // A model without reasoning is neither asked for it nor sent any (it refuses the include).
+  o.model = "gpt-4o";
+  const json plain = make_model_provider(o)->build_body(c);
+  EXPECT_FALSE(plain.contains("include"));
+  EXPECT_EQ(plain.dump().find("gAAAA-secret-state"), std::string::npos);
+}
+
+TEST(ModelApiWire, ChatAsksForOneCallWithMaxCompletionTokensOrTheConfiguredField) {
+  FakeApiServer server;
+  server.push_json(testing::chat_call("done", {{"summary", "s"}, {"hindsight", ""}}, "1"));
+  server.push_json(testing::chat_call("done", {{"summary", "s"}, {"hindsight", ""}}, "2"));
+  auto o = options("openai-chat", server.url());
+  ASSERT_TRUE(make_model_provider(o)->decide(sample_conversation(false)));
+  o.max_tokens_field = "max_tokens";
+  ASSERT_TRUE(make_model_provider(o)->decide(sample_conversation(false)));
+  const auto req = server.requests();
+  EXPECT_EQ(req[0].body["max_completion_tokens"], 4096);
+  EXPECT_FALSE(req[0].body.contains("max_tokens"));
+  EXPECT_EQ(req[0].body["parallel_tool_calls"], false);
+  EXPECT_EQ(req[1].body["max_tokens"], 4096);
+  EXPECT_FALSE(req[1].body.contains("max_completion_tokens"));
+}
+
+TEST(ModelApiWire, ChatNullUsageDetailsAsVllmSendsThemAreUsage) {
+  FakeApiServer server;
+  json body = testing::chat_call("done", {{"summary", "s"}, {"hindsight", ""}}, "1");
+  body["usage"] = {{"prompt_tokens", 1500}, {"completion_tokens", 30}, {"total_tokens", 1530},
+                   {"prompt_tokens_details", nullptr}};
+  body["choices"][0]["message"]["reasoning_content"] = nullptr;
+  server.push_json(body);
+  const auto r = make_model_provider(options("openai-chat", server.url()))->decide(sample_conversation(false));
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(r->usage["input_tokens"], 1500);
+  EXPECT_EQ(r->usage["cached_tokens"], 0);
+}
+
+TEST(ModelApiWire, AnthropicAsksForOneToolUseAndPassesThinkingBack) {
+  FakeApiServer server;
+  json first = testing::anthropic_call("done", {{"summary", "s"}, {"hindsight", ""}}, "1");
+  first["content"].insert(first["content"].begin(),
+                          json{{"type", "thinking"}, {"thinking", "Left."}, {"signature", "EqQB-sig"}});
+  first["usage"] = {{"input_tokens", 12}, {"cache_creation_input_tokens", nullptr},
+                    {"cache_read_input_tokens", 4800}, {"output_tokens", 415}};
+  server.push_json(first);
+  server.push_json(testing::anthropic_call("done", {{"summary", "s"}, {"hindsight", ""}}, "2"));
+  auto o = options("anthropic", server.url());
+  o.model = "claude-3-5-sonnet-latest";
+  auto p = make_model_provider(o);
+  auto c = sample_conversation(false);
+  const auto r = p->decide(c);
+  ASSERT_TRUE(r) << r.error().message;
+  // Cost recomputed from the published rates: input 3, cache read 0.30, output 15 per million.
+  EXPECT_NEAR(r->usage["estimated_cost_usd"].get<double>(), (12 * 3.0 + 4800 * 0.30 + 415 * 15.0) / 1e6, 1e-9);
+  c.turns.push_back(answer_of(*r));
+  c.turns.push_back(result_of(r->call_id));
+  ASSERT_TRUE(p->decide(c));
+  const auto req = server.requests();
+  EXPECT_EQ(req[0].body["tool_choice"], json({{"type", "any"}, {"disable_parallel_tool_use", true}}));
+  const json& assistant = req[1].body["messages"][1];
+  ASSERT_EQ(assistant["role"], "assistant");
+  EXPECT_EQ(assistant["content"][0]["type"], "thinking");
+  EXPECT_EQ(assistant["content"][0]["signature"], "EqQB-sig");
+  EXPECT_EQ(assistant["content"][1]["type"], "tool_use");
+}
+
+TEST(ModelApiWire, ReviewAndPingSystemTextHasNoToolListWhenThereAreNoTools) {
+  for (const std::string api : {"openai-responses", "openai-chat", "anthropic"}) {
+    FakeApiServer server;
+    server.push({500, "{}", {}, 0, false});
+    auto o = options(api, server.url());
+    o.tool_mode = "json";  // as the review and ping requests are made
+    context::Conversation ping;
+    ping.system = "Reply with the word ok.";
+    context::Turn t;
+    t.blocks.push_back(context::Block::make_text("ping"));
+    ping.turns.push_back(t);
+    (void)make_model_provider(o)->decide(ping);
+    ASSERT_EQ(server.requests().size(), 1u) << api;
+    const json& b = server.requests()[0].body;
+    const std::string system = api == "openai-responses" ? b["instructions"].get<std::string>()
+                               : api == "openai-chat"    ? b["messages"][0]["content"].get<std::string>()
+                                                         : b["system"].get<std::string>();
+    EXPECT_EQ(system, "Reply with the word ok.") << api;
+  }
+}
+
+TEST(ModelApiWire, EveryRequestNamesGptpolicyAndItsVersion) {
+  FakeApiServer server;
+  server.push_json(testing::responses_call("done", {}, "1"));
+  server.push_json(testing::chat_call("done", {}, "1"));
+  server.push_json(testing::anthropic_call("done", {}, "1"));
+  for (const std::string api : {"openai-responses", "openai-chat", "anthropic"})
+    ASSERT_TRUE(make_model_provider(options(api, server.url()))->decide(sample_conversation(false)));
+  for (const auto& r : server.requests()) EXPECT_EQ(r.header("User-Agent"), std::string("gptpolicy/") + GPTPOLICY_VERSION);
+}
+
+TEST(ModelApiWire, WrongTypesInA200BodyAreRetryableBadResponses) {
+  FakeApiServer server;
+  json usage = testing::responses_call("done", {}, "1");
+  usage["usage"] = "x";
+  json args = testing::chat_call("done", {}, "1");
+  args["choices"][0]["message"]["tool_calls"][0]["function"]["arguments"] = 5;
+  json content = testing::anthropic_call("done", {}, "1");
+  content["content"] = 5;
+  server.push_json(usage);
+  server.push_json(args);
+  server.push_json(content);
+  server.push_json(json{{"output", json::object()}});
+  int i = 0;
+  for (const std::string api : {"openai-responses", "openai-chat", "anthropic", "openai-responses"}) {
+    const auto r = make_model_provider(options(api, server.url()))->decide(sample_conversation(false));
+    ASSERT_FALSE(r) << i;
+    EXPECT_EQ(r.error().code, ProviderErrorCode::bad_response) << i;
+    EXPECT_TRUE(r.error().retryable);
+    EXPECT_EQ(r.error().http_status, 200);
+    ++i;
+  }
+}
+
+TEST(ModelApiWire, AnOversizedBodyIsTooLargeAndAnInterruptedCallIsInterrupted) {
+  FakeApiServer server;
+  testing::ScriptedResponse endless;
+  endless.endless = true;
+  server.push(endless);
+  auto o = options("openai-chat", server.url());
+  o.max_response_bytes = 1 << 20;
+  o.timeout_s = 30;
+  const auto big = make_model_provider(o)->decide(sample_conversation(false));
+  ASSERT_FALSE(big);
+  EXPECT_EQ(big.error().code, ProviderErrorCode::too_large);
+  EXPECT_FALSE(big.error().retryable);
+
+  interrupt::prepare();
+  interrupt::clear();
+  server.push({200, "{}", {}, 30.0, false});
+  auto p = make_model_provider(o);
+  const auto conv = sample_conversation(false);
+  auto call = std::async(std::launch::async, [&] { return p->decide(conv); });
+  while (server.requests().size() < 2) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  interrupt::request();
+  ASSERT_EQ(call.wait_for(std::chrono::seconds(20)), std::future_status::ready);  // only a hang guard
+  const auto r = call.get();
+  interrupt::clear();
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, ProviderErrorCode::interrupted);
+  EXPECT_FALSE(r.error().retryable);
 }
 
 }  // namespace

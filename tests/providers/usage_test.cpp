@@ -22,15 +22,38 @@ TEST(Usage, CostFromTheEditablePriceTable) {
   EXPECT_TRUE(price_table().contains("models"));
 }
 
-TEST(Usage, JpegSizeFromTheFrameHeader) {
-  // SOI, APP0 (length 4), SOF0 with height 480 and width 640.
-  const std::vector<std::uint8_t> j = {0xFF, 0xD8, 0xFF, 0xE0, 0x00, 0x04, 0x00, 0x00,
-                                       0xFF, 0xC0, 0x00, 0x11, 0x08, 0x01, 0xE0, 0x02, 0x80, 0x03};
-  const auto s = jpeg_size(j);
-  ASSERT_TRUE(s);
-  EXPECT_EQ(s->first, 640);
-  EXPECT_EQ(s->second, 480);
-  EXPECT_FALSE(jpeg_size({0x00, 0x01}).has_value());
+TEST(Usage, AnthropicCacheReadsAndWritesAreEachPricedAtTheirRate) {
+  // Published claude-3-5-sonnet rates per million: input 3, cache write 3.75 (1.25x), cache read
+  // 0.30 (0.1x), output 15. Usage as the parser records it: input_tokens is the whole input.
+  const nlohmann::json usage = {{"input_tokens", 12 + 4800}, {"cached_tokens", 4800}, {"cache_creation_tokens", 0},
+                                {"output_tokens", 415}};
+  const double expected = (12 * 3.0 + 4800 * 0.30 + 415 * 15.0) / 1e6;
+  EXPECT_NEAR(expected, 0.0077, 5e-5);
+  EXPECT_NEAR(*estimate_cost(price_table(), "claude-3-5-sonnet-latest", usage), expected, 1e-12);
+  const nlohmann::json writes = {{"input_tokens", 100 + 2000}, {"cached_tokens", 0}, {"cache_creation_tokens", 2000},
+                                 {"output_tokens", 0}};
+  EXPECT_NEAR(*estimate_cost(price_table(), "claude-3-5-sonnet-latest", writes), (100 * 3.0 + 2000 * 3.75) / 1e6, 1e-12);
+  const auto& haiku = price_table()["models"]["claude-3-5-haiku-latest"];
+  EXPECT_DOUBLE_EQ(haiku["cache_write"].get<double>(), 1.25 * haiku["input"].get<double>());
+  EXPECT_NEAR(haiku["cached_input"].get<double>(), 0.1 * haiku["input"].get<double>(), 1e-12);
+}
+
+TEST(Usage, ABrokenPriceEntryGivesNoEstimateRatherThanAnException) {
+  EXPECT_FALSE(estimate_cost(nlohmann::json::array(), "m", {}).has_value());
+  EXPECT_FALSE(estimate_cost({{"models", "x"}}, "m", {}).has_value());
+  EXPECT_FALSE(estimate_cost({{"models", {{"m", 5}}}}, "m", {}).has_value());
+  EXPECT_NEAR(*estimate_cost({{"models", {{"m", {{"input", "x"}, {"output", 1.0}}}}}}, "m", {{"output_tokens", 1000000}}),
+              1.0, 1e-12);
+}
+
+TEST(Usage, ImageTokensComeFromTheSizesTheEncoderGave) {
+  context::Conversation c;
+  context::Turn t;
+  t.blocks.push_back(context::Block::make_image({0xff, 0xd8}, "live_top", "live", "top", false, 640, 480));
+  t.blocks.push_back(context::Block::make_text("x"));
+  c.turns.push_back(t);
+  EXPECT_EQ(estimate_conversation_image_tokens("anthropic", c), 410);
+  EXPECT_EQ(estimate_conversation_image_tokens("openai-chat", c), 85 + 170 * 2);
 }
 
 }  // namespace

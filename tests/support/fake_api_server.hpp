@@ -4,6 +4,7 @@
 
 #include <httplib.h>
 
+#include <atomic>
 #include <chrono>
 #include <deque>
 #include <mutex>
@@ -21,12 +22,18 @@ struct ScriptedResponse {
   std::vector<std::pair<std::string, std::string>> headers;
   double hang_s = 0.0;      //!< sleep before answering (past the client's timeout)
   bool truncate = false;    //!< announce more bytes than sent, then close
+  bool endless = false;     //!< stream the body over and over until the client goes away
 };
 
 struct RecordedRequest {
   std::string path;
   httplib::Headers headers;
   nlohmann::json body;
+  std::string raw;  //!< the body bytes as they arrived
+  std::string header(const std::string& name) const {
+    const auto it = headers.find(name);
+    return it == headers.end() ? "" : it->second;
+  }
 };
 
 class FakeApiServer {
@@ -36,7 +43,7 @@ class FakeApiServer {
       ScriptedResponse r;
       {
         std::lock_guard lock(mutex_);
-        requests_.push_back({req.path, req.headers, nlohmann::json::parse(req.body, nullptr, false)});
+        requests_.push_back({req.path, req.headers, nlohmann::json::parse(req.body, nullptr, false), req.body});
         if (script_.empty()) {
           r.status = 500;
           r.body = R"({"error": {"message": "script exhausted", "type": "server_error"}})";
@@ -45,10 +52,18 @@ class FakeApiServer {
           script_.pop_front();
         }
       }
-      if (r.hang_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(r.hang_s));
+      // Sleeps in slices so that a server going away does not wait for the whole stall.
+      const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(r.hang_s);
+      while (!stopping_ && std::chrono::steady_clock::now() < until)
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
       res.status = r.status;
       for (const auto& [k, v] : r.headers) res.set_header(k, v);
-      if (r.truncate) {
+      if (r.endless) {
+        const std::string chunk = r.body.empty() ? std::string(65536, ' ') : r.body;
+        res.set_chunked_content_provider("application/json", [this, chunk](size_t, httplib::DataSink& sink) {
+          return !stopping_ && sink.write(chunk.data(), chunk.size());
+        });
+      } else if (r.truncate) {
         const std::string part = r.body.substr(0, r.body.size() / 2);
         res.set_content_provider(r.body.size(), "application/json",
                                  [part](size_t offset, size_t, httplib::DataSink& sink) {
@@ -65,6 +80,7 @@ class FakeApiServer {
     while (!server_.is_running()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   ~FakeApiServer() {
+    stopping_ = true;
     server_.stop();
     thread_.join();
   }
@@ -83,6 +99,7 @@ class FakeApiServer {
 
  private:
   httplib::Server server_;
+  std::atomic<bool> stopping_{false};
   int port_ = 0;
   std::thread thread_;
   mutable std::mutex mutex_;
@@ -90,7 +107,7 @@ class FakeApiServer {
   std::vector<RecordedRequest> requests_;
 };
 
-// Replies in each API's native shape calling one tool.
+// Replies in each API's native shape calling one tool (shaped like the vendors' examples).
 inline nlohmann::json responses_call(const std::string& name, const nlohmann::json& args, const std::string& id) {
   return {{"id", "resp_" + id}, {"object", "response"},
           {"output", {{{"type", "function_call"}, {"id", "fc_" + id}, {"call_id", "call_" + id},

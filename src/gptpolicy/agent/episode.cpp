@@ -74,7 +74,7 @@ void EpisodeRunner::observe(int step, const std::optional<json>& previous_result
     obs.images.push_back({f.camera, id, f.image.width, f.image.height, f.capture_s});
     auto jpeg = perception::encode_jpeg(f.image, options_.jpeg_quality);
     observer_.frame(step, f.camera, jpeg);
-    images.push_back(context::Block::make_image(std::move(jpeg), id, "live", f.camera));
+    images.push_back(context::Block::make_image(std::move(jpeg), id, "live", f.camera, false, f.image.width, f.image.height));
   }
   const json envelope = protocol::build_envelope(obs);
   turn.blocks.push_back(context::Block::make_text(envelope.dump()));
@@ -156,7 +156,7 @@ EpisodeResult EpisodeRunner::run() {
       const double delay = providers::retry_delay_s(options_.retry, retries, reply.error().retry_after_s, rng_);
       if (seconds_since(call_start) + delay > options_.retry.total_deadline_s) break;
       observer_.event({{"type", "provider_retry"}, {"step", step}, {"attempt", retries + 1},
-                       {"code", reply.error().code}, {"message", reply.error().message}, {"delay_s", delay}});
+                       {"code", providers::to_string(reply.error().code)}, {"message", reply.error().message}, {"delay_s", delay}});
       pause(delay);
       // The same step again, from a fresh observation; nothing has moved.
       conversation.turns.pop_back();
@@ -167,9 +167,9 @@ EpisodeResult EpisodeRunner::run() {
     const double latency = seconds_since(call_start);
     if (!reply) {
       const auto& e = reply.error();
-      observer_.event({{"type", "provider_error"}, {"step", step}, {"code", e.code}, {"message", e.message}});
-      if (e.code == "replay_exhausted") finish("replay_exhausted", e.message);
-      else if (e.code == "interrupted") finish("interrupted", e.message);
+      observer_.event({{"type", "provider_error"}, {"step", step}, {"code", providers::to_string(e.code)}, {"message", e.message}});
+      if (e.code == providers::ProviderErrorCode::replay_exhausted) finish("replay_exhausted", e.message);
+      else if (e.code == providers::ProviderErrorCode::interrupted) finish("interrupted", e.message);
       else finish("fault", "provider " + provider_.name() + ": " + e.message);
       break;
     }
@@ -198,6 +198,7 @@ EpisodeResult EpisodeRunner::run() {
     if (reply->tool_name) {
       answer.tool_name = *reply->tool_name;
       answer.tool_arguments = reply->tool_arguments;
+      answer.api_items = reply->api_items;
     }
     conversation.turns.push_back(std::move(answer));
 

@@ -46,6 +46,7 @@ struct RunOptions {
   int retries = 2;
   double retry_deadline_s = 300.0;
   int max_output_tokens = 4096;
+  std::string max_tokens_field = "max_completion_tokens";
   std::string review_policy;  //!< empty: no completion review
   std::string review_model, review_base_url;
   int max_reviews = 2;
@@ -110,11 +111,14 @@ providers::ModelApiOptions model_options(const RunOptions& o) {
   m.tool_mode = o.tool_mode;
   m.timeout_s = o.timeout_s;
   m.max_output_tokens = o.max_output_tokens;
+  m.max_tokens_field = o.max_tokens_field;
   // A local OpenAI-compatible server may need no key.
   const bool local = o.policy == "openai-chat" && !o.base_url.empty() &&
                      o.base_url.find("api.openai.com") == std::string::npos;
   try {
     m.api_key = providers::resolve_api_key(o.policy, o.key_file);
+  } catch (const providers::KeyFileError&) {
+    throw;  // a named key file that cannot be used is an error, local server or not
   } catch (const std::exception&) {
     if (!local) throw;
   }
@@ -137,7 +141,7 @@ std::unique_ptr<providers::Provider> make_provider(const RunOptions& o, sim::Sim
     if (o.replay.empty()) throw std::invalid_argument("--policy replay needs --replay FILE");
     return std::make_unique<providers::ReplayProvider>(o.replay);
   }
-  if (o.policy == "human") return std::make_unique<providers::HumanProvider>(std::cin, std::cerr);
+  if (o.policy == "human") return std::make_unique<providers::HumanProvider>(STDIN_FILENO, std::cerr);
   return providers::make_model_provider(model_options(o));
 }
 
@@ -150,8 +154,9 @@ int run_episode(const RunOptions& o) {
   if (o.context == "goal_image") {
     references.push_back(context::Block::make_text(
         "Target image of the desired final arrangement (a reference, not the live scene):", true));
-    references.push_back(context::Block::make_image(
-        perception::encode_jpeg(task->render_goal(profile), 85), "goal_top", "goal", "top", true));
+    const auto goal = task->render_goal(profile);
+    references.push_back(context::Block::make_image(perception::encode_jpeg(goal, 85), "goal_top", "goal", "top",
+                                                    true, goal.width, goal.height));
   } else if (o.context != "none") {
     throw std::invalid_argument("context " + o.context +
                                 " is not available in this build yet; available: none, goal_image");
@@ -300,6 +305,10 @@ void add_run_commands(CLI::App& app) {
       ->capture_default_str();
   run->add_option("--max-output-tokens", o->max_output_tokens, "Output token limit per call")
       ->capture_default_str();
+  run->add_option("--max-tokens-field", o->max_tokens_field,
+                  "openai-chat output limit field (max_tokens for servers that lack max_completion_tokens)")
+      ->check(CLI::IsMember({"max_completion_tokens", "max_tokens"}))
+      ->capture_default_str();
   run->add_option("--review-policy", o->review_policy,
                   "Model API for a separate completion review of done (default: none)")
       ->check(CLI::IsMember({"openai-responses", "openai-chat", "anthropic"}));
@@ -344,7 +353,7 @@ void add_run_commands(CLI::App& app) {
     conv.turns.push_back(t);
     const auto r = provider->decide(conv);
     if (!r) {
-      std::cout << "ping: failed: " << r.error().code << ": " << r.error().message << "\n";
+      std::cout << "ping: failed: " << providers::to_string(r.error().code) << ": " << r.error().message << "\n";
       throw CLI::RuntimeError(1);
     }
     std::cout << "ping: ok (" << std::fixed << std::setprecision(2) << r->usage.value("latency_s", 0.0) << " s)\n";

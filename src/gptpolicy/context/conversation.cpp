@@ -17,7 +17,7 @@ Block Block::make_text(std::string text, bool pinned) {
 }
 
 Block Block::make_image(std::vector<std::uint8_t> jpeg, std::string label, std::string source,
-                        std::string camera, bool pinned) {
+                        std::string camera, bool pinned, int width, int height) {
   Block b;
   b.kind = Kind::image;
   b.jpeg = std::move(jpeg);
@@ -25,6 +25,8 @@ Block Block::make_image(std::vector<std::uint8_t> jpeg, std::string label, std::
   b.source = std::move(source);
   b.camera = std::move(camera);
   b.pinned = pinned;
+  b.width = width;
+  b.height = height;
   return b;
 }
 

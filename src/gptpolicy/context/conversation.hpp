@@ -20,10 +20,12 @@ struct Block {
   std::string source;              //!< "live", "goal", "demonstration"
   std::string camera;              //!< "top", "left_wrist", ...
   bool pinned = false;             //!< reference input kept by every history policy
+  int width = 0, height = 0;       //!< image size as encoded (0: unknown)
 
   static Block make_text(std::string text, bool pinned = false);
+  //! An image block; width and height are the encoder's, for token budgets.
   static Block make_image(std::vector<std::uint8_t> jpeg, std::string label, std::string source,
-                          std::string camera, bool pinned = false);
+                          std::string camera, bool pinned = false, int width = 0, int height = 0);
 };
 
 struct Turn {
@@ -34,6 +36,8 @@ struct Turn {
   std::string tool_name;  //!< assistant native tool call name
   nlohmann::json tool_arguments;  //!< assistant native tool call arguments, as the API gave them
   bool is_error = false;          //!< tool result of a refused request
+  //! Items the API returned with this call and asks to get back (reasoning, thinking blocks).
+  nlohmann::json api_items = nlohmann::json::array();
 };
 
 struct Conversation {

@@ -28,15 +28,18 @@ std::string summarize(const std::vector<Turn>& turns) {
     if (t.role == Turn::Role::assistant) {
       std::string name = t.tool_name;
       if (name.empty() && !t.blocks.empty()) {
+        // The model's own text: any JSON at all may be there.
         const auto j = nlohmann::json::parse(t.blocks[0].text, nullptr, false);
-        name = j.is_object() ? j.value("name", "(unparsed reply)") : "(unparsed reply)";
+        const auto n = j.is_object() ? j.find("name") : j.end();
+        name = j.is_object() && n != j.end() && n->is_string() ? n->get<std::string>() : "(unparsed reply)";
       }
       s << "- step " << step++ << ": " << name;
     } else if (t.role == Turn::Role::tool && !t.blocks.empty()) {
       const auto j = nlohmann::json::parse(t.blocks[0].text, nullptr, false);
       if (j.is_object()) {
-        s << " -> " << j.value("status", "?");
-        if (j.contains("reason")) s << " (" << j["reason"].get<std::string>() << ")";
+        const auto status = j.find("status"), reason = j.find("reason");
+        s << " -> " << (status != j.end() && status->is_string() ? status->get<std::string>() : "?");
+        if (reason != j.end() && reason->is_string()) s << " (" << reason->get<std::string>() << ")";
       }
       s << "\n";
     }

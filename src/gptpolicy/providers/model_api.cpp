@@ -2,14 +2,17 @@
 
 #include <sys/stat.h>
 
+#include <cctype>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <set>
 #include <stdexcept>
 
-#include "gptpolicy/base64.hpp"
+#include "gptpolicy/bounded_read.hpp"
 #include "gptpolicy/providers/anthropic.hpp"
+#include "gptpolicy/providers/json_fields.hpp"
 #include "gptpolicy/providers/openai_chat.hpp"
 #include "gptpolicy/providers/openai_responses.hpp"
 #include "gptpolicy/providers/retry.hpp"
@@ -22,7 +25,9 @@ using nlohmann::json;
 json ModelApiOptions::to_json() const {
   return {{"api", api}, {"model", model}, {"base_url", base_url.empty() ? default_base_url(api) : base_url},
           {"tool_mode", tool_mode}, {"timeout_s", timeout_s}, {"connect_timeout_s", connect_timeout_s},
-          {"max_output_tokens", max_output_tokens}, {"image_detail", image_detail}};
+          {"max_output_tokens", max_output_tokens}, {"max_tokens_field", max_tokens_field},
+          {"reasoning_items", reasoning_items}, {"image_detail", image_detail},
+          {"max_response_bytes", max_response_bytes}};
 }
 
 std::string default_base_url(const std::string& api) {
@@ -33,18 +38,34 @@ std::string resolve_api_key(const std::string& api, const std::string& key_file)
   const char* var = api == "anthropic" ? "ANTHROPIC_API_KEY" : "OPENAI_API_KEY";
   if (!key_file.empty()) {
     struct stat st {};
-    if (::stat(key_file.c_str(), &st) != 0) throw std::runtime_error("key file " + key_file + " does not exist");
-    if ((st.st_mode & 0077) != 0)
-      throw std::runtime_error("key file " + key_file + " must be readable by its owner only (chmod 600)");
+    if (::stat(key_file.c_str(), &st) != 0) throw KeyFileError("key file " + key_file + " does not exist");
+    if (!S_ISREG(st.st_mode)) throw KeyFileError("key file " + key_file + " is not a regular file");
+    if ((st.st_mode & 0077) != 0) {
+      char mode[8];
+      std::snprintf(mode, sizeof mode, "%04o", static_cast<unsigned>(st.st_mode & 07777));
+      throw KeyFileError("key file " + key_file + " has mode " + mode +
+                         " (readable by group or others); restrict it with: chmod 600 " + key_file);
+    }
     std::ifstream in(key_file);
-    std::string key;
-    std::getline(in, key);
+    // A key is one short line; a huge file is not a key file.
+    const BoundedRead head = read_bounded(in, 4096);
+    std::string key = head.bytes.substr(0, head.bytes.find('\n'));
     while (!key.empty() && (key.back() == '\r' || key.back() == ' ')) key.pop_back();
-    if (key.empty()) throw std::runtime_error("key file " + key_file + " is empty");
+    if (key.empty()) throw KeyFileError("key file " + key_file + " is empty");
+    if (key.size() > 1024) throw KeyFileError("key file " + key_file + " does not hold a key on its first line");
     return key;
   }
   if (const char* k = std::getenv(var); k && *k) return k;
   throw std::runtime_error(std::string("no API key: set ") + var + " or name a key file (mode 0600)");
+}
+
+bool wants_reasoning_items(const ModelApiOptions& o) {
+  if (o.reasoning_items == "on") return true;
+  if (o.reasoning_items == "off") return false;
+  const std::string& m = o.model;
+  const bool o_series = m.size() >= 2 && m[0] == 'o' && std::isdigit(static_cast<unsigned char>(m[1]));
+  const bool gpt5 = m.rfind("gpt-5", 0) == 0 && m.find("-chat") == std::string::npos;
+  return o_series || gpt5;
 }
 
 bool strict_compatible(const json& s) {
@@ -62,20 +83,6 @@ bool strict_compatible(const json& s) {
       if (!strict_compatible(v)) return false;
   }
   return true;
-}
-
-void set_reply_text(Reply& r, const std::string& text) {
-  r.text = r.tool_name ? json{{"name", *r.tool_name}, {"arguments", r.tool_arguments}}.dump() : text;
-}
-
-json openai_usage(const json& body, const char* input_key, const char* output_key) {
-  const json u = body.value("usage", json::object());
-  const std::string in(input_key), out(output_key);
-  return {{"input_tokens", u.value(in, 0)},
-          {"cached_tokens", u.value(in + "_details", json::object()).value("cached_tokens", 0)},
-          {"output_tokens", u.value(out, 0)},
-          {"reasoning_tokens", u.value(out + "_details", json::object()).value("reasoning_tokens", 0)},
-          {"usage_reported", body.contains("usage")}};
 }
 
 json strict_schema(const json& s) {
@@ -100,76 +107,97 @@ json strict_schema(const json& s) {
   return out;
 }
 
-std::string jpeg_data_url(const context::Block& b) {
-  return "data:image/jpeg;base64," +
-         base64_encode({reinterpret_cast<const char*>(b.jpeg.data()), b.jpeg.size()});
-}
-
-std::string image_caption(const context::Block& b) {
-  return "[image " + b.label + ": " + b.source + ", camera " + b.camera + "]";
-}
-
 ModelApiProvider::ModelApiProvider(ModelApiOptions options) : options_(std::move(options)) {
   if (options_.base_url.empty()) options_.base_url = default_base_url(options_.api);
   while (!options_.base_url.empty() && options_.base_url.back() == '/') options_.base_url.pop_back();
 }
 
 std::string ModelApiProvider::system_text(const context::Conversation& c) const {
-  if (options_.tool_mode != "json") return c.system;
+  // Review and ping conversations have no tools: nothing to spell out.
+  if (options_.tool_mode != "json" || !c.tools.is_array() || c.tools.empty()) return c.system;
   return c.system + "\n\nTools (reply with one JSON object {\"name\": ..., \"arguments\": ...} that "
                     "follows one of these schemas):\n" + c.tools.dump();
 }
+
+namespace {
+
+ProviderError transport_error(const std::string& api, const HttpFailure& f) {
+  ProviderError e;
+  e.message = api + ": " + to_string(f.kind) + ": " + f.message;
+  switch (f.kind) {
+    case HttpFailure::Kind::interrupted:
+      e.code = ProviderErrorCode::interrupted;
+      break;
+    case HttpFailure::Kind::too_large:
+      // The limit is far above any reply max_output_tokens allows: the server misbehaves.
+      e.code = ProviderErrorCode::too_large;
+      break;
+    default:
+      e.code = ProviderErrorCode::unavailable;
+      e.retryable = true;
+  }
+  return e;
+}
+
+ProviderError status_error(const std::string& api, const HttpResponse& resp, const json& body) {
+  std::string message = "HTTP " + std::to_string(resp.status);
+  if (const json* e = JsonFields::find(body, "error")) {
+    const json* m = JsonFields::find(*e, "message");
+    message += ": " + (m && m->is_string() ? m->get<std::string>()
+                                           : e->dump(-1, ' ', false, json::error_handler_t::replace).substr(0, 2000));
+  }
+  ProviderError err;
+  err.http_status = resp.status;
+  err.message = api + ": " + message;
+  err.retryable = should_retry(resp.status, resp.headers, resp.body);
+  err.retry_after_s = server_delay_s(resp.headers);
+  const bool quota = resp.body.find("insufficient_quota") != std::string::npos;
+  using C = ProviderErrorCode;
+  err.code = err.retryable ? (resp.status == 429 ? C::rate_limited : C::server_error)
+             : quota                 ? C::insufficient_quota
+             : resp.status == 401   ? C::unauthorized
+             : resp.status == 403   ? C::forbidden
+             : resp.status == 400   ? C::bad_request
+                                    : C::http_error;
+  return err;
+}
+
+}  // namespace
 
 Expected<Reply, ProviderError> ModelApiProvider::decide(const context::Conversation& conversation) {
   HttpRequest req;
   req.url = options_.base_url + path();
   req.headers = auth_headers();
   req.headers.emplace_back("Content-Type", "application/json");
+  req.headers.emplace_back("User-Agent", user_agent());
   req.body = build_body(conversation).dump(-1, ' ', false, json::error_handler_t::replace);
   req.timeout_s = options_.timeout_s;
   req.connect_timeout_s = options_.connect_timeout_s;
+  req.max_body_bytes = options_.max_response_bytes;
   // Budgeting before the request is sent.
   const int image_tokens = estimate_conversation_image_tokens(options_.api, conversation, options_.image_detail);
   const auto start = std::chrono::steady_clock::now();
   auto resp = http_post(req);
   const double latency = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (!resp)
-    return unexpected(ProviderError{"unavailable", options_.api + ": " + resp.error().kind + ": " + resp.error().message,
-                                    true, std::nullopt, 0});
+  if (!resp) return unexpected(transport_error(options_.api, resp.error()));
   const json body = json::parse(resp->body, nullptr, false);
-  if (resp->status < 200 || resp->status >= 300) {
-    std::string message = "HTTP " + std::to_string(resp->status);
-    if (body.is_object() && body.contains("error")) {
-      const json& e = body["error"];
-      if (e.is_object()) message += ": " + e.value("message", e.dump());
-      else message += ": " + e.dump();
-    }
-    ProviderError err;
-    err.http_status = resp->status;
-    err.message = options_.api + ": " + message;
-    err.retryable = should_retry(resp->status, resp->headers, resp->body);
-    err.retry_after_s = server_delay_s(resp->headers);
-    const bool quota = resp->body.find("insufficient_quota") != std::string::npos;
-    err.code = err.retryable ? (resp->status == 429 ? "rate_limited" : "server_error")
-               : quota                 ? "insufficient_quota"
-               : resp->status == 401   ? "unauthorized"
-               : resp->status == 403   ? "forbidden"
-               : resp->status == 400   ? "bad_request"
-                                       : "http_error";
-    return unexpected(err);
-  }
+  if (resp->status < 200 || resp->status >= 300) return unexpected(status_error(options_.api, *resp, body));
   if (!body.is_object())
-    return unexpected(ProviderError{"bad_response", options_.api + ": the response body is not JSON (" +
-                                                        std::to_string(resp->body.size()) + " bytes)",
+    return unexpected(ProviderError{ProviderErrorCode::bad_response,
+                                    options_.api + ": the response body is not a JSON object (" +
+                                        std::to_string(resp->body.size()) + " bytes)",
                                     true, std::nullopt, resp->status});
   auto reply = parse(body);
-  if (reply) {
-    reply->usage["latency_s"] = latency;
-    reply->usage["model"] = options_.model;
-    reply->usage["estimated_image_tokens"] = image_tokens;
-    const auto cost = estimate_cost(price_table(), options_.model, reply->usage);
-    reply->usage["estimated_cost_usd"] = cost ? json(*cost) : json(nullptr);
+  if (!reply) {
+    ProviderError e = reply.error();
+    e.http_status = resp->status;
+    return unexpected(std::move(e));
   }
+  reply->usage["latency_s"] = latency;
+  reply->usage["model"] = options_.model;
+  reply->usage["estimated_image_tokens"] = image_tokens;
+  const auto cost = estimate_cost(price_table(), options_.model, reply->usage);
+  reply->usage["estimated_cost_usd"] = cost ? json(*cost) : json(nullptr);
   return reply;
 }
 

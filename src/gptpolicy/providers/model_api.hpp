@@ -3,13 +3,17 @@
 // observation for the same step and never repeats motion).
 #pragma once
 
+#include <cstddef>
 #include <memory>
+#include <stdexcept>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
 #include "gptpolicy/providers/http_client.hpp"
 #include "gptpolicy/providers/provider.hpp"
+#include "gptpolicy/providers/reply_parsers.hpp"
+#include "gptpolicy/providers/turn_mapping.hpp"
 
 namespace gptpolicy::providers {
 
@@ -22,15 +26,30 @@ struct ModelApiOptions {
   double timeout_s = 600.0;
   double connect_timeout_s = 5.0;
   int max_output_tokens = 4096;
+  //! Chat Completions' output limit field: the specification's max_completion_tokens, or
+  //! max_tokens for local servers that know only that one.
+  std::string max_tokens_field = "max_completion_tokens";
+  //! Responses: ask for encrypted reasoning and pass it back ("auto": for o-series and gpt-5
+  //! reasoning models, which alone accept include reasoning.encrypted_content; "on", "off").
+  std::string reasoning_items = "auto";
   std::string image_detail = "auto";
+  std::size_t max_response_bytes = std::size_t{32} << 20;  //!< larger bodies are too_large
 
   //! The options as recorded: everything but the key.
   nlohmann::json to_json() const;
 };
 
 //! The key from OPENAI_API_KEY / ANTHROPIC_API_KEY, or from key_file, which must be mode 0600.
-//! Throws std::runtime_error naming what is missing (never the key).
+//! Throws std::runtime_error naming what is missing (never the key); a key file that exists but
+//! cannot be used throws KeyFileError, which callers must not treat as "no key".
 std::string resolve_api_key(const std::string& api, const std::string& key_file = "");
+
+struct KeyFileError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+//! Whether a Responses request asks for encrypted reasoning items (options.reasoning_items).
+bool wants_reasoning_items(const ModelApiOptions& options);
 
 std::string default_base_url(const std::string& api);
 
@@ -54,23 +73,12 @@ class ModelApiProvider : public Provider {
   virtual std::string path() const = 0;
   virtual std::vector<std::pair<std::string, std::string>> auth_headers() const = 0;
   virtual Expected<Reply, ProviderError> parse(const nlohmann::json& body) const = 0;
-  //! System text, with the tool catalog spelled out in json tool mode.
+  //! System text, with the tool catalog spelled out in json tool mode when there are tools.
   std::string system_text(const context::Conversation& c) const;
   ModelApiOptions options_;
 };
 
 //! The provider for options.api; throws std::invalid_argument for an unknown API.
 std::unique_ptr<ModelApiProvider> make_model_provider(ModelApiOptions options);
-
-//! Sets reply.text: the native call as {"name", "arguments"}, or the model's text.
-void set_reply_text(Reply& reply, const std::string& text);
-
-//! Usage of an OpenAI-style body: input/output token fields and their *_details objects.
-nlohmann::json openai_usage(const nlohmann::json& body, const char* input_key, const char* output_key);
-
-//! Data URL of a JPEG block.
-std::string jpeg_data_url(const context::Block& b);
-//! The caption put before every image so the model knows its source and camera.
-std::string image_caption(const context::Block& b);
 
 }  // namespace gptpolicy::providers

@@ -1,7 +1,14 @@
 #include "gptpolicy/providers/offline.hpp"
 
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <stdexcept>
+
+#include "gptpolicy/bounded_read.hpp"
+#include "gptpolicy/interrupt.hpp"
 
 namespace gptpolicy::providers {
 
@@ -17,25 +24,60 @@ Expected<Reply, ProviderError> NoopProvider::decide(const context::Conversation&
   return r;
 }
 
-ReplayProvider::ReplayProvider(const std::string& path) {
-  std::ifstream in(path);
+ReplayProvider::ReplayProvider(const std::string& path, std::size_t reply_limit, std::size_t max_file_bytes) {
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error("replay: cannot open " + path);
-  std::string line;
-  while (std::getline(in, line)) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    lines_.push_back(line);
+  const BoundedRead file = read_bounded(in, max_file_bytes);
+  if (file.too_large)
+    throw std::runtime_error("replay: " + path + " is larger than " + std::to_string(max_file_bytes) +
+                             " bytes; split it or replay fewer decisions");
+  if (in.bad()) throw std::runtime_error("replay: cannot read " + path);
+  std::size_t at = 0;
+  while (at < file.bytes.size()) {
+    std::size_t end = file.bytes.find('\n', at);
+    if (end == std::string::npos) end = file.bytes.size();
+    std::size_t len = end - at;
+    if (len > 0 && file.bytes[at + len - 1] == '\r') --len;
+    // limit + 1 bytes are enough for the protocol to refuse the line as too_large.
+    lines_.push_back(file.bytes.substr(at, std::min(len, reply_limit + 1)));
+    at = end + 1;
   }
 }
 
 Expected<Reply, ProviderError> ReplayProvider::decide(const context::Conversation&) {
   if (next_ >= lines_.size())
-    return unexpected(ProviderError{"replay_exhausted", "the replay file has no more replies", false});
-  const std::string& line = lines_[next_++];
+    return unexpected(ProviderError{ProviderErrorCode::replay_exhausted, "the replay file has no more replies", false});
   // Every line goes as it was recorded: a JSON object line is that object's text, and fenced,
   // broken or prose lines are the raw text a model might send.
   Reply r;
-  r.text = line;
+  r.text = lines_[next_++];
   return r;
+}
+
+HumanProvider::LineEnd HumanProvider::read_line(std::string& line) {
+  line.clear();
+  bool dropping = false;
+  for (;;) {
+    const std::size_t nl = pending_.find('\n');
+    const std::size_t take = nl == std::string::npos ? pending_.size() : nl;
+    if (!dropping) {
+      line.append(pending_, 0, std::min(take, limit_ + 1 - line.size()));
+      dropping = line.size() > limit_;
+    }
+    if (nl != std::string::npos) {
+      pending_.erase(0, nl + 1);
+      if (!line.empty() && line.back() == '\r') line.pop_back();
+      return LineEnd::line;
+    }
+    pending_.clear();
+    if (!interrupt::wait_readable(fd_, -1)) return interrupt::requested() ? LineEnd::interrupted : LineEnd::error;
+    char buf[4096];
+    const ssize_t n = ::read(fd_, buf, sizeof buf);
+    if (n < 0 && (errno == EINTR || errno == EAGAIN)) continue;
+    if (n < 0) return LineEnd::error;
+    if (n == 0) return line.empty() ? LineEnd::end_of_input : LineEnd::line;
+    pending_.assign(buf, static_cast<std::size_t>(n));
+  }
 }
 
 Expected<Reply, ProviderError> HumanProvider::decide(const context::Conversation& conversation) {
@@ -46,10 +88,20 @@ Expected<Reply, ProviderError> HumanProvider::decide(const context::Conversation
       if (b.kind == context::Block::Kind::text) out_ << b.text.substr(0, 2000) << "\n";
   out_ << "> " << std::flush;
   std::string line;
-  if (!std::getline(in_, line) || line.empty())
-    return unexpected(ProviderError{"interrupted", "the operator ended the episode", false});
+  switch (read_line(line)) {
+    case LineEnd::interrupted:
+      return unexpected(ProviderError{ProviderErrorCode::interrupted, "interrupted while waiting for the operator", false});
+    case LineEnd::error:
+      return unexpected(ProviderError{ProviderErrorCode::interrupted,
+                                      std::string("the operator's input failed: ") + std::strerror(errno), false});
+    case LineEnd::end_of_input:
+      return unexpected(ProviderError{ProviderErrorCode::interrupted, "the operator ended the episode", false});
+    case LineEnd::line:
+      break;
+  }
+  if (line.empty()) return unexpected(ProviderError{ProviderErrorCode::interrupted, "the operator ended the episode", false});
   Reply r;
-  r.text = line;
+  r.text = std::move(line);
   return r;
 }
 

@@ -2,8 +2,8 @@
 // typing replies in the terminal.
 #pragma once
 
+#include <cstddef>
 #include <functional>
-#include <istream>
 #include <memory>
 #include <ostream>
 #include <string>
@@ -32,12 +32,15 @@ class NoopProvider : public Provider {
 };
 
 //! One reply per line of a file, sent as it is: a JSON object line is that object's text, any
-//! other line (fenced, broken, prose) raw text. The end of the file is the error
-//! replay_exhausted.
+//! other line (fenced, broken, prose) raw text. A line longer than reply_limit is kept to
+//! reply_limit + 1 bytes, so that decision is refused as too_large. The end of the file is the
+//! error replay_exhausted.
 class ReplayProvider : public Provider {
  public:
-  //! Throws std::runtime_error when the file cannot be read.
-  explicit ReplayProvider(const std::string& path);
+  static constexpr std::size_t kMaxFileBytes = std::size_t{64} << 20;
+  //! Throws std::runtime_error when the file cannot be read or is larger than max_file_bytes.
+  explicit ReplayProvider(const std::string& path, std::size_t reply_limit = std::size_t{1} << 20,
+                          std::size_t max_file_bytes = kMaxFileBytes);
   std::string name() const override { return "replay"; }
   Expected<Reply, ProviderError> decide(const context::Conversation&) override;
   size_t remaining() const { return lines_.size() - next_; }
@@ -47,16 +50,24 @@ class ReplayProvider : public Provider {
   size_t next_ = 0;
 };
 
-//! The operator types each reply (one line) after seeing the observation summary.
+//! The operator types each reply (one line) after seeing the observation summary. The line is
+//! read from a file descriptor (stdin; a pipe in tests), bounded to reply_limit + 1 bytes, and an
+//! operator interrupt ends the wait.
 class HumanProvider : public Provider {
  public:
-  HumanProvider(std::istream& in, std::ostream& out) : in_(in), out_(out) {}
+  HumanProvider(int in_fd, std::ostream& out, std::size_t reply_limit = std::size_t{1} << 20)
+      : fd_(in_fd), out_(out), limit_(reply_limit) {}
   std::string name() const override { return "human"; }
   Expected<Reply, ProviderError> decide(const context::Conversation& conversation) override;
 
  private:
-  std::istream& in_;
+  enum class LineEnd { line, end_of_input, interrupted, error };
+  //! One line without its newline; more than limit_ bytes are read on and dropped.
+  LineEnd read_line(std::string& line);
+  int fd_;
   std::ostream& out_;
+  std::size_t limit_;
+  std::string pending_;  //!< bytes read past the last newline
 };
 
 }  // namespace gptpolicy::providers

@@ -4,6 +4,43 @@ namespace gptpolicy::providers {
 
 using nlohmann::json;
 
+namespace {
+
+// Input items of the Responses API (openai-openapi: EasyInputMessage, FunctionToolCall,
+// FunctionCallOutputItemParam, ReasoningItem).
+class ResponsesShapes : public TurnShapes {
+ public:
+  ResponsesShapes(const ModelApiOptions& o, bool reasoning) : options_(o), reasoning_(reasoning) {}
+  json text_part(const std::string& text) const override { return {{"type", "input_text"}, {"text", text}}; }
+  json image_part(const context::Block& b) const override {
+    return {{"type", "input_image"}, {"image_url", jpeg_data_url(b)}, {"detail", options_.image_detail}};
+  }
+  void user(json parts) override { input.push_back({{"type", "message"}, {"role", "user"}, {"content", std::move(parts)}}); }
+  void assistant_text(const std::string& text) override {
+    // An EasyInputMessage with string content: input messages may not carry output_text parts.
+    input.push_back({{"type", "message"}, {"role", "assistant"}, {"content", text}});
+  }
+  void assistant_call(const context::Turn& t) override {
+    // Reasoning items go back as received, before their call; without encrypted content they
+    // only name server-side state, which store: false does not keep.
+    if (reasoning_ && t.api_items.is_array())
+      for (const auto& item : t.api_items)
+        if (item.is_object() && item.contains("encrypted_content")) input.push_back(item);
+    input.push_back({{"type", "function_call"}, {"call_id", t.call_id}, {"name", t.tool_name},
+                     {"arguments", arguments_string(t.tool_arguments)}});
+  }
+  void tool_result(const context::Turn& t, const std::string& text) override {
+    input.push_back({{"type", "function_call_output"}, {"call_id", t.call_id}, {"output", text}});
+  }
+  json input = json::array();
+
+ private:
+  const ModelApiOptions& options_;
+  bool reasoning_;
+};
+
+}  // namespace
+
 std::string OpenAiResponsesProvider::path() const { return "/responses"; }
 
 std::vector<std::pair<std::string, std::string>> OpenAiResponsesProvider::auth_headers() const {
@@ -11,41 +48,13 @@ std::vector<std::pair<std::string, std::string>> OpenAiResponsesProvider::auth_h
 }
 
 json OpenAiResponsesProvider::build_body(const context::Conversation& c) const {
-  json input = json::array();
-  bool last_native = false;
-  for (const auto& t : c.turns) {
-    if (t.role == context::Turn::Role::user) {
-      json parts = json::array();
-      for (const auto& b : t.blocks) {
-        if (b.kind == context::Block::Kind::text) {
-          parts.push_back({{"type", "input_text"}, {"text", b.text}});
-        } else {
-          parts.push_back({{"type", "input_text"}, {"text", image_caption(b)}});
-          parts.push_back({{"type", "input_image"}, {"image_url", jpeg_data_url(b)}, {"detail", options_.image_detail}});
-        }
-      }
-      input.push_back({{"role", "user"}, {"content", parts}});
-    } else if (t.role == context::Turn::Role::assistant) {
-      last_native = !t.tool_name.empty();
-      if (last_native) {
-        const json& a = t.tool_arguments;
-        input.push_back({{"type", "function_call"}, {"call_id", t.call_id}, {"name", t.tool_name},
-                         {"arguments", a.is_string() ? a.get<std::string>() : a.dump()}});
-      } else {
-        input.push_back({{"role", "assistant"},
-                         {"content", {{{"type", "output_text"}, {"text", t.blocks.empty() ? "" : t.blocks[0].text}}}}});
-      }
-    } else {
-      const std::string text = t.blocks.empty() ? "" : t.blocks[0].text;
-      if (last_native && !t.call_id.empty())
-        input.push_back({{"type", "function_call_output"}, {"call_id", t.call_id}, {"output", text}});
-      else
-        input.push_back({{"role", "user"}, {"content", {{{"type", "input_text"}, {"text", "Result of your previous reply: " + text}}}}});
-    }
-  }
-  json body = {{"model", options_.model}, {"instructions", system_text(c)}, {"input", input},
+  const bool reasoning = wants_reasoning_items(options_);
+  ResponsesShapes shapes(options_, reasoning);
+  map_turns(c, shapes);
+  json body = {{"model", options_.model}, {"instructions", system_text(c)}, {"input", std::move(shapes.input)},
                {"max_output_tokens", options_.max_output_tokens}, {"store", false}};
-  if (options_.tool_mode != "json" && !c.tools.empty()) {
+  if (reasoning) body["include"] = json::array({"reasoning.encrypted_content"});
+  if (options_.tool_mode != "json" && c.tools.is_array() && !c.tools.empty()) {
     json tools = json::array();
     for (const auto& tool : c.tools) {
       const bool strict = strict_compatible(tool["parameters"]);
@@ -61,24 +70,7 @@ json OpenAiResponsesProvider::build_body(const context::Conversation& c) const {
 }
 
 Expected<Reply, ProviderError> OpenAiResponsesProvider::parse(const json& body) const {
-  Reply r;
-  std::string text;
-  for (const auto& item : body.value("output", json::array())) {
-    const std::string type = item.value("type", "");
-    if (type == "function_call") {
-      if (++r.tool_calls == 1) {
-        r.tool_name = item.value("name", "");
-        r.tool_arguments = item.value("arguments", json("{}"));
-        r.call_id = item.value("call_id", item.value("id", ""));
-      }
-    } else if (type == "message") {
-      for (const auto& part : item.value("content", json::array()))
-        if (part.value("type", "") == "output_text") text += part.value("text", "");
-    }
-  }
-  set_reply_text(r, text);
-  r.usage = openai_usage(body, "input_tokens", "output_tokens");
-  return r;
+  return parse_openai_responses(body);
 }
 
 }  // namespace gptpolicy::providers

@@ -18,11 +18,31 @@ struct Reply {
   nlohmann::json tool_arguments;         //!< its arguments (object or JSON-encoded string)
   std::string call_id;
   int tool_calls = 0;  //!< native tool calls in the reply (more than one is a protocol error)
+  //! Items the API asks to get back with this turn (Responses reasoning items, Anthropic
+  //! thinking blocks that came before the call); copied into the assistant context::Turn.
+  nlohmann::json api_items = nlohmann::json::array();
   nlohmann::json usage = nlohmann::json::object();  //!< tokens as reported, latency_s, retries
 };
 
+enum class ProviderErrorCode {
+  replay_exhausted,    //!< the replay file has no more replies
+  interrupted,         //!< Ctrl+C, or the operator ended the episode
+  unauthorized,        //!< HTTP 401
+  forbidden,           //!< HTTP 403
+  bad_request,         //!< HTTP 400
+  insufficient_quota,  //!< a 429 that waiting does not cure
+  rate_limited,        //!< a retryable 429
+  server_error,        //!< a retryable 408, 409, >= 500 or overloaded answer
+  http_error,          //!< any other non-2xx status
+  unavailable,         //!< no HTTP answer: connection, TLS, timeout
+  bad_response,        //!< a 2xx body that is not the API's response shape
+  too_large,           //!< a response body over the size limit
+};
+
+std::string to_string(ProviderErrorCode code);
+
 struct ProviderError {
-  std::string code;  //!< replay_exhausted, interrupted, unauthorized, bad_request, unavailable...
+  ProviderErrorCode code = ProviderErrorCode::unavailable;
   std::string message;
   bool retryable = false;
   std::optional<double> retry_after_s{};  //!< the server's requested delay

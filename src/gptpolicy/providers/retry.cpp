@@ -1,9 +1,11 @@
 #include "gptpolicy/providers/retry.hpp"
 
+#include <curl/curl.h>
+
 #include <cmath>
 #include <ctime>
-#include <iomanip>
-#include <sstream>
+#include <stdexcept>
+#include <string>
 
 namespace gptpolicy::providers {
 
@@ -33,10 +35,9 @@ std::optional<double> server_delay_s(const std::map<std::string, std::string>& h
         d = std::stod(ra->second, &used);
         if (used != ra->second.size()) throw std::invalid_argument("date");
       } catch (...) {
-        std::tm tm{};
-        std::istringstream ss(ra->second);
-        ss >> std::get_time(&tm, "%a, %d %b %Y %H:%M:%S");
-        if (!ss.fail()) d = std::difftime(timegm(&tm), std::time(nullptr));
+        // An HTTP date (RFC 9110 IMF-fixdate and the obsolete forms): libcurl parses them all.
+        const std::time_t at = curl_getdate(ra->second.c_str(), nullptr);
+        if (at != -1) d = std::difftime(at, std::time(nullptr));
       }
     }
   }

@@ -25,39 +25,39 @@ int estimate_image_tokens(const std::string& api, int width, int height, const s
   return 85 + 170 * tiles;
 }
 
-std::optional<std::pair<int, int>> jpeg_size(const std::vector<std::uint8_t>& j) {
-  size_t i = 2;
-  while (i + 9 < j.size()) {
-    if (j[i] != 0xFF) return std::nullopt;
-    const std::uint8_t marker = j[i + 1];
-    const size_t len = static_cast<size_t>(j[i + 2]) << 8 | j[i + 3];
-    if (marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC)
-      return std::make_pair(static_cast<int>(j[i + 7]) << 8 | j[i + 8], static_cast<int>(j[i + 5]) << 8 | j[i + 6]);
-    i += 2 + len;
-  }
-  return std::nullopt;
-}
-
 int estimate_conversation_image_tokens(const std::string& api, const context::Conversation& c,
                                        const std::string& detail) {
   int total = 0;
   for (const auto& t : c.turns)
     for (const auto& b : t.blocks)
-      if (b.kind == context::Block::Kind::image)
-        if (const auto size = jpeg_size(b.jpeg)) total += estimate_image_tokens(api, size->first, size->second, detail);
+      if (b.kind == context::Block::Kind::image) total += estimate_image_tokens(api, b.width, b.height, detail);
   return total;
 }
 
+namespace {
+
+double number(const nlohmann::json& obj, const char* key, double fallback) {
+  const auto it = obj.is_object() ? obj.find(key) : obj.end();
+  return it != obj.end() && it->is_number() ? it->get<double>() : fallback;
+}
+
+}  // namespace
+
 std::optional<double> estimate_cost(const nlohmann::json& prices, const std::string& model,
                                     const nlohmann::json& usage) {
-  const auto models = prices.value("models", nlohmann::json::object());
-  if (!models.contains(model)) return std::nullopt;
-  const auto& p = models[model];
-  const double input = usage.value("input_tokens", 0.0), cached = usage.value("cached_tokens", 0.0),
-               output = usage.value("output_tokens", 0.0);
-  // Cached tokens are part of the input count in both vendors' reports.
-  return ((input - cached) * p.value("input", 0.0) + cached * p.value("cached_input", p.value("input", 0.0)) +
-          output * p.value("output", 0.0)) / 1e6;
+  const auto models = prices.is_object() ? prices.find("models") : prices.end();
+  if (models == prices.end() || !models->is_object()) return std::nullopt;
+  const auto entry = models->find(model);
+  if (entry == models->end() || !entry->is_object()) return std::nullopt;
+  const auto& p = *entry;
+  const double input = number(usage, "input_tokens", 0.0), cached = number(usage, "cached_tokens", 0.0),
+               created = number(usage, "cache_creation_tokens", 0.0), output = number(usage, "output_tokens", 0.0);
+  const double rate = number(p, "input", 0.0);
+  // input_tokens is the whole input (the parsers make Anthropic's count so); cache reads and
+  // cache writes are parts of it, each at its own rate.
+  const double uncached = std::max(0.0, input - cached - created);
+  return (uncached * rate + cached * number(p, "cached_input", rate) + created * number(p, "cache_write", rate) +
+          output * number(p, "output", 0.0)) / 1e6;
 }
 
 const nlohmann::json& price_table() {

@@ -15,15 +15,13 @@ namespace gptpolicy::providers {
 //! after fitting 2048 and scaling the short side to 768, or 85 at low detail).
 int estimate_image_tokens(const std::string& api, int width, int height, const std::string& detail = "auto");
 
-//! Sum over the image blocks of a conversation (dimensions read from the JPEG headers).
+//! Sum over the image blocks of a conversation (sizes as the encoder gave them).
 int estimate_conversation_image_tokens(const std::string& api, const context::Conversation& c,
                                        const std::string& detail = "auto");
 
-//! Width and height from a JPEG's SOF marker, when present.
-std::optional<std::pair<int, int>> jpeg_size(const std::vector<std::uint8_t>& jpeg);
-
-//! Estimated cost (USD) of a call's usage {input_tokens, cached_tokens, output_tokens} for a
-//! model in the price table, or nullopt when the model is not listed.
+//! Estimated cost (USD) of a call's usage {input_tokens (all input), cached_tokens (cache
+//! reads), cache_creation_tokens (cache writes), output_tokens} for a model in the price table
+//! ({input, cached_input, cache_write, output} per million), or nullopt when it is not listed.
 std::optional<double> estimate_cost(const nlohmann::json& prices, const std::string& model,
                                     const nlohmann::json& usage);
 
