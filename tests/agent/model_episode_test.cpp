@@ -133,7 +133,61 @@ TEST_P(ModelEpisode, SeveralToolCallsInOneReplyAreARefusedDecision) {
   EXPECT_TRUE(refused);
 }
 
+TEST_P(ModelEpisode, BodiesOfTheWrongTypesAreRetriedThenEndAsAFault) {
+  const std::string api = GetParam();
+  FakeApiServer server;
+  for (int i = 0; i < 3; ++i) {
+    json bad = call_for(api, "done", kDone, "a");
+    bad["usage"] = "x";
+    server.push_json(bad);
+  }
+  auto provider = provider_for(server);
+  Recorder rec;
+  EpisodeOptions eo;
+  eo.instruction = "x";
+  eo.retry.max_retries = 2;
+  eo.retry.initial_delay_s = 0.01;
+  const auto result = EpisodeRunner(robot, *provider, rec, eo).run();
+  EXPECT_EQ(result.model_outcome, "fault");
+  EXPECT_EQ(result.decisions, 0);
+  EXPECT_EQ(rec.count("provider_retry"), 2);
+  EXPECT_EQ(server.requests().size(), 3u);
+  bool named = false;
+  for (const auto& e : rec.events)
+    if (e["type"] == "provider_error") named = e["code"] == "bad_response";
+  EXPECT_TRUE(named);
+}
+
 INSTANTIATE_TEST_SUITE_P(Apis, ModelEpisode, ::testing::Values("openai-responses", "openai-chat", "anthropic"));
+
+TEST(ModelEpisodeResponses, ReasoningBeforeACallGoesBackOnTheNextRequest) {
+  auto task = sim::make_task("arrange_t_shape");
+  sim::SimRobot robot{motion::load_robot_profile("yam"), task->objects_xml(), {.image_width = 160, .image_height = 120}};
+  task->reset(robot, 0);
+  FakeApiServer server;
+  json first = testing::responses_call("move_to", kMove, "a");
+  first["output"].insert(first["output"].begin(), json{{"type", "reasoning"}, {"id", "rs_a"}, {"summary", json::array()},
+                                                       {"encrypted_content", "enc-a"}});
+  server.push_json(first);
+  server.push_json(testing::responses_call("done", kDone, "b"));
+  providers::ModelApiOptions o;
+  o.api = "openai-responses";
+  o.model = "o4-mini";
+  o.base_url = server.url("/v1");
+  o.api_key = "k";
+  auto provider = providers::make_model_provider(o);
+  Recorder rec;
+  const auto result = EpisodeRunner(robot, *provider, rec, {.instruction = "x"}).run();
+  EXPECT_EQ(result.model_outcome, "done") << result.message;
+  const auto req = server.requests();
+  ASSERT_EQ(req.size(), 2u);
+  const json& input = req[1].body["input"];
+  bool passed_back = false;
+  for (size_t i = 0; i + 1 < input.size(); ++i)
+    if (input[i].value("type", "") == "reasoning")
+      passed_back = input[i]["encrypted_content"] == "enc-a" && input[i + 1]["type"] == "function_call";
+  EXPECT_TRUE(passed_back) << input.dump();
+}
 
 }  // namespace
 }  // namespace gptpolicy::agent

@@ -75,12 +75,53 @@ TEST(Check, PingMakesOneMinimalRequestAndMissingKeysAreNamed) {
   EXPECT_EQ(sh("OPENAI_API_KEY=x " + bin + " check --policy openai-chat --model m --base-url " +
                server.url("/v1") + " --ping > /dev/null"), 0);
   ASSERT_EQ(server.requests().size(), 1u);
-  EXPECT_EQ(server.requests()[0].body["max_tokens"], 16);
+  EXPECT_EQ(server.requests()[0].body["max_completion_tokens"], 16);
+  EXPECT_EQ(server.requests()[0].header("User-Agent").rfind("gptpolicy/", 0), 0u);
   EXPECT_EQ(sh("env -u OPENAI_API_KEY " + bin + " check --policy openai-responses --model m > /dev/null 2>&1"), 2);
   server.push({500, "{}", {}, 0, false});
   EXPECT_EQ(sh("OPENAI_API_KEY=x " + bin + " check --policy openai-chat --model m --base-url " +
                server.url("/v1") + " --ping > /dev/null"), 1);
   EXPECT_EQ(sh(bin + " check > /dev/null"), 0);
+}
+
+TEST(Check, AKeyFileReadableByOthersIsRefusedWithItsModeAndTheFix) {
+  const auto key = fs::temp_directory_path() / ("gptpolicy_key_" + std::to_string(::getpid()));
+  const auto err = fs::temp_directory_path() / ("gptpolicy_key_err_" + std::to_string(::getpid()));
+  std::ofstream(key) << "sk-open-to-all\n";
+  fs::permissions(key, fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read | fs::perms::others_read);
+  const std::string bin = GPTPOLICY_BINARY;
+  // A local server needs no key, but a named key file that cannot be used is still an error.
+  EXPECT_EQ(sh("env -u OPENAI_API_KEY " + bin + " check --policy openai-chat --model m --base-url http://127.0.0.1:1/v1"
+               " --key-file " + key.string() + " > /dev/null 2> " + err.string()), 2);
+  std::ifstream in(err);
+  const std::string message((std::istreambuf_iterator<char>(in)), {});
+  EXPECT_NE(message.find(key.string()), std::string::npos) << message;
+  EXPECT_NE(message.find("0644"), std::string::npos) << message;
+  EXPECT_NE(message.find("chmod 600"), std::string::npos) << message;
+  EXPECT_EQ(message.find("sk-open-to-all"), std::string::npos);
+  fs::permissions(key, fs::perms::owner_read | fs::perms::owner_write);
+  EXPECT_EQ(sh("env -u OPENAI_API_KEY " + bin + " check --policy openai-chat --model m --base-url http://127.0.0.1:1/v1"
+               " --key-file " + key.string() + " > /dev/null 2>&1"), 0);
+  fs::remove(key);
+  fs::remove(err);
+}
+
+TEST(ModelRun, ALocalServersNullUsageDetailsFinishTheRun) {
+  gptpolicy::testing::FakeApiServer server;
+  json body = gptpolicy::testing::chat_call("done", {{"summary", "s"}, {"hindsight", ""}}, "a");
+  body["usage"] = {{"prompt_tokens", 900}, {"completion_tokens", 30}, {"total_tokens", 930}, {"prompt_tokens_details", nullptr}};
+  server.push_json(body);
+  const auto out = fs::temp_directory_path() / ("gptpolicy_model_vllm_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  ASSERT_EQ(sh("env -u OPENAI_API_KEY " + std::string(GPTPOLICY_BINARY) +
+               " run --task arrange_t_shape --policy openai-chat --model qwen --base-url " + server.url("/v1") +
+               " --max-tokens-field max_tokens --video-fps 0 --out " + out.string() + " > /dev/null 2>&1"), 0);
+  const auto status = read_json(out / "status.json");
+  EXPECT_EQ(status["state"], "finished");
+  EXPECT_EQ(status["model_outcome"], "done");
+  ASSERT_EQ(server.requests().size(), 1u);
+  EXPECT_EQ(server.requests()[0].body["max_tokens"], 4096);
+  fs::remove_all(out);
 }
 
 }  // namespace
