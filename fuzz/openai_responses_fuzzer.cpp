@@ -2,9 +2,8 @@
 // a throw or undefined behaviour; a reply keeps its own invariants.
 #include <cstddef>
 #include <cstdint>
-#include <string_view>
-
 #include <nlohmann/json.hpp>
+#include <string_view>
 
 #include "gptpolicy/providers/reply_parsers.hpp"
 #include "reply_invariants.hpp"
@@ -15,7 +14,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (body.is_discarded()) return 0;
   const auto reply = gptpolicy::providers::parse_openai_responses(body);
   if (!reply) {
-    if (reply.error().code != gptpolicy::providers::ProviderErrorCode::bad_response) __builtin_trap();
+    if (reply.error().code != gptpolicy::providers::ProviderErrorCode::bad_response)
+      __builtin_trap();
     return 0;
   }
   fuzz_check_reply(*reply);

@@ -13,9 +13,11 @@ inline void fuzz_check_reply(const gptpolicy::providers::Reply& r) {
     if (!again.is_object() || again["name"] != *r.tool_name) __builtin_trap();
     if (!r.tool_arguments.is_string() && !r.tool_arguments.is_object()) __builtin_trap();
   }
-  for (const char* k : {"input_tokens", "cached_tokens", "cache_creation_tokens", "output_tokens", "reasoning_tokens"}) {
+  for (const char* k : {"input_tokens", "cached_tokens", "cache_creation_tokens", "output_tokens",
+                        "reasoning_tokens"}) {
     const auto it = r.usage.find(k);
-    if (it == r.usage.end() || !it->is_number_integer() || it->get<long long>() < 0) __builtin_trap();
+    if (it == r.usage.end() || !it->is_number_integer() || it->get<long long>() < 0)
+      __builtin_trap();
   }
   if (!r.api_items.is_array()) __builtin_trap();
 }

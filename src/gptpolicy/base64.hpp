@@ -18,9 +18,9 @@ inline std::string base64_encode(std::string_view bytes) {
   std::size_t written = 0;
   for (std::size_t at = 0; at < bytes.size(); at += chunk) {
     const std::size_t n = std::min(chunk, bytes.size() - at);
-    written += static_cast<std::size_t>(
-        EVP_EncodeBlock(reinterpret_cast<unsigned char*>(out.data() + written),
-                        reinterpret_cast<const unsigned char*>(bytes.data() + at), static_cast<int>(n)));
+    written += static_cast<std::size_t>(EVP_EncodeBlock(
+        reinterpret_cast<unsigned char*>(out.data() + written),
+        reinterpret_cast<const unsigned char*>(bytes.data() + at), static_cast<int>(n)));
   }
   out.resize(written);
   return out;

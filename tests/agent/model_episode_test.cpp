@@ -27,11 +27,13 @@ struct Recorder : EpisodeObserver {
   }
 };
 
-const json kMove = {{"target", {{"left", nullptr}, {"right", {{"pose_xyzquat", {0.3, 0, 0.15, 0, 1, 0, 0}}}}}},
-                    {"note", "lower the right gripper"}};
+const json kMove = {
+    {"target", {{"left", nullptr}, {"right", {{"pose_xyzquat", {0.3, 0, 0.15, 0, 1, 0, 0}}}}}},
+    {"note", "lower the right gripper"}};
 const json kDone = {{"summary", "done"}, {"hindsight", ""}};
 
-json call_for(const std::string& api, const std::string& name, const json& args, const std::string& id) {
+json call_for(const std::string& api, const std::string& name, const json& args,
+              const std::string& id) {
   if (api == "openai-responses") return testing::responses_call(name, args, id);
   if (api == "openai-chat") return testing::chat_call(name, args, id);
   return testing::anthropic_call(name, args, id);
@@ -40,7 +42,9 @@ json call_for(const std::string& api, const std::string& name, const json& args,
 class ModelEpisode : public ::testing::TestWithParam<std::string> {
  protected:
   std::unique_ptr<sim::Task> task = sim::make_task("arrange_t_shape");
-  sim::SimRobot robot{motion::load_robot_profile("yam"), task->objects_xml(), {.image_width = 160, .image_height = 120}};
+  sim::SimRobot robot{motion::load_robot_profile("yam"),
+                      task->objects_xml(),
+                      {.image_width = 160, .image_height = 120}};
   //! The provider of this test's API, pointed at server.
   std::unique_ptr<providers::ModelApiProvider> provider_for(const FakeApiServer& server) const {
     providers::ModelApiOptions o;
@@ -56,8 +60,17 @@ class ModelEpisode : public ::testing::TestWithParam<std::string> {
 TEST_P(ModelEpisode, RetriesThenMovesThenDoneWithLinkedResults) {
   const std::string api = GetParam();
   FakeApiServer server;
-  server.push({429, R"({"error": {"message": "rate limited", "type": "rate_limit_error"}})", {{"retry-after-ms", "10"}}, 0, false});
-  server.push({api == "anthropic" ? 529 : 500, R"({"type": "error", "error": {"type": "overloaded_error", "message": "Overloaded"}})", {{"retry-after", "0"}}, 0, false});
+  server.push({429,
+               R"({"error": {"message": "rate limited", "type": "rate_limit_error"}})",
+               {{"retry-after-ms", "10"}},
+               0,
+               false});
+  server.push(
+      {api == "anthropic" ? 529 : 500,
+       R"({"type": "error", "error": {"type": "overloaded_error", "message": "Overloaded"}})",
+       {{"retry-after", "0"}},
+       0,
+       false});
   server.push_json(call_for(api, "move_to", kMove, "a"));
   server.push_json(call_for(api, "done", kDone, "b"));
   task->reset(robot, 0);
@@ -97,13 +110,18 @@ TEST_P(ModelEpisode, RetriesThenMovesThenDoneWithLinkedResults) {
   ASSERT_EQ(rec.usages.size(), 2u);
   EXPECT_EQ(rec.usages[0]["retries"], 2);
   EXPECT_GT(rec.usages[0]["input_tokens"].get<int>(), 0);
-  for (const auto& e : rec.events) EXPECT_EQ(e.dump().find("sk-never-in-a-record"), std::string::npos);
+  for (const auto& e : rec.events)
+    EXPECT_EQ(e.dump().find("sk-never-in-a-record"), std::string::npos);
 }
 
 TEST_P(ModelEpisode, NonRetryableErrorEndsAsAFaultWithTheApiMessage) {
   const std::string api = GetParam();
   FakeApiServer server;
-  server.push({401, R"({"error": {"type": "authentication_error", "message": "invalid x-api-key"}})", {}, 0, false});
+  server.push({401,
+               R"({"error": {"type": "authentication_error", "message": "invalid x-api-key"}})",
+               {},
+               0,
+               false});
   auto provider = provider_for(server);
   Recorder rec;
   const auto result = EpisodeRunner(robot, *provider, rec, {.instruction = "x"}).run();
@@ -117,9 +135,13 @@ TEST_P(ModelEpisode, SeveralToolCallsInOneReplyAreARefusedDecision) {
   const std::string api = GetParam();
   FakeApiServer server;
   json two = call_for(api, "done", kDone, "a");
-  if (api == "openai-responses") two["output"].push_back(two["output"][0]);
-  else if (api == "openai-chat") two["choices"][0]["message"]["tool_calls"].push_back(two["choices"][0]["message"]["tool_calls"][0]);
-  else two["content"].push_back(two["content"][0]);
+  if (api == "openai-responses")
+    two["output"].push_back(two["output"][0]);
+  else if (api == "openai-chat")
+    two["choices"][0]["message"]["tool_calls"].push_back(
+        two["choices"][0]["message"]["tool_calls"][0]);
+  else
+    two["content"].push_back(two["content"][0]);
   server.push_json(two);
   server.push_json(call_for(api, "done", kDone, "b"));
   auto provider = provider_for(server);
@@ -129,7 +151,8 @@ TEST_P(ModelEpisode, SeveralToolCallsInOneReplyAreARefusedDecision) {
   EXPECT_EQ(result.model_outcome, "done");
   bool refused = false;
   for (const auto& e : rec.events)
-    if (e["type"] == "tool_result" && e["step"] == 0) refused = e["result"]["reason"] == "multiple_objects";
+    if (e["type"] == "tool_result" && e["step"] == 0)
+      refused = e["result"]["reason"] == "multiple_objects";
   EXPECT_TRUE(refused);
 }
 
@@ -158,15 +181,20 @@ TEST_P(ModelEpisode, BodiesOfTheWrongTypesAreRetriedThenEndAsAFault) {
   EXPECT_TRUE(named);
 }
 
-INSTANTIATE_TEST_SUITE_P(Apis, ModelEpisode, ::testing::Values("openai-responses", "openai-chat", "anthropic"));
+INSTANTIATE_TEST_SUITE_P(Apis, ModelEpisode,
+                         ::testing::Values("openai-responses", "openai-chat", "anthropic"));
 
 TEST(ModelEpisodeResponses, ReasoningBeforeACallGoesBackOnTheNextRequest) {
   auto task = sim::make_task("arrange_t_shape");
-  sim::SimRobot robot{motion::load_robot_profile("yam"), task->objects_xml(), {.image_width = 160, .image_height = 120}};
+  sim::SimRobot robot{motion::load_robot_profile("yam"),
+                      task->objects_xml(),
+                      {.image_width = 160, .image_height = 120}};
   task->reset(robot, 0);
   FakeApiServer server;
   json first = testing::responses_call("move_to", kMove, "a");
-  first["output"].insert(first["output"].begin(), json{{"type", "reasoning"}, {"id", "rs_a"}, {"summary", json::array()},
+  first["output"].insert(first["output"].begin(), json{{"type", "reasoning"},
+                                                       {"id", "rs_a"},
+                                                       {"summary", json::array()},
                                                        {"encrypted_content", "enc-a"}});
   server.push_json(first);
   server.push_json(testing::responses_call("done", kDone, "b"));
@@ -185,7 +213,8 @@ TEST(ModelEpisodeResponses, ReasoningBeforeACallGoesBackOnTheNextRequest) {
   bool passed_back = false;
   for (size_t i = 0; i + 1 < input.size(); ++i)
     if (input[i].value("type", "") == "reasoning")
-      passed_back = input[i]["encrypted_content"] == "enc-a" && input[i + 1]["type"] == "function_call";
+      passed_back =
+          input[i]["encrypted_content"] == "enc-a" && input[i + 1]["type"] == "function_call";
   EXPECT_TRUE(passed_back) << input.dump();
 }
 

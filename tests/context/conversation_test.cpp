@@ -44,7 +44,8 @@ TEST(Conversation, TurnsStartAsUserTurnsWithNoApiItems) {
 TEST(Conversation, TheSystemPromptLoadsAndAMissingOneIsNamed) {
   const std::string system = load_system_prompt();
   EXPECT_GT(system.size(), 100u);
-  EXPECT_FALSE(load_system_prompt(std::string(GPTPOLICY_SOURCE_DIR) + "/assets/prompts/review.md").empty());
+  EXPECT_FALSE(
+      load_system_prompt(std::string(GPTPOLICY_SOURCE_DIR) + "/assets/prompts/review.md").empty());
   try {
     load_system_prompt("/nonexistent/prompt.md");
     FAIL();

@@ -8,11 +8,13 @@ namespace {
 Conversation episode(int steps) {
   Conversation c;
   Turn refs;
-  refs.blocks = {Block::make_text("goal", true), Block::make_image({1}, "goal_top", "goal", "top", true)};
+  refs.blocks = {Block::make_text("goal", true),
+                 Block::make_image({1}, "goal_top", "goal", "top", true)};
   c.turns.push_back(refs);
   for (int s = 0; s < steps; ++s) {
     Turn obs;
-    obs.blocks = {Block::make_text("obs " + std::to_string(s)), Block::make_image({2}, "live_top", "live", "top")};
+    obs.blocks = {Block::make_text("obs " + std::to_string(s)),
+                  Block::make_image({2}, "live_top", "live", "top")};
     c.turns.push_back(obs);
     Turn a;
     a.role = Turn::Role::assistant;
@@ -20,7 +22,9 @@ Conversation episode(int steps) {
     c.turns.push_back(a);
     Turn t;
     t.role = Turn::Role::tool;
-    t.blocks = {Block::make_text(s % 2 ? R"({"status": "rejected", "reason": "motion_not_executed"})" : R"({"status": "executed"})")};
+    t.blocks = {Block::make_text(s % 2
+                                     ? R"({"status": "rejected", "reason": "motion_not_executed"})"
+                                     : R"({"status": "executed"})")};
     c.turns.push_back(t);
   }
   Turn last;

@@ -43,10 +43,12 @@ std::string decode(const std::string& s) {
 
 TEST(Base64, LongInputsRoundTripAcrossChunks) {
   std::string bytes;
-  for (size_t i = 0; i < (size_t{3} << 20) + 5; ++i) bytes.push_back(static_cast<char>(i * 31 % 251));
+  for (size_t i = 0; i < (size_t{3} << 20) + 5; ++i)
+    bytes.push_back(static_cast<char>(i * 31 % 251));
   const std::string encoded = base64_encode(bytes);
   EXPECT_EQ(encoded.size(), (bytes.size() + 2) / 3 * 4);
-  EXPECT_EQ(encoded.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/="),
+  EXPECT_EQ(encoded.find_first_not_of(
+                "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/="),
             std::string::npos);
   EXPECT_EQ(decode(encoded), bytes);
 }

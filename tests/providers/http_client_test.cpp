@@ -2,10 +2,10 @@
 // limit (also for an endless body) and an operator interrupt during a stalled transfer.
 #include "gptpolicy/providers/http_client.hpp"
 
+#include <gtest/gtest.h>
+
 #include <future>
 #include <thread>
-
-#include <gtest/gtest.h>
 
 #include "gptpolicy/interrupt.hpp"
 #include "support/fake_api_server.hpp"
@@ -27,7 +27,8 @@ HttpRequest post_to(const FakeApiServer& server, const std::string& body = "{}")
 
 TEST(HttpClient, StatusHeadersAndBodyComeBackAsSent) {
   FakeApiServer server;
-  server.push({418, R"({"error": "teapot"})", {{"Retry-After", "3"}, {"X-Request-Id", "req_9"}}, 0, false});
+  server.push(
+      {418, R"({"error": "teapot"})", {{"Retry-After", "3"}, {"X-Request-Id", "req_9"}}, 0, false});
   const auto r = http_post(post_to(server, R"({"a": 1})"));
   ASSERT_TRUE(r) << r.error().message;
   EXPECT_EQ(r->status, 418);

@@ -1,14 +1,13 @@
 // Request shapes and failure handling of the three APIs against loopback servers.
 #include "gptpolicy/providers/model_api.hpp"
 
+#include <gtest/gtest.h>
 #include <sys/stat.h>
 
 #include <filesystem>
 #include <fstream>
 #include <future>
 #include <thread>
-
-#include <gtest/gtest.h>
 
 #include "gptpolicy/interrupt.hpp"
 #include "gptpolicy/protocol/catalog.hpp"
@@ -28,12 +27,14 @@ context::Conversation sample_conversation(bool with_exchange) {
   c.tools = protocol::ToolCatalog::builtin(protocol::Embodiment::bimanual).to_json();
   context::Turn refs;
   refs.blocks.push_back(context::Block::make_text("goal:", true));
-  refs.blocks.push_back(context::Block::make_image({0xff, 0xd8, 0xff}, "goal_top", "goal", "top", true));
+  refs.blocks.push_back(
+      context::Block::make_image({0xff, 0xd8, 0xff}, "goal_top", "goal", "top", true));
   c.turns.push_back(refs);
   context::Turn obs;
   obs.blocks.push_back(context::Block::make_text(R"({"instruction": "x"})"));
   for (const char* cam : {"left_wrist", "right_wrist", "top"})
-    obs.blocks.push_back(context::Block::make_image({0xff, 0xd8, 0x01}, std::string("live_") + cam, "live", cam));
+    obs.blocks.push_back(
+        context::Block::make_image({0xff, 0xd8, 0x01}, std::string("live_") + cam, "live", cam));
   c.turns.push_back(obs);
   if (with_exchange) {
     context::Turn a;
@@ -71,9 +72,12 @@ TEST(ModelApi, BaseUrlsFollowTheSdkConventions) {
   server.push_json(testing::responses_call("done", {{"summary", "s"}, {"hindsight", ""}}, "1"));
   server.push_json(testing::chat_call("done", {{"summary", "s"}, {"hindsight", ""}}, "1"));
   server.push_json(testing::anthropic_call("done", {{"summary", "s"}, {"hindsight", ""}}, "1"));
-  ASSERT_TRUE(make_model_provider(options("openai-responses", server.url("/v1/")))->decide(sample_conversation(false)));
-  ASSERT_TRUE(make_model_provider(options("openai-chat", server.url("/v1")))->decide(sample_conversation(false)));
-  ASSERT_TRUE(make_model_provider(options("anthropic", server.url()))->decide(sample_conversation(false)));
+  ASSERT_TRUE(make_model_provider(options("openai-responses", server.url("/v1/")))
+                  ->decide(sample_conversation(false)));
+  ASSERT_TRUE(make_model_provider(options("openai-chat", server.url("/v1")))
+                  ->decide(sample_conversation(false)));
+  ASSERT_TRUE(
+      make_model_provider(options("anthropic", server.url()))->decide(sample_conversation(false)));
   const auto req = server.requests();
   ASSERT_EQ(req.size(), 3u);
   EXPECT_EQ(req[0].path, "/v1/responses");
@@ -93,7 +97,7 @@ TEST(ModelApi, ResponsesShapeToolsImagesAndResultLinkage) {
   EXPECT_EQ(b["tools"][0]["type"], "function");
   EXPECT_TRUE(b["tools"][0].contains("parameters"));
   EXPECT_FALSE(b["tools"][0].contains("function"));  // flat, not nested
-  EXPECT_EQ(b["tools"][0]["strict"], true);            // move_to lists every field as required
+  EXPECT_EQ(b["tools"][0]["strict"], true);          // move_to lists every field as required
   EXPECT_EQ(b["tools"][0]["parameters"].dump().find("minItems"), std::string::npos);
   EXPECT_NE(b["tools"][0]["parameters"].dump().find("pose_xyzquat"), std::string::npos);
   bool locate_strict = true;
@@ -112,7 +116,8 @@ TEST(ModelApi, ResponsesShapeToolsImagesAndResultLinkage) {
   EXPECT_EQ(images, 7);  // goal + two observations of three cameras
   bool call = false, output = false;
   for (const auto& item : input) {
-    if (item.value("type", "") == "function_call") call = item["call_id"] == "call_7" && item["arguments"].is_string();
+    if (item.value("type", "") == "function_call")
+      call = item["call_id"] == "call_7" && item["arguments"].is_string();
     if (item.value("type", "") == "function_call_output") output = item["call_id"] == "call_7";
   }
   EXPECT_TRUE(call && output);
@@ -163,13 +168,16 @@ TEST(ModelApi, JsonToolModeSendsNoToolsAndSpellsTheCatalogOut) {
   o.tool_mode = "json";
   const json b = make_model_provider(o)->build_body(sample_conversation(false));
   EXPECT_FALSE(b.contains("tools"));
-  EXPECT_NE(b["messages"][0]["content"].get<std::string>().find("move_eef_chunk"), std::string::npos);
+  EXPECT_NE(b["messages"][0]["content"].get<std::string>().find("move_eef_chunk"),
+            std::string::npos);
 }
 
 TEST(ModelApi, RepliesParseToOneCallWithUsage) {
   FakeApiServer server;
-  server.push_json(testing::responses_call("set_gripper", {{"positions", {{"left", 1}, {"right", nullptr}}}, {"note", "n"}}, "9"));
-  auto r = make_model_provider(options("openai-responses", server.url()))->decide(sample_conversation(false));
+  server.push_json(testing::responses_call(
+      "set_gripper", {{"positions", {{"left", 1}, {"right", nullptr}}}, {"note", "n"}}, "9"));
+  auto r = make_model_provider(options("openai-responses", server.url()))
+               ->decide(sample_conversation(false));
   ASSERT_TRUE(r);
   EXPECT_EQ(*r->tool_name, "set_gripper");
   EXPECT_EQ(r->call_id, "call_9");
@@ -179,7 +187,8 @@ TEST(ModelApi, RepliesParseToOneCallWithUsage) {
   EXPECT_EQ(r->usage["reasoning_tokens"], 12);
   // A local server: arguments as an object, no call id, no usage.
   server.push_json(testing::chat_call("done", {{"summary", "s"}, {"hindsight", ""}}, "", true));
-  auto c = make_model_provider(options("openai-chat", server.url()))->decide(sample_conversation(false));
+  auto c =
+      make_model_provider(options("openai-chat", server.url()))->decide(sample_conversation(false));
   ASSERT_TRUE(c);
   EXPECT_TRUE(c->tool_arguments.is_object());
   EXPECT_FALSE(c->call_id.empty());
@@ -188,28 +197,47 @@ TEST(ModelApi, RepliesParseToOneCallWithUsage) {
   json two = testing::anthropic_call("done", {{"summary", "s"}, {"hindsight", ""}}, "1");
   two["content"].push_back(two["content"][0]);
   server.push_json(two);
-  auto a = make_model_provider(options("anthropic", server.url()))->decide(sample_conversation(false));
+  auto a =
+      make_model_provider(options("anthropic", server.url()))->decide(sample_conversation(false));
   ASSERT_TRUE(a);
   EXPECT_EQ(a->tool_calls, 2);
 }
 
 TEST(ModelApi, FailuresAreClassifiedAndNeverShowTheKey) {
   FakeApiServer server;
-  server.push({429, R"({"error": {"message": "slow down", "type": "rate_limit"}})", {{"retry-after", "0"}}, 0, false});
-  server.push({529, R"({"type": "error", "error": {"type": "overloaded_error", "message": "Overloaded"}})", {}, 0, false});
+  server.push({429,
+               R"({"error": {"message": "slow down", "type": "rate_limit"}})",
+               {{"retry-after", "0"}},
+               0,
+               false});
+  server.push(
+      {529,
+       R"({"type": "error", "error": {"type": "overloaded_error", "message": "Overloaded"}})",
+       {},
+       0,
+       false});
   server.push({500, R"({"error": {"message": "boom"}})", {}, 0, false});
   server.push({200, "{}", {}, 2.0, false});  // hangs past the 1 s timeout
   server.push({200, testing::chat_call("done", {}, "1").dump(), {}, 0, true});
   server.push({200, "<html>gateway</html>", {}, 0, false});
   server.push({401, R"({"error": {"message": "Incorrect API key provided"}})", {}, 0, false});
-  server.push({429, R"({"error": {"message": "You exceeded your current quota", "code": "insufficient_quota"}})", {}, 0, false});
+  server.push(
+      {429,
+       R"({"error": {"message": "You exceeded your current quota", "code": "insufficient_quota"}})",
+       {},
+       0,
+       false});
   server.push({400, R"({"error": {"message": "Invalid schema"}})", {}, 0, false});
   auto p = make_model_provider(options("openai-chat", server.url()));
   const auto conv = sample_conversation(false);
-  struct Expect { bool retryable; std::string code; };
-  const std::vector<Expect> expected = {{true, "rate_limited"}, {true, "server_error"}, {true, "server_error"},
-                                        {true, "unavailable"}, {true, "unavailable"}, {true, "bad_response"},
-                                        {false, "unauthorized"}, {false, "insufficient_quota"}, {false, "bad_request"}};
+  struct Expect {
+    bool retryable;
+    std::string code;
+  };
+  const std::vector<Expect> expected = {
+      {true, "rate_limited"},  {true, "server_error"},        {true, "server_error"},
+      {true, "unavailable"},   {true, "unavailable"},         {true, "bad_response"},
+      {false, "unauthorized"}, {false, "insufficient_quota"}, {false, "bad_request"}};
   for (size_t i = 0; i < expected.size(); ++i) {
     auto r = p->decide(conv);
     ASSERT_FALSE(r) << i;
@@ -301,9 +329,12 @@ TEST(ModelApiWire, ResponsesAssistantTextGoesBackAsAnEasyInputMessage) {
 
 TEST(ModelApiWire, ResponsesReasoningBeforeACallIsPassedBackWithEncryptedContent) {
   FakeApiServer server;
-  json first = testing::responses_call("set_gripper", {{"positions", {{"left", 1}, {"right", nullptr}}}, {"note", "n"}}, "1");
+  json first = testing::responses_call(
+      "set_gripper", {{"positions", {{"left", 1}, {"right", nullptr}}}, {"note", "n"}}, "1");
   first["output"].insert(first["output"].begin(),
-                         json{{"type", "reasoning"}, {"id", "rs_1"}, {"summary", json::array()},
+                         json{{"type", "reasoning"},
+                              {"id", "rs_1"},
+                              {"summary", json::array()},
                               {"encrypted_content", "gAAAA-secret-state"}});
   server.push_json(first);
   server.push_json(testing::responses_call("done", {{"summary", "s"}, {"hindsight", ""}}, "2"));
@@ -357,11 +388,14 @@ TEST(ModelApiWire, ChatAsksForOneCallWithMaxCompletionTokensOrTheConfiguredField
 TEST(ModelApiWire, ChatNullUsageDetailsAsVllmSendsThemAreUsage) {
   FakeApiServer server;
   json body = testing::chat_call("done", {{"summary", "s"}, {"hindsight", ""}}, "1");
-  body["usage"] = {{"prompt_tokens", 1500}, {"completion_tokens", 30}, {"total_tokens", 1530},
+  body["usage"] = {{"prompt_tokens", 1500},
+                   {"completion_tokens", 30},
+                   {"total_tokens", 1530},
                    {"prompt_tokens_details", nullptr}};
   body["choices"][0]["message"]["reasoning_content"] = nullptr;
   server.push_json(body);
-  const auto r = make_model_provider(options("openai-chat", server.url()))->decide(sample_conversation(false));
+  const auto r =
+      make_model_provider(options("openai-chat", server.url()))->decide(sample_conversation(false));
   ASSERT_TRUE(r) << r.error().message;
   EXPECT_EQ(r->usage["input_tokens"], 1500);
   EXPECT_EQ(r->usage["cached_tokens"], 0);
@@ -370,10 +404,13 @@ TEST(ModelApiWire, ChatNullUsageDetailsAsVllmSendsThemAreUsage) {
 TEST(ModelApiWire, AnthropicAsksForOneToolUseAndPassesThinkingBack) {
   FakeApiServer server;
   json first = testing::anthropic_call("done", {{"summary", "s"}, {"hindsight", ""}}, "1");
-  first["content"].insert(first["content"].begin(),
-                          json{{"type", "thinking"}, {"thinking", "Left."}, {"signature", "EqQB-sig"}});
-  first["usage"] = {{"input_tokens", 12}, {"cache_creation_input_tokens", nullptr},
-                    {"cache_read_input_tokens", 4800}, {"output_tokens", 415}};
+  first["content"].insert(
+      first["content"].begin(),
+      json{{"type", "thinking"}, {"thinking", "Left."}, {"signature", "EqQB-sig"}});
+  first["usage"] = {{"input_tokens", 12},
+                    {"cache_creation_input_tokens", nullptr},
+                    {"cache_read_input_tokens", 4800},
+                    {"output_tokens", 415}};
   server.push_json(first);
   server.push_json(testing::anthropic_call("done", {{"summary", "s"}, {"hindsight", ""}}, "2"));
   auto o = options("anthropic", server.url());
@@ -383,12 +420,14 @@ TEST(ModelApiWire, AnthropicAsksForOneToolUseAndPassesThinkingBack) {
   const auto r = p->decide(c);
   ASSERT_TRUE(r) << r.error().message;
   // Cost recomputed from the published rates: input 3, cache read 0.30, output 15 per million.
-  EXPECT_NEAR(r->usage["estimated_cost_usd"].get<double>(), (12 * 3.0 + 4800 * 0.30 + 415 * 15.0) / 1e6, 1e-9);
+  EXPECT_NEAR(r->usage["estimated_cost_usd"].get<double>(),
+              (12 * 3.0 + 4800 * 0.30 + 415 * 15.0) / 1e6, 1e-9);
   c.turns.push_back(answer_of(*r));
   c.turns.push_back(result_of(r->call_id));
   ASSERT_TRUE(p->decide(c));
   const auto req = server.requests();
-  EXPECT_EQ(req[0].body["tool_choice"], json({{"type", "any"}, {"disable_parallel_tool_use", true}}));
+  EXPECT_EQ(req[0].body["tool_choice"],
+            json({{"type", "any"}, {"disable_parallel_tool_use", true}}));
   const json& assistant = req[1].body["messages"][1];
   ASSERT_EQ(assistant["role"], "assistant");
   EXPECT_EQ(assistant["content"][0]["type"], "thinking");
@@ -411,8 +450,9 @@ TEST(ModelApiWire, ReviewAndPingSystemTextHasNoToolListWhenThereAreNoTools) {
     ASSERT_EQ(server.requests().size(), 1u) << api;
     const json& b = server.requests()[0].body;
     const std::string system = api == "openai-responses" ? b["instructions"].get<std::string>()
-                               : api == "openai-chat"    ? b["messages"][0]["content"].get<std::string>()
-                                                         : b["system"].get<std::string>();
+                               : api == "openai-chat"
+                                   ? b["messages"][0]["content"].get<std::string>()
+                                   : b["system"].get<std::string>();
     EXPECT_EQ(system, "Reply with the word ok.") << api;
   }
 }
@@ -423,8 +463,10 @@ TEST(ModelApiWire, EveryRequestNamesGptpolicyAndItsVersion) {
   server.push_json(testing::chat_call("done", {}, "1"));
   server.push_json(testing::anthropic_call("done", {}, "1"));
   for (const std::string api : {"openai-responses", "openai-chat", "anthropic"})
-    ASSERT_TRUE(make_model_provider(options(api, server.url()))->decide(sample_conversation(false)));
-  for (const auto& r : server.requests()) EXPECT_EQ(r.header("User-Agent"), std::string("gptpolicy/") + GPTPOLICY_VERSION);
+    ASSERT_TRUE(
+        make_model_provider(options(api, server.url()))->decide(sample_conversation(false)));
+  for (const auto& r : server.requests())
+    EXPECT_EQ(r.header("User-Agent"), std::string("gptpolicy/") + GPTPOLICY_VERSION);
 }
 
 TEST(ModelApiWire, WrongTypesInA200BodyAreRetryableBadResponses) {
@@ -440,8 +482,10 @@ TEST(ModelApiWire, WrongTypesInA200BodyAreRetryableBadResponses) {
   server.push_json(content);
   server.push_json(json{{"output", json::object()}});
   int i = 0;
-  for (const std::string api : {"openai-responses", "openai-chat", "anthropic", "openai-responses"}) {
-    const auto r = make_model_provider(options(api, server.url()))->decide(sample_conversation(false));
+  for (const std::string api :
+       {"openai-responses", "openai-chat", "anthropic", "openai-responses"}) {
+    const auto r =
+        make_model_provider(options(api, server.url()))->decide(sample_conversation(false));
     ASSERT_FALSE(r) << i;
     EXPECT_EQ(r.error().code, ProviderErrorCode::bad_response) << i;
     EXPECT_TRUE(r.error().retryable);
@@ -471,7 +515,8 @@ TEST(ModelApiWire, AnOversizedBodyIsTooLargeAndAnInterruptedCallIsInterrupted) {
   auto call = std::async(std::launch::async, [&] { return p->decide(conv); });
   while (server.requests().size() < 2) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   interrupt::request();
-  ASSERT_EQ(call.wait_for(std::chrono::seconds(20)), std::future_status::ready);  // only a hang guard
+  ASSERT_EQ(call.wait_for(std::chrono::seconds(20)),
+            std::future_status::ready);  // only a hang guard
   const auto r = call.get();
   interrupt::clear();
   ASSERT_FALSE(r);

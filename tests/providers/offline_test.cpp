@@ -1,6 +1,7 @@
 #include "gptpolicy/providers/offline.hpp"
 
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -8,8 +9,6 @@
 #include <future>
 #include <sstream>
 #include <thread>
-
-#include <gtest/gtest.h>
 
 #include "gptpolicy/interrupt.hpp"
 
@@ -76,7 +75,9 @@ struct Pipe {
     for (int fd : fds)
       if (fd >= 0) ::close(fd);
   }
-  void write(const std::string& s) { ASSERT_EQ(::write(fds[1], s.data(), s.size()), static_cast<ssize_t>(s.size())); }
+  void write(const std::string& s) {
+    ASSERT_EQ(::write(fds[1], s.data(), s.size()), static_cast<ssize_t>(s.size()));
+  }
   void close_write() {
     ::close(fds[1]);
     fds[1] = -1;

@@ -10,7 +10,8 @@ namespace {
 using nlohmann::json;
 
 json responses_example() {
-  return json::parse(R"({"id": "resp_1", "object": "response", "status": "completed", "model": "o4-mini",
+  return json::parse(
+      R"({"id": "resp_1", "object": "response", "status": "completed", "model": "o4-mini",
     "output": [
       {"type": "reasoning", "id": "rs_1", "summary": [{"type": "summary_text", "text": "Plan."}],
        "encrypted_content": "gAAAAABo-enc"},
@@ -54,7 +55,8 @@ TEST(ReplyParsers, ResponsesReasoningBeforeTheCallIsKeptForTheNextTurn) {
 }
 
 TEST(ReplyParsers, ResponsesTextAndRefusalAreTheReplyText) {
-  const auto r = parse_openai_responses(json::parse(R"({"output": [{"type": "message", "role": "assistant",
+  const auto r =
+      parse_openai_responses(json::parse(R"({"output": [{"type": "message", "role": "assistant",
       "content": [{"type": "output_text", "text": "{\"name\": \"done\"}", "annotations": []},
                   {"type": "refusal", "refusal": " no"}]}], "usage": null})"));
   ASSERT_TRUE(r);
@@ -98,9 +100,12 @@ TEST_P(WrongTypes, AreBadResponsesNotExceptions) {
   json body = b.base();
   body[json::json_pointer(b.pointer)] = b.value;
   Expected<Reply, ProviderError> r = unexpected(ProviderError{});
-  if (b.base == responses_example) r = parse_openai_responses(body);
-  else if (b.base == chat_example) r = parse_openai_chat(body);
-  else r = parse_anthropic(body);
+  if (b.base == responses_example)
+    r = parse_openai_responses(body);
+  else if (b.base == chat_example)
+    r = parse_openai_chat(body);
+  else
+    r = parse_anthropic(body);
   ASSERT_FALSE(r) << b.name;
   EXPECT_EQ(r.error().code, ProviderErrorCode::bad_response) << b.name;
   EXPECT_TRUE(r.error().retryable);
@@ -124,7 +129,8 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"chat_choices_empty", chat_example, "/choices", json::array()},
         Bad{"chat_message_null", chat_example, "/choices/0/message", nullptr},
         Bad{"chat_content_number", chat_example, "/choices/0/message/content", 5},
-        Bad{"chat_arguments_number", chat_example, "/choices/0/message/tool_calls/0/function/arguments", 5},
+        Bad{"chat_arguments_number", chat_example,
+            "/choices/0/message/tool_calls/0/function/arguments", 5},
         Bad{"chat_tool_calls_string", chat_example, "/choices/0/message/tool_calls", "x"},
         Bad{"chat_function_string", chat_example, "/choices/0/message/tool_calls/0/function", "f"},
         Bad{"chat_prompt_tokens_string", chat_example, "/usage/prompt_tokens", "900"},
@@ -132,9 +138,11 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"anthropic_usage_string", anthropic_example, "/usage", "x"},
         Bad{"anthropic_input_number", anthropic_example, "/content/2/input", 5},
         Bad{"anthropic_text_number", anthropic_example, "/content/1/text", 5},
-        Bad{"anthropic_cache_read_string", anthropic_example, "/usage/cache_read_input_tokens", "4800"},
+        Bad{"anthropic_cache_read_string", anthropic_example, "/usage/cache_read_input_tokens",
+            "4800"},
         Bad{"anthropic_block_string", anthropic_example, "/content/0", "x"},
-        Bad{"anthropic_tokens_huge", anthropic_example, "/usage/input_tokens", 9223372036854775807LL}),
+        Bad{"anthropic_tokens_huge", anthropic_example, "/usage/input_tokens",
+            9223372036854775807LL}),
     [](const auto& info) { return std::string(info.param.name); });
 
 TEST(ReplyParsers, NullsTheTypesAllowAreAbsentValues) {

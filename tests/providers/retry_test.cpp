@@ -18,7 +18,8 @@ TEST(Retry, ServerDelayFromRetryAfterMsSecondsOrDate) {
   EXPECT_DOUBLE_EQ(*server_delay_s({{"retry-after-ms", "250"}}), 0.25);
   EXPECT_DOUBLE_EQ(*server_delay_s({{"retry-after", "3"}}), 3.0);
   EXPECT_DOUBLE_EQ(*server_delay_s({{"retry-after-ms", "100"}, {"retry-after", "9"}}), 0.1);
-  EXPECT_FALSE(server_delay_s({{"retry-after", "120"}}).has_value());  // beyond 60 s: back off instead
+  EXPECT_FALSE(
+      server_delay_s({{"retry-after", "120"}}).has_value());  // beyond 60 s: back off instead
   EXPECT_FALSE(server_delay_s({}).has_value());
   const auto date = server_delay_s({{"retry-after", "Wed, 21 Oct 2015 07:28:00 GMT"}});
   EXPECT_FALSE(date.has_value());  // in the past

@@ -8,21 +8,20 @@
 #include <chrono>
 #include <deque>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace gptpolicy::testing {
 
 struct ScriptedResponse {
   int status = 200;
-  std::string body;                                       //!< sent as is
+  std::string body;  //!< sent as is
   std::vector<std::pair<std::string, std::string>> headers;
-  double hang_s = 0.0;      //!< sleep before answering (past the client's timeout)
-  bool truncate = false;    //!< announce more bytes than sent, then close
-  bool endless = false;     //!< stream the body over and over until the client goes away
+  double hang_s = 0.0;    //!< sleep before answering (past the client's timeout)
+  bool truncate = false;  //!< announce more bytes than sent, then close
+  bool endless = false;   //!< stream the body over and over until the client goes away
 };
 
 struct RecordedRequest {
@@ -43,7 +42,8 @@ class FakeApiServer {
       ScriptedResponse r;
       {
         std::lock_guard lock(mutex_);
-        requests_.push_back({req.path, req.headers, nlohmann::json::parse(req.body, nullptr, false), req.body});
+        requests_.push_back(
+            {req.path, req.headers, nlohmann::json::parse(req.body, nullptr, false), req.body});
         if (script_.empty()) {
           r.status = 500;
           r.body = R"({"error": {"message": "script exhausted", "type": "server_error"}})";
@@ -60,9 +60,10 @@ class FakeApiServer {
       for (const auto& [k, v] : r.headers) res.set_header(k, v);
       if (r.endless) {
         const std::string chunk = r.body.empty() ? std::string(65536, ' ') : r.body;
-        res.set_chunked_content_provider("application/json", [this, chunk](size_t, httplib::DataSink& sink) {
-          return !stopping_ && sink.write(chunk.data(), chunk.size());
-        });
+        res.set_chunked_content_provider(
+            "application/json", [this, chunk](size_t, httplib::DataSink& sink) {
+              return !stopping_ && sink.write(chunk.data(), chunk.size());
+            });
       } else if (r.truncate) {
         const std::string part = r.body.substr(0, r.body.size() / 2);
         res.set_content_provider(r.body.size(), "application/json",
@@ -91,7 +92,9 @@ class FakeApiServer {
     std::lock_guard lock(mutex_);
     script_.push_back(std::move(r));
   }
-  void push_json(const nlohmann::json& body, int status = 200) { push({status, body.dump(), {}, 0.0, false}); }
+  void push_json(const nlohmann::json& body, int status = 200) {
+    push({status, body.dump(), {}, 0.0, false});
+  }
   std::vector<RecordedRequest> requests() const {
     std::lock_guard lock(mutex_);
     return requests_;
@@ -108,32 +111,57 @@ class FakeApiServer {
 };
 
 // Replies in each API's native shape calling one tool (shaped like the vendors' examples).
-inline nlohmann::json responses_call(const std::string& name, const nlohmann::json& args, const std::string& id) {
-  return {{"id", "resp_" + id}, {"object", "response"},
-          {"output", {{{"type", "function_call"}, {"id", "fc_" + id}, {"call_id", "call_" + id},
-                       {"name", name}, {"arguments", args.dump()}, {"status", "completed"}}}},
-          {"usage", {{"input_tokens", 1200}, {"input_tokens_details", {{"cached_tokens", 1000}}},
-                     {"output_tokens", 40}, {"output_tokens_details", {{"reasoning_tokens", 12}}},
-                     {"total_tokens", 1240}}}};
+inline nlohmann::json responses_call(const std::string& name, const nlohmann::json& args,
+                                     const std::string& id) {
+  return {{"id", "resp_" + id},
+          {"object", "response"},
+          {"output",
+           {{{"type", "function_call"},
+             {"id", "fc_" + id},
+             {"call_id", "call_" + id},
+             {"name", name},
+             {"arguments", args.dump()},
+             {"status", "completed"}}}},
+          {"usage",
+           {{"input_tokens", 1200},
+            {"input_tokens_details", {{"cached_tokens", 1000}}},
+            {"output_tokens", 40},
+            {"output_tokens_details", {{"reasoning_tokens", 12}}},
+            {"total_tokens", 1240}}}};
 }
 
-inline nlohmann::json chat_call(const std::string& name, const nlohmann::json& args, const std::string& id,
-                                bool object_arguments = false) {
-  nlohmann::json call = {{"type", "function"},
-                         {"function", {{"name", name}, {"arguments", object_arguments ? args : nlohmann::json(args.dump())}}}};
+inline nlohmann::json chat_call(const std::string& name, const nlohmann::json& args,
+                                const std::string& id, bool object_arguments = false) {
+  nlohmann::json call = {
+      {"type", "function"},
+      {"function",
+       {{"name", name}, {"arguments", object_arguments ? args : nlohmann::json(args.dump())}}}};
   if (!id.empty()) call["id"] = "call_" + id;
-  nlohmann::json body = {{"id", "chatcmpl-" + id}, {"object", "chat.completion"},
-                         {"choices", {{{"index", 0}, {"finish_reason", "tool_calls"},
-                                       {"message", {{"role", "assistant"}, {"content", nullptr}, {"tool_calls", {call}}}}}}}};
-  if (!object_arguments) body["usage"] = {{"prompt_tokens", 900}, {"completion_tokens", 30}, {"total_tokens", 930}};
+  nlohmann::json body = {
+      {"id", "chatcmpl-" + id},
+      {"object", "chat.completion"},
+      {"choices",
+       {{{"index", 0},
+         {"finish_reason", "tool_calls"},
+         {"message", {{"role", "assistant"}, {"content", nullptr}, {"tool_calls", {call}}}}}}}};
+  if (!object_arguments)
+    body["usage"] = {{"prompt_tokens", 900}, {"completion_tokens", 30}, {"total_tokens", 930}};
   return body;
 }
 
-inline nlohmann::json anthropic_call(const std::string& name, const nlohmann::json& args, const std::string& id) {
-  return {{"id", "msg_" + id}, {"type", "message"}, {"role", "assistant"}, {"stop_reason", "tool_use"},
-          {"content", {{{"type", "tool_use"}, {"id", "toolu_" + id}, {"name", name}, {"input", args}}}},
-          {"usage", {{"input_tokens", 1500}, {"output_tokens", 50}, {"cache_read_input_tokens", 700},
-                     {"cache_creation_input_tokens", 0}}}};
+inline nlohmann::json anthropic_call(const std::string& name, const nlohmann::json& args,
+                                     const std::string& id) {
+  return {
+      {"id", "msg_" + id},
+      {"type", "message"},
+      {"role", "assistant"},
+      {"stop_reason", "tool_use"},
+      {"content", {{{"type", "tool_use"}, {"id", "toolu_" + id}, {"name", name}, {"input", args}}}},
+      {"usage",
+       {{"input_tokens", 1500},
+        {"output_tokens", 50},
+        {"cache_read_input_tokens", 700},
+        {"cache_creation_input_tokens", 0}}}};
 }
 
 }  // namespace gptpolicy::testing

@@ -3,11 +3,10 @@
 #pragma once
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace gptpolicy::context {
 
@@ -32,8 +31,8 @@ struct Turn {
   enum class Role { user, assistant, tool };
   Role role = Role::user;
   std::vector<Block> blocks;
-  std::string call_id;    //!< assistant tool call / tool result linkage
-  std::string tool_name;  //!< assistant native tool call name
+  std::string call_id;            //!< assistant tool call / tool result linkage
+  std::string tool_name;          //!< assistant native tool call name
   nlohmann::json tool_arguments;  //!< assistant native tool call arguments, as the API gave them
   bool is_error = false;          //!< tool result of a refused request
   //! Items the API returned with this call and asks to get back (reasoning, thinking blocks).

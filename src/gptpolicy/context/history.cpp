@@ -31,15 +31,18 @@ std::string summarize(const std::vector<Turn>& turns) {
         // The model's own text: any JSON at all may be there.
         const auto j = nlohmann::json::parse(t.blocks[0].text, nullptr, false);
         const auto n = j.is_object() ? j.find("name") : j.end();
-        name = j.is_object() && n != j.end() && n->is_string() ? n->get<std::string>() : "(unparsed reply)";
+        name = j.is_object() && n != j.end() && n->is_string() ? n->get<std::string>()
+                                                               : "(unparsed reply)";
       }
       s << "- step " << step++ << ": " << name;
     } else if (t.role == Turn::Role::tool && !t.blocks.empty()) {
       const auto j = nlohmann::json::parse(t.blocks[0].text, nullptr, false);
       if (j.is_object()) {
         const auto status = j.find("status"), reason = j.find("reason");
-        s << " -> " << (status != j.end() && status->is_string() ? status->get<std::string>() : "?");
-        if (reason != j.end() && reason->is_string()) s << " (" << reason->get<std::string>() << ")";
+        s << " -> "
+          << (status != j.end() && status->is_string() ? status->get<std::string>() : "?");
+        if (reason != j.end() && reason->is_string())
+          s << " (" << reason->get<std::string>() << ")";
       }
       s << "\n";
     }
@@ -55,13 +58,20 @@ HistoryPolicy parse_history_policy(const std::string& text) {
   in >> kind;
   HistoryPolicy p;
   int n = -1;
-  if (kind == "full") p.kind = HistoryPolicy::Kind::full;
-  else if (kind == "stateless") p.kind = HistoryPolicy::Kind::stateless;
-  else if (kind == "live-window") p.kind = HistoryPolicy::Kind::live_window;
-  else if (kind == "summarize") p.kind = HistoryPolicy::Kind::summarize;
-  else throw std::invalid_argument("history policy must be full, live-window K, summarize N or stateless");
+  if (kind == "full")
+    p.kind = HistoryPolicy::Kind::full;
+  else if (kind == "stateless")
+    p.kind = HistoryPolicy::Kind::stateless;
+  else if (kind == "live-window")
+    p.kind = HistoryPolicy::Kind::live_window;
+  else if (kind == "summarize")
+    p.kind = HistoryPolicy::Kind::summarize;
+  else
+    throw std::invalid_argument(
+        "history policy must be full, live-window K, summarize N or stateless");
   if (p.kind == HistoryPolicy::Kind::live_window || p.kind == HistoryPolicy::Kind::summarize) {
-    if (!(in >> n) || n < 1) throw std::invalid_argument(kind + " needs a positive count, e.g. \"" + kind + " 8\"");
+    if (!(in >> n) || n < 1)
+      throw std::invalid_argument(kind + " needs a positive count, e.g. \"" + kind + " 8\"");
     (p.kind == HistoryPolicy::Kind::live_window ? p.live_images : p.recent_turns) = n;
   }
   return p;
@@ -69,10 +79,14 @@ HistoryPolicy parse_history_policy(const std::string& text) {
 
 std::string to_string(const HistoryPolicy& p) {
   switch (p.kind) {
-    case HistoryPolicy::Kind::full: return "full";
-    case HistoryPolicy::Kind::stateless: return "stateless";
-    case HistoryPolicy::Kind::live_window: return "live-window " + std::to_string(p.live_images);
-    case HistoryPolicy::Kind::summarize: return "summarize " + std::to_string(p.recent_turns);
+    case HistoryPolicy::Kind::full:
+      return "full";
+    case HistoryPolicy::Kind::stateless:
+      return "stateless";
+    case HistoryPolicy::Kind::live_window:
+      return "live-window " + std::to_string(p.live_images);
+    case HistoryPolicy::Kind::summarize:
+      return "summarize " + std::to_string(p.recent_turns);
   }
   return "full";
 }
@@ -117,7 +131,8 @@ Conversation apply_history(const Conversation& c, const HistoryPolicy& p) {
   }
   Turn summary;
   summary.role = Turn::Role::user;
-  summary.blocks.push_back(Block::make_text(summarize({rest.begin(), rest.begin() + static_cast<long>(cut)})));
+  summary.blocks.push_back(
+      Block::make_text(summarize({rest.begin(), rest.begin() + static_cast<long>(cut)})));
   out.turns.push_back(std::move(summary));
   for (size_t i = cut; i < rest.size(); ++i) out.turns.push_back(std::move(rest[i]));
   return out;

@@ -46,7 +46,8 @@ size_t on_header(char* data, size_t size, size_t n, void* user) {
   const size_t colon = line.find(':');
   if (colon != std::string::npos) {
     std::string name = line.substr(0, colon);
-    std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    std::transform(name.begin(), name.end(), name.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
     std::string value = line.substr(colon + 1);
     const size_t b = value.find_first_not_of(" \t"), e = value.find_last_not_of(" \t\r\n");
     t->response->headers[name] = b == std::string::npos ? "" : value.substr(b, e - b + 1);
@@ -55,7 +56,9 @@ size_t on_header(char* data, size_t size, size_t n, void* user) {
 }
 
 // curl calls this about once a second even while the transfer is idle, and often while it moves.
-int on_progress(void*, curl_off_t, curl_off_t, curl_off_t, curl_off_t) { return interrupt::requested() ? 1 : 0; }
+int on_progress(void*, curl_off_t, curl_off_t, curl_off_t, curl_off_t) {
+  return interrupt::requested() ? 1 : 0;
+}
 
 void init_once() {
   static std::once_flag once;
@@ -86,12 +89,18 @@ HttpFailure::Kind kind_of(CURLcode rc) {
 
 std::string to_string(HttpFailure::Kind kind) {
   switch (kind) {
-    case HttpFailure::Kind::timeout: return "timeout";
-    case HttpFailure::Kind::connection: return "connection";
-    case HttpFailure::Kind::tls: return "tls";
-    case HttpFailure::Kind::too_large: return "too_large";
-    case HttpFailure::Kind::interrupted: return "interrupted";
-    case HttpFailure::Kind::other: break;
+    case HttpFailure::Kind::timeout:
+      return "timeout";
+    case HttpFailure::Kind::connection:
+      return "connection";
+    case HttpFailure::Kind::tls:
+      return "tls";
+    case HttpFailure::Kind::too_large:
+      return "too_large";
+    case HttpFailure::Kind::interrupted:
+      return "interrupted";
+    case HttpFailure::Kind::other:
+      break;
   }
   return "other";
 }
@@ -100,7 +109,9 @@ std::string user_agent() { return std::string("gptpolicy/") + GPTPOLICY_VERSION;
 
 Expected<HttpResponse, HttpFailure> http_post(const HttpRequest& request) {
   init_once();
-  if (interrupt::requested()) return unexpected(HttpFailure{HttpFailure::Kind::interrupted, "interrupted before the request"});
+  if (interrupt::requested())
+    return unexpected(
+        HttpFailure{HttpFailure::Kind::interrupted, "interrupted before the request"});
   std::unique_ptr<CURL, decltype(&curl_easy_cleanup)> curl(curl_easy_init(), &curl_easy_cleanup);
   if (!curl) return unexpected(HttpFailure{HttpFailure::Kind::other, "libcurl could not start"});
   HttpResponse response;
@@ -110,10 +121,12 @@ Expected<HttpResponse, HttpFailure> http_post(const HttpRequest& request) {
   for (const auto& [k, v] : request.headers) {
     raw_headers = curl_slist_append(raw_headers, (k + ": " + v).c_str());
     std::string lower = k;
-    std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    std::transform(lower.begin(), lower.end(), lower.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
     agent = agent || lower == "user-agent";
   }
-  std::unique_ptr<curl_slist, decltype(&curl_slist_free_all)> headers(raw_headers, &curl_slist_free_all);
+  std::unique_ptr<curl_slist, decltype(&curl_slist_free_all)> headers(raw_headers,
+                                                                      &curl_slist_free_all);
   const std::string ua = user_agent();
   char error[CURL_ERROR_SIZE] = {0};
   CURL* c = curl.get();
@@ -123,7 +136,8 @@ Expected<HttpResponse, HttpFailure> http_post(const HttpRequest& request) {
   curl_easy_setopt(c, CURLOPT_POSTFIELDSIZE_LARGE, static_cast<curl_off_t>(request.body.size()));
   curl_easy_setopt(c, CURLOPT_HTTPHEADER, headers.get());
   if (!agent) curl_easy_setopt(c, CURLOPT_USERAGENT, ua.c_str());
-  curl_easy_setopt(c, CURLOPT_CONNECTTIMEOUT_MS, static_cast<long>(request.connect_timeout_s * 1000));
+  curl_easy_setopt(c, CURLOPT_CONNECTTIMEOUT_MS,
+                   static_cast<long>(request.connect_timeout_s * 1000));
   curl_easy_setopt(c, CURLOPT_TIMEOUT_MS, static_cast<long>(request.timeout_s * 1000));
   curl_easy_setopt(c, CURLOPT_SSL_VERIFYPEER, 1L);
   curl_easy_setopt(c, CURLOPT_SSL_VERIFYHOST, 2L);
@@ -141,8 +155,9 @@ Expected<HttpResponse, HttpFailure> http_post(const HttpRequest& request) {
   if (rc == CURLE_ABORTED_BY_CALLBACK)
     return unexpected(HttpFailure{HttpFailure::Kind::interrupted, "the transfer was interrupted"});
   if (transfer.too_large)
-    return unexpected(HttpFailure{HttpFailure::Kind::too_large,
-                                  "the response is larger than " + std::to_string(request.max_body_bytes) + " bytes"});
+    return unexpected(HttpFailure{
+        HttpFailure::Kind::too_large,
+        "the response is larger than " + std::to_string(request.max_body_bytes) + " bytes"});
   return unexpected(HttpFailure{kind_of(rc), error[0] ? error : curl_easy_strerror(rc)});
 }
 

@@ -70,7 +70,8 @@ std::int64_t JsonFields::count(const json& obj, std::string_view key, std::strin
     const auto i = v->get<std::int64_t>();
     if (i >= 0 && i <= kMaxCount) return i;
   }
-  fail(std::string(where) + "." + std::string(key) + " is " + type_name(v) + ", not a non-negative integer");
+  fail(std::string(where) + "." + std::string(key) + " is " + type_name(v) +
+       ", not a non-negative integer");
   return 0;
 }
 

@@ -4,12 +4,11 @@
 #pragma once
 
 #include <cstdint>
-#include <utility>
-#include <vector>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
-
-#include <nlohmann/json.hpp>
+#include <utility>
+#include <vector>
 
 namespace gptpolicy::providers {
 
@@ -27,9 +26,11 @@ class JsonFields {
   //! A token count: an integer in [0, 10^12]; absent or null give 0.
   std::int64_t count(const nlohmann::json& obj, std::string_view key, std::string_view where);
   //! An array field; absent or null give an empty array.
-  const nlohmann::json& array(const nlohmann::json& obj, std::string_view key, std::string_view where);
+  const nlohmann::json& array(const nlohmann::json& obj, std::string_view key,
+                              std::string_view where);
   //! An object field; absent or null give an empty object.
-  const nlohmann::json& object(const nlohmann::json& obj, std::string_view key, std::string_view where);
+  const nlohmann::json& object(const nlohmann::json& obj, std::string_view key,
+                               std::string_view where);
   //! Requires v to be an object (array elements); records an error otherwise.
   bool require_object(const nlohmann::json& v, std::string_view where);
 

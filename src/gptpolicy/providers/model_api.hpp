@@ -5,10 +5,9 @@
 
 #include <cstddef>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "gptpolicy/providers/http_client.hpp"
 #include "gptpolicy/providers/provider.hpp"
@@ -18,7 +17,7 @@
 namespace gptpolicy::providers {
 
 struct ModelApiOptions {
-  std::string api;       //!< openai-responses, openai-chat, anthropic
+  std::string api;  //!< openai-responses, openai-chat, anthropic
   std::string model;
   std::string base_url;  //!< empty: the vendor's (OpenAI's includes /v1, Anthropic's does not)
   std::string api_key;   //!< resolved by resolve_api_key; never logged or written

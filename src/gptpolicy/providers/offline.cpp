@@ -20,16 +20,19 @@ Expected<Reply, ProviderError> ScriptedProvider::decide(const context::Conversat
 
 Expected<Reply, ProviderError> NoopProvider::decide(const context::Conversation&) {
   Reply r;
-  r.text = R"({"name": "done", "arguments": {"summary": "noop policy: no action taken", "hindsight": ""}})";
+  r.text =
+      R"({"name": "done", "arguments": {"summary": "noop policy: no action taken", "hindsight": ""}})";
   return r;
 }
 
-ReplayProvider::ReplayProvider(const std::string& path, std::size_t reply_limit, std::size_t max_file_bytes) {
+ReplayProvider::ReplayProvider(const std::string& path, std::size_t reply_limit,
+                               std::size_t max_file_bytes) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error("replay: cannot open " + path);
   const BoundedRead file = read_bounded(in, max_file_bytes);
   if (file.too_large)
-    throw std::runtime_error("replay: " + path + " is larger than " + std::to_string(max_file_bytes) +
+    throw std::runtime_error("replay: " + path + " is larger than " +
+                             std::to_string(max_file_bytes) +
                              " bytes; split it or replay fewer decisions");
   if (in.bad()) throw std::runtime_error("replay: cannot read " + path);
   std::size_t at = 0;
@@ -46,7 +49,8 @@ ReplayProvider::ReplayProvider(const std::string& path, std::size_t reply_limit,
 
 Expected<Reply, ProviderError> ReplayProvider::decide(const context::Conversation&) {
   if (next_ >= lines_.size())
-    return unexpected(ProviderError{ProviderErrorCode::replay_exhausted, "the replay file has no more replies", false});
+    return unexpected(ProviderError{ProviderErrorCode::replay_exhausted,
+                                    "the replay file has no more replies", false});
   // Every line goes as it was recorded: a JSON object line is that object's text, and fenced,
   // broken or prose lines are the raw text a model might send.
   Reply r;
@@ -70,7 +74,8 @@ HumanProvider::LineEnd HumanProvider::read_line(std::string& line) {
       return LineEnd::line;
     }
     pending_.clear();
-    if (!interrupt::wait_readable(fd_, -1)) return interrupt::requested() ? LineEnd::interrupted : LineEnd::error;
+    if (!interrupt::wait_readable(fd_, -1))
+      return interrupt::requested() ? LineEnd::interrupted : LineEnd::error;
     char buf[4096];
     const ssize_t n = ::read(fd_, buf, sizeof buf);
     if (n < 0 && (errno == EINTR || errno == EAGAIN)) continue;
@@ -90,16 +95,21 @@ Expected<Reply, ProviderError> HumanProvider::decide(const context::Conversation
   std::string line;
   switch (read_line(line)) {
     case LineEnd::interrupted:
-      return unexpected(ProviderError{ProviderErrorCode::interrupted, "interrupted while waiting for the operator", false});
-    case LineEnd::error:
       return unexpected(ProviderError{ProviderErrorCode::interrupted,
-                                      std::string("the operator's input failed: ") + std::strerror(errno), false});
+                                      "interrupted while waiting for the operator", false});
+    case LineEnd::error:
+      return unexpected(ProviderError{
+          ProviderErrorCode::interrupted,
+          std::string("the operator's input failed: ") + std::strerror(errno), false});
     case LineEnd::end_of_input:
-      return unexpected(ProviderError{ProviderErrorCode::interrupted, "the operator ended the episode", false});
+      return unexpected(
+          ProviderError{ProviderErrorCode::interrupted, "the operator ended the episode", false});
     case LineEnd::line:
       break;
   }
-  if (line.empty()) return unexpected(ProviderError{ProviderErrorCode::interrupted, "the operator ended the episode", false});
+  if (line.empty())
+    return unexpected(
+        ProviderError{ProviderErrorCode::interrupted, "the operator ended the episode", false});
   Reply r;
   r.text = std::move(line);
   return r;

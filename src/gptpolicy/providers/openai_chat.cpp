@@ -11,18 +11,28 @@ namespace {
 class ChatShapes : public TurnShapes {
  public:
   explicit ChatShapes(const ModelApiOptions& o) : options_(o) {}
-  json text_part(const std::string& text) const override { return {{"type", "text"}, {"text", text}}; }
-  json image_part(const context::Block& b) const override {
-    return {{"type", "image_url"}, {"image_url", {{"url", jpeg_data_url(b)}, {"detail", options_.image_detail}}}};
+  json text_part(const std::string& text) const override {
+    return {{"type", "text"}, {"text", text}};
   }
-  void user(json parts) override { messages.push_back({{"role", "user"}, {"content", std::move(parts)}}); }
+  json image_part(const context::Block& b) const override {
+    return {{"type", "image_url"},
+            {"image_url", {{"url", jpeg_data_url(b)}, {"detail", options_.image_detail}}}};
+  }
+  void user(json parts) override {
+    messages.push_back({{"role", "user"}, {"content", std::move(parts)}});
+  }
   void assistant_text(const std::string& text) override {
     messages.push_back({{"role", "assistant"}, {"content", text}});
   }
   void assistant_call(const context::Turn& t) override {
-    messages.push_back({{"role", "assistant"}, {"content", nullptr},
-                        {"tool_calls", {{{"id", t.call_id}, {"type", "function"},
-                                         {"function", {{"name", t.tool_name}, {"arguments", arguments_string(t.tool_arguments)}}}}}}});
+    messages.push_back(
+        {{"role", "assistant"},
+         {"content", nullptr},
+         {"tool_calls",
+          {{{"id", t.call_id},
+            {"type", "function"},
+            {"function",
+             {{"name", t.tool_name}, {"arguments", arguments_string(t.tool_arguments)}}}}}}});
   }
   void tool_result(const context::Turn& t, const std::string& text) override {
     // Tool messages carry text only; the fresh images follow in the next user message.
@@ -57,7 +67,9 @@ json OpenAiChatProvider::build_body(const context::Conversation& c) const {
     // OpenAI itself takes strict function schemas; local servers are sent plain ones.
     const bool openai = options_.base_url.find("api.openai.com") != std::string::npos;
     for (const auto& tool : c.tools) {
-      json fn = {{"name", tool["name"]}, {"description", tool["description"]}, {"parameters", tool["parameters"]}};
+      json fn = {{"name", tool["name"]},
+                 {"description", tool["description"]},
+                 {"parameters", tool["parameters"]}};
       if (openai && strict_compatible(tool["parameters"])) {
         fn["parameters"] = strict_schema(tool["parameters"]);
         fn["strict"] = true;
@@ -71,6 +83,8 @@ json OpenAiChatProvider::build_body(const context::Conversation& c) const {
   return body;
 }
 
-Expected<Reply, ProviderError> OpenAiChatProvider::parse(const json& body) const { return parse_openai_chat(body); }
+Expected<Reply, ProviderError> OpenAiChatProvider::parse(const json& body) const {
+  return parse_openai_chat(body);
+}
 
 }  // namespace gptpolicy::providers

@@ -11,11 +11,17 @@ namespace {
 class ResponsesShapes : public TurnShapes {
  public:
   ResponsesShapes(const ModelApiOptions& o, bool reasoning) : options_(o), reasoning_(reasoning) {}
-  json text_part(const std::string& text) const override { return {{"type", "input_text"}, {"text", text}}; }
-  json image_part(const context::Block& b) const override {
-    return {{"type", "input_image"}, {"image_url", jpeg_data_url(b)}, {"detail", options_.image_detail}};
+  json text_part(const std::string& text) const override {
+    return {{"type", "input_text"}, {"text", text}};
   }
-  void user(json parts) override { input.push_back({{"type", "message"}, {"role", "user"}, {"content", std::move(parts)}}); }
+  json image_part(const context::Block& b) const override {
+    return {{"type", "input_image"},
+            {"image_url", jpeg_data_url(b)},
+            {"detail", options_.image_detail}};
+  }
+  void user(json parts) override {
+    input.push_back({{"type", "message"}, {"role", "user"}, {"content", std::move(parts)}});
+  }
   void assistant_text(const std::string& text) override {
     // An EasyInputMessage with string content: input messages may not carry output_text parts.
     input.push_back({{"type", "message"}, {"role", "assistant"}, {"content", text}});
@@ -26,7 +32,9 @@ class ResponsesShapes : public TurnShapes {
     if (reasoning_ && t.api_items.is_array())
       for (const auto& item : t.api_items)
         if (item.is_object() && item.contains("encrypted_content")) input.push_back(item);
-    input.push_back({{"type", "function_call"}, {"call_id", t.call_id}, {"name", t.tool_name},
+    input.push_back({{"type", "function_call"},
+                     {"call_id", t.call_id},
+                     {"name", t.tool_name},
                      {"arguments", arguments_string(t.tool_arguments)}});
   }
   void tool_result(const context::Turn& t, const std::string& text) override {
@@ -51,16 +59,22 @@ json OpenAiResponsesProvider::build_body(const context::Conversation& c) const {
   const bool reasoning = wants_reasoning_items(options_);
   ResponsesShapes shapes(options_, reasoning);
   map_turns(c, shapes);
-  json body = {{"model", options_.model}, {"instructions", system_text(c)}, {"input", std::move(shapes.input)},
-               {"max_output_tokens", options_.max_output_tokens}, {"store", false}};
+  json body = {{"model", options_.model},
+               {"instructions", system_text(c)},
+               {"input", std::move(shapes.input)},
+               {"max_output_tokens", options_.max_output_tokens},
+               {"store", false}};
   if (reasoning) body["include"] = json::array({"reasoning.encrypted_content"});
   if (options_.tool_mode != "json" && c.tools.is_array() && !c.tools.empty()) {
     json tools = json::array();
     for (const auto& tool : c.tools) {
       const bool strict = strict_compatible(tool["parameters"]);
-      tools.push_back({{"type", "function"}, {"name", tool["name"]}, {"description", tool["description"]},
-                       {"parameters", strict ? strict_schema(tool["parameters"]) : tool["parameters"]},
-                       {"strict", strict}});
+      tools.push_back(
+          {{"type", "function"},
+           {"name", tool["name"]},
+           {"description", tool["description"]},
+           {"parameters", strict ? strict_schema(tool["parameters"]) : tool["parameters"]},
+           {"strict", strict}});
     }
     body["tools"] = tools;
     body["tool_choice"] = "required";

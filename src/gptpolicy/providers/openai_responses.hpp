@@ -1,4 +1,5 @@
-// OpenAI Responses API: POST {base}/responses, flat function tools, function_call / function_call_output items.
+// OpenAI Responses API: POST {base}/responses, flat function tools, function_call /
+// function_call_output items.
 #pragma once
 
 #include "gptpolicy/providers/model_api.hpp"

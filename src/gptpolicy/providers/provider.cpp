@@ -5,18 +5,30 @@ namespace gptpolicy::providers {
 std::string to_string(ProviderErrorCode code) {
   using C = ProviderErrorCode;
   switch (code) {
-    case C::replay_exhausted: return "replay_exhausted";
-    case C::interrupted: return "interrupted";
-    case C::unauthorized: return "unauthorized";
-    case C::forbidden: return "forbidden";
-    case C::bad_request: return "bad_request";
-    case C::insufficient_quota: return "insufficient_quota";
-    case C::rate_limited: return "rate_limited";
-    case C::server_error: return "server_error";
-    case C::http_error: return "http_error";
-    case C::unavailable: return "unavailable";
-    case C::bad_response: return "bad_response";
-    case C::too_large: return "too_large";
+    case C::replay_exhausted:
+      return "replay_exhausted";
+    case C::interrupted:
+      return "interrupted";
+    case C::unauthorized:
+      return "unauthorized";
+    case C::forbidden:
+      return "forbidden";
+    case C::bad_request:
+      return "bad_request";
+    case C::insufficient_quota:
+      return "insufficient_quota";
+    case C::rate_limited:
+      return "rate_limited";
+    case C::server_error:
+      return "server_error";
+    case C::http_error:
+      return "http_error";
+    case C::unavailable:
+      return "unavailable";
+    case C::bad_response:
+      return "bad_response";
+    case C::too_large:
+      return "too_large";
   }
   return "unknown";
 }

@@ -2,10 +2,9 @@
 // (scripted, noop, replay, human) and HTTP model APIs implement it.
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "gptpolicy/context/conversation.hpp"
 #include "gptpolicy/expected.hpp"

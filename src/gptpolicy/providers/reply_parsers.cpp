@@ -11,7 +11,8 @@ namespace {
 Unexpected<ProviderError> bad_response(const std::string& api, const std::string& why) {
   // Retryable: the runner re-observes and never repeats motion, and a garbled body from a
   // proxy or a sampling glitch is usually not there the next time.
-  return unexpected(ProviderError{ProviderErrorCode::bad_response, api + ": " + why, true, std::nullopt, 0});
+  return unexpected(
+      ProviderError{ProviderErrorCode::bad_response, api + ": " + why, true, std::nullopt, 0});
 }
 
 // Far deeper than any response shape or tool schema; keeps recursive readers off the stack's end.
@@ -23,7 +24,8 @@ bool arguments_shape_ok(const json& a) { return a.is_string() || a.is_object(); 
 }  // namespace
 
 void set_reply_text(Reply& r, const std::string& text) {
-  r.text = r.tool_name ? json{{"name", *r.tool_name}, {"arguments", r.tool_arguments}}.dump() : text;
+  r.text =
+      r.tool_name ? json{{"name", *r.tool_name}, {"arguments", r.tool_arguments}}.dump() : text;
 }
 
 Expected<Reply, ProviderError> parse_openai_responses(const json& body) {
@@ -34,7 +36,8 @@ Expected<Reply, ProviderError> parse_openai_responses(const json& body) {
     return bad_response(api, "the body nests deeper than " + std::to_string(kMaxDepth) + " levels");
   if (!JsonFields::find(body, "output")) return bad_response(api, "the response has no output");
   if (f.string(body, "status", "response") == "failed")
-    return bad_response(api, "the response failed: " + f.string(f.object(body, "error", "response"), "message", "error"));
+    return bad_response(api, "the response failed: " +
+                                 f.string(f.object(body, "error", "response"), "message", "error"));
   Reply r;
   std::string text;
   json reasoning = json::array();
@@ -47,7 +50,8 @@ Expected<Reply, ProviderError> parse_openai_responses(const json& body) {
     if (type == "function_call") {
       const std::string name = f.string(item, "name", where);
       const json* args = JsonFields::find(item, "arguments");
-      if (args && !arguments_shape_ok(*args)) f.fail(where + ".arguments is " + args->type_name() + ", not a string");
+      if (args && !arguments_shape_ok(*args))
+        f.fail(where + ".arguments is " + args->type_name() + ", not a string");
       std::string call_id = f.string(item, "call_id", where);
       if (call_id.empty()) call_id = f.string(item, "id", where);
       if (++r.tool_calls == 1 && f.ok()) {
@@ -62,8 +66,10 @@ Expected<Reply, ProviderError> parse_openai_responses(const json& body) {
         const std::string part_at = where + ".content[" + std::to_string(k) + "]";
         if (!f.require_object(content[k], part_at)) break;
         const std::string part_type = f.string(content[k], "type", part_at);
-        if (part_type == "output_text") text += f.string(content[k], "text", part_at);
-        else if (part_type == "refusal") text += f.string(content[k], "refusal", part_at);
+        if (part_type == "output_text")
+          text += f.string(content[k], "text", part_at);
+        else if (part_type == "refusal")
+          text += f.string(content[k], "refusal", part_at);
       }
     } else if (type == "reasoning") {
       reasoning.push_back(item);
@@ -72,12 +78,13 @@ Expected<Reply, ProviderError> parse_openai_responses(const json& body) {
   const json& u = f.object(body, "usage", "response");
   const json& in_details = f.object(u, "input_tokens_details", "usage");
   const json& out_details = f.object(u, "output_tokens_details", "usage");
-  r.usage = {{"input_tokens", f.count(u, "input_tokens", "usage")},
-             {"cached_tokens", f.count(in_details, "cached_tokens", "usage.input_tokens_details")},
-             {"cache_creation_tokens", 0},
-             {"output_tokens", f.count(u, "output_tokens", "usage")},
-             {"reasoning_tokens", f.count(out_details, "reasoning_tokens", "usage.output_tokens_details")},
-             {"usage_reported", JsonFields::find(body, "usage") != nullptr}};
+  r.usage = {
+      {"input_tokens", f.count(u, "input_tokens", "usage")},
+      {"cached_tokens", f.count(in_details, "cached_tokens", "usage.input_tokens_details")},
+      {"cache_creation_tokens", 0},
+      {"output_tokens", f.count(u, "output_tokens", "usage")},
+      {"reasoning_tokens", f.count(out_details, "reasoning_tokens", "usage.output_tokens_details")},
+      {"usage_reported", JsonFields::find(body, "usage") != nullptr}};
   if (!f.ok()) return bad_response(api, f.error());
   set_reply_text(r, text);
   return r;
@@ -104,7 +111,8 @@ Expected<Reply, ProviderError> parse_openai_chat(const json& body) {
     const json& fn = f.object(calls[i], "function", where);
     const std::string name = f.string(fn, "name", where + ".function");
     const json* args = JsonFields::find(fn, "arguments");
-    if (args && !arguments_shape_ok(*args)) f.fail(where + ".function.arguments is " + args->type_name() + ", not a string");
+    if (args && !arguments_shape_ok(*args))
+      f.fail(where + ".function.arguments is " + args->type_name() + ", not a string");
     std::string call_id = f.string(calls[i], "id", where);
     // Local servers may leave the call id out.
     if (call_id.empty()) call_id = "call_gptpolicy_" + std::to_string(i);
@@ -123,7 +131,8 @@ Expected<Reply, ProviderError> parse_openai_chat(const json& body) {
       for (size_t k = 0; k < content->size() && f.ok(); ++k) {
         const std::string part_at = "message.content[" + std::to_string(k) + "]";
         if (!f.require_object((*content)[k], part_at)) break;
-        if (f.string((*content)[k], "type", part_at) == "text") text += f.string((*content)[k], "text", part_at);
+        if (f.string((*content)[k], "type", part_at) == "text")
+          text += f.string((*content)[k], "text", part_at);
       }
     } else {
       f.fail(std::string("message.content is ") + content->type_name() + ", not a string");
@@ -138,7 +147,8 @@ Expected<Reply, ProviderError> parse_openai_chat(const json& body) {
              {"cached_tokens", f.count(in_details, "cached_tokens", "usage.prompt_tokens_details")},
              {"cache_creation_tokens", 0},
              {"output_tokens", f.count(u, "completion_tokens", "usage")},
-             {"reasoning_tokens", f.count(out_details, "reasoning_tokens", "usage.completion_tokens_details")},
+             {"reasoning_tokens",
+              f.count(out_details, "reasoning_tokens", "usage.completion_tokens_details")},
              {"usage_reported", JsonFields::find(body, "usage") != nullptr}};
   if (!f.ok()) return bad_response(api, f.error());
   set_reply_text(r, text);

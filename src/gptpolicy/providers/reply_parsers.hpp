@@ -2,9 +2,8 @@
 // A body that leaves the vendor's shape anywhere we read is bad_response, never an exception.
 #pragma once
 
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "gptpolicy/providers/provider.hpp"
 

@@ -10,8 +10,8 @@
 namespace gptpolicy::providers {
 
 struct RetryPolicy {
-  int max_retries = 2;             //!< per decision, after the first attempt
-  double total_deadline_s = 300.0; //!< no retry starts after this much time on one decision
+  int max_retries = 2;              //!< per decision, after the first attempt
+  double total_deadline_s = 300.0;  //!< no retry starts after this much time on one decision
   double initial_delay_s = 0.5;
   double max_delay_s = 8.0;
 };

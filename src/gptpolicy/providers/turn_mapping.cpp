@@ -4,9 +4,9 @@
 
 namespace gptpolicy::providers {
 
-using nlohmann::json;
 using context::Block;
 using context::Turn;
+using nlohmann::json;
 
 namespace {
 
@@ -49,7 +49,9 @@ void map_turns(const context::Conversation& c, TurnShapes& shapes) {
 }
 
 std::string arguments_string(const json& a) {
-  return a.is_string() ? a.get<std::string>() : a.is_null() ? "{}" : a.dump(-1, ' ', false, json::error_handler_t::replace);
+  return a.is_string() ? a.get<std::string>()
+         : a.is_null() ? "{}"
+                       : a.dump(-1, ' ', false, json::error_handler_t::replace);
 }
 
 json arguments_object(const json& a) {

@@ -3,9 +3,8 @@
 // user text, and in what order. Each adapter supplies only its wire shapes.
 #pragma once
 
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "gptpolicy/context/conversation.hpp"
 

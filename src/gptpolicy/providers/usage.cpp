@@ -8,9 +8,11 @@
 
 namespace gptpolicy::providers {
 
-int estimate_image_tokens(const std::string& api, int width, int height, const std::string& detail) {
+int estimate_image_tokens(const std::string& api, int width, int height,
+                          const std::string& detail) {
   if (width <= 0 || height <= 0) return 0;
-  if (api == "anthropic") return static_cast<int>(std::ceil(static_cast<double>(width) * height / 750.0));
+  if (api == "anthropic")
+    return static_cast<int>(std::ceil(static_cast<double>(width) * height / 750.0));
   if (detail == "low") return 85;
   double w = width, h = height;
   const double fit = std::min(1.0, 2048.0 / std::max(w, h));
@@ -30,7 +32,8 @@ int estimate_conversation_image_tokens(const std::string& api, const context::Co
   int total = 0;
   for (const auto& t : c.turns)
     for (const auto& b : t.blocks)
-      if (b.kind == context::Block::Kind::image) total += estimate_image_tokens(api, b.width, b.height, detail);
+      if (b.kind == context::Block::Kind::image)
+        total += estimate_image_tokens(api, b.width, b.height, detail);
   return total;
 }
 
@@ -50,14 +53,17 @@ std::optional<double> estimate_cost(const nlohmann::json& prices, const std::str
   const auto entry = models->find(model);
   if (entry == models->end() || !entry->is_object()) return std::nullopt;
   const auto& p = *entry;
-  const double input = number(usage, "input_tokens", 0.0), cached = number(usage, "cached_tokens", 0.0),
-               created = number(usage, "cache_creation_tokens", 0.0), output = number(usage, "output_tokens", 0.0);
+  const double input = number(usage, "input_tokens", 0.0),
+               cached = number(usage, "cached_tokens", 0.0),
+               created = number(usage, "cache_creation_tokens", 0.0),
+               output = number(usage, "output_tokens", 0.0);
   const double rate = number(p, "input", 0.0);
   // input_tokens is the whole input (the parsers make Anthropic's count so); cache reads and
   // cache writes are parts of it, each at its own rate.
   const double uncached = std::max(0.0, input - cached - created);
-  return (uncached * rate + cached * number(p, "cached_input", rate) + created * number(p, "cache_write", rate) +
-          output * number(p, "output", 0.0)) / 1e6;
+  return (uncached * rate + cached * number(p, "cached_input", rate) +
+          created * number(p, "cache_write", rate) + output * number(p, "output", 0.0)) /
+         1e6;
 }
 
 const nlohmann::json& price_table() {

@@ -2,10 +2,9 @@
 // cost from the editable price table configs/prices.json.
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "gptpolicy/context/conversation.hpp"
 
@@ -13,7 +12,8 @@ namespace gptpolicy::providers {
 
 //! Estimated input tokens of one image (Anthropic: w h / 750; OpenAI: 85 + 170 per 512 px tile
 //! after fitting 2048 and scaling the short side to 768, or 85 at low detail).
-int estimate_image_tokens(const std::string& api, int width, int height, const std::string& detail = "auto");
+int estimate_image_tokens(const std::string& api, int width, int height,
+                          const std::string& detail = "auto");
 
 //! Sum over the image blocks of a conversation (sizes as the encoder gave them).
 int estimate_conversation_image_tokens(const std::string& api, const context::Conversation& c,
