@@ -84,7 +84,7 @@ TEST(History, SummarizeReadsAnyJsonTheModelWroteWithoutThrowing) {
   Conversation c = episode(6);
   // Replies whose "name" is not a string, and a tool result whose reason is not one.
   c.turns[2].blocks = {Block::make_text(R"({"name": 5, "arguments": []})")};
-  c.turns[6].blocks = {Block::make_text(R"({"name": null})")};
+  c.turns[5].blocks = {Block::make_text(R"({"name": null})")};
   c.turns[3].blocks = {Block::make_text(R"({"status": 1, "reason": {"x": 1}})")};
   const auto s = apply_history(c, parse_history_policy("summarize 2"));
   const std::string summary = s.turns[1].blocks[0].text;

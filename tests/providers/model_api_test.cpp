@@ -448,7 +448,7 @@ TEST(ModelApiWire, ReviewAndPingSystemTextHasNoToolListWhenThereAreNoTools) {
     ping.turns.push_back(t);
     (void)make_model_provider(o)->decide(ping);
     ASSERT_EQ(server.requests().size(), 1u) << api;
-    const json& b = server.requests()[0].body;
+    const json b = server.requests()[0].body;
     const std::string system = api == "openai-responses" ? b["instructions"].get<std::string>()
                                : api == "openai-chat"
                                    ? b["messages"][0]["content"].get<std::string>()
