@@ -8,11 +8,13 @@ namespace {
 Conversation episode(int steps) {
   Conversation c;
   Turn refs;
-  refs.blocks = {Block::make_text("goal", true), Block::make_image({1}, "goal_top", "goal", "top", true)};
+  refs.blocks = {Block::make_text("goal", true),
+                 Block::make_image({1}, "goal_top", "goal", "top", true)};
   c.turns.push_back(refs);
   for (int s = 0; s < steps; ++s) {
     Turn obs;
-    obs.blocks = {Block::make_text("obs " + std::to_string(s)), Block::make_image({2}, "live_top", "live", "top")};
+    obs.blocks = {Block::make_text("obs " + std::to_string(s)),
+                  Block::make_image({2}, "live_top", "live", "top")};
     c.turns.push_back(obs);
     Turn a;
     a.role = Turn::Role::assistant;
@@ -20,7 +22,9 @@ Conversation episode(int steps) {
     c.turns.push_back(a);
     Turn t;
     t.role = Turn::Role::tool;
-    t.blocks = {Block::make_text(s % 2 ? R"({"status": "rejected", "reason": "motion_not_executed"})" : R"({"status": "executed"})")};
+    t.blocks = {Block::make_text(s % 2
+                                     ? R"({"status": "rejected", "reason": "motion_not_executed"})"
+                                     : R"({"status": "executed"})")};
     c.turns.push_back(t);
   }
   Turn last;
@@ -74,6 +78,18 @@ TEST(History, StatelessSendsReferencesAndTheCurrentObservationOnly) {
   const auto s = apply_history(episode(10), parse_history_policy("stateless"));
   ASSERT_EQ(s.turns.size(), 2u);
   EXPECT_EQ(s.turns[1].blocks[0].text, "obs now");
+}
+
+TEST(History, SummarizeReadsAnyJsonTheModelWroteWithoutThrowing) {
+  Conversation c = episode(6);
+  // Replies whose "name" is not a string, and a tool result whose reason is not one.
+  c.turns[2].blocks = {Block::make_text(R"({"name": 5, "arguments": []})")};
+  c.turns[5].blocks = {Block::make_text(R"({"name": null})")};
+  c.turns[3].blocks = {Block::make_text(R"({"status": 1, "reason": {"x": 1}})")};
+  const auto s = apply_history(c, parse_history_policy("summarize 2"));
+  const std::string summary = s.turns[1].blocks[0].text;
+  EXPECT_NE(summary.find("step 0: (unparsed reply) -> ?"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("step 1: (unparsed reply)"), std::string::npos) << summary;
 }
 
 }  // namespace
