@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include "gptpolicy/interrupt.hpp"
 #include "gptpolicy/providers/offline.hpp"
 #include "gptpolicy/sim/oracle.hpp"
 #include "gptpolicy/sim/task.hpp"
@@ -16,7 +17,7 @@ struct MemoryObserver : EpisodeObserver {
   std::vector<json> events;
   int frames = 0;
   void event(json e) override { events.push_back(std::move(e)); }
-  void frame(int, const std::string&, const std::vector<std::uint8_t>& jpeg) override {
+  void frame(int, const std::string&, const std::vector<std::uint8_t>& jpeg, FrameSource) override {
     frames += !jpeg.empty();
   }
   void progress(const json&) override {}
@@ -31,7 +32,9 @@ struct MemoryObserver : EpisodeObserver {
 
 struct Fixture {
   std::unique_ptr<sim::Task> task = sim::make_task("arrange_t_shape");
-  sim::SimRobot robot{motion::load_robot_profile("yam"), task->objects_xml(), {.image_width = 160, .image_height = 120}};
+  sim::SimRobot robot{motion::load_robot_profile("yam"),
+                      task->objects_xml(),
+                      {.image_width = 160, .image_height = 120}};
   Fixture(unsigned seed = 0) { task->reset(robot, seed); }
 };
 
@@ -39,9 +42,11 @@ class ListProvider : public providers::Provider {
  public:
   explicit ListProvider(std::vector<std::string> replies) : replies_(std::move(replies)) {}
   std::string name() const override { return "list"; }
-  Expected<providers::Reply, providers::ProviderError> decide(const context::Conversation& c) override {
+  Expected<providers::Reply, providers::ProviderError> decide(
+      const context::Conversation& c) override {
     conversations.push_back(c);
-    if (next_ >= replies_.size()) return unexpected(providers::ProviderError{"replay_exhausted", "end", false});
+    if (next_ >= replies_.size())
+      return unexpected(providers::ProviderError{"replay_exhausted", "end", false});
     providers::Reply r;
     r.text = replies_[next_++];
     return r;
@@ -53,14 +58,15 @@ class ListProvider : public providers::Provider {
   size_t next_ = 0;
 };
 
-const std::string kDone = R"({"name": "done", "arguments": {"summary": "finished", "hindsight": ""}})";
+const std::string kDone =
+    R"({"name": "done", "arguments": {"summary": "finished", "hindsight": ""}})";
 
 TEST(Episode, NoopEndsAtOnceAndTheCheckerSaysFailure) {
   Fixture f;
   providers::NoopProvider noop;
   MemoryObserver obs;
   const auto r = EpisodeRunner(f.robot, noop, obs, {.instruction = "arrange"}).run();
-  EXPECT_EQ(r.model_outcome, "done");
+  EXPECT_EQ(to_string(r.model_outcome), "done");
   EXPECT_EQ(r.decisions, 1);
   EXPECT_FALSE(f.task->check(f.robot).success);
   EXPECT_TRUE(f.task->check(f.robot).has_criterion);
@@ -71,7 +77,7 @@ TEST(Episode, FirstObservationOmitsPreviousResultAndRejectionsComeBackWithTheirR
   ListProvider p({"please move the arm", kDone});
   MemoryObserver obs;
   const auto r = EpisodeRunner(f.robot, p, obs, {.instruction = "arrange"}).run();
-  EXPECT_EQ(r.model_outcome, "done");
+  EXPECT_EQ(to_string(r.model_outcome), "done");
   EXPECT_EQ(r.decisions, 2);
   const auto observations = obs.of("observation");
   ASSERT_EQ(observations.size(), 2u);
@@ -93,17 +99,19 @@ TEST(Episode, ThreeConsecutiveProtocolErrorsEndTheEpisode) {
   ListProvider p({"a", "{\"name\": \"fly\", \"arguments\": {}}", "```json\n{}\n```", kDone});
   MemoryObserver obs;
   const auto r = EpisodeRunner(f.robot, p, obs, {.instruction = "x"}).run();
-  EXPECT_EQ(r.model_outcome, "protocol_error");
+  EXPECT_EQ(to_string(r.model_outcome), "protocol_error");
   EXPECT_EQ(r.decisions, 3);
 }
 
 TEST(Episode, TheDecisionBudgetIsEnforced) {
   Fixture f;
-  std::vector<std::string> replies(10, R"({"name": "check_path", "arguments": {"poses": [{"left": null, "right": {"pose_xyzquat": [0.3, 0, 0.15, 0, 1, 0, 0]}}], "note": "probe"}})");
+  std::vector<std::string> replies(
+      10,
+      R"({"name": "check_path", "arguments": {"poses": [{"left": null, "right": {"pose_xyzquat": [0.3, 0, 0.15, 0, 1, 0, 0]}}], "note": "probe"}})");
   ListProvider p(replies);
   MemoryObserver obs;
   const auto r = EpisodeRunner(f.robot, p, obs, {.instruction = "x", .max_decisions = 4}).run();
-  EXPECT_EQ(r.model_outcome, "budget");
+  EXPECT_EQ(to_string(r.model_outcome), "budget");
   EXPECT_EQ(r.decisions, 4);
   const auto results = obs.of("tool_result");
   ASSERT_EQ(results.size(), 4u);
@@ -115,7 +123,9 @@ TEST(Episode, TheDecisionBudgetIsEnforced) {
 TEST(Episode, UnreachableMotionIsRejectedAndNothingMoves) {
   Fixture f;
   const auto before = f.robot.measure();
-  ListProvider p({R"({"name": "move_to", "arguments": {"target": {"left": {"pose_xyzquat": [1.5, 0, 0.2, 0, 1, 0, 0]}, "right": null}, "note": "far"}})", kDone});
+  ListProvider p(
+      {R"({"name": "move_to", "arguments": {"target": {"left": {"pose_xyzquat": [1.5, 0, 0.2, 0, 1, 0, 0]}, "right": null}, "note": "far"}})",
+       kDone});
   MemoryObserver obs;
   EpisodeRunner(f.robot, p, obs, {.instruction = "x"}).run();
   const auto res = obs.of("tool_result")[0]["result"];
@@ -130,12 +140,13 @@ TEST(Episode, EndOfReplayAndInterruptEndTheEpisode) {
   Fixture f;
   ListProvider p({});
   MemoryObserver obs;
-  EXPECT_EQ(EpisodeRunner(f.robot, p, obs, {.instruction = "x"}).run().model_outcome, "replay_exhausted");
-  EpisodeRunner::request_interrupt();
+  EXPECT_EQ(to_string(EpisodeRunner(f.robot, p, obs, {.instruction = "x"}).run().model_outcome),
+            "replay_exhausted");
+  interrupt::request();
   ListProvider q({kDone});
   const auto r = EpisodeRunner(f.robot, q, obs, {.instruction = "x"}).run();
-  EpisodeRunner::clear_interrupt();
-  EXPECT_EQ(r.model_outcome, "interrupted");
+  interrupt::clear();
+  EXPECT_EQ(to_string(r.model_outcome), "interrupted");
   EXPECT_EQ(r.decisions, 0);
 }
 
@@ -145,7 +156,7 @@ TEST(Episode, ScriptedOracleCompletesTheTShape) {
   providers::ScriptedProvider p([&] { return oracle.next_reply(); });
   MemoryObserver obs;
   const auto r = EpisodeRunner(f.robot, p, obs, {.instruction = f.task->instruction()}).run();
-  EXPECT_EQ(r.model_outcome, "done");
+  EXPECT_EQ(to_string(r.model_outcome), "done");
   EXPECT_LT(r.decisions, 60);
   const auto check = f.task->check(f.robot);
   EXPECT_TRUE(check.success) << check.details.dump(1);
@@ -162,12 +173,13 @@ TEST(Episode, CompletionReviewSendsAnUnconfirmedDoneBackToTheLoop) {
   o.instruction = "arrange";
   o.reviewer = &reviewer;
   const auto r = EpisodeRunner(f.robot, model, obs, o).run();
-  EXPECT_EQ(r.model_outcome, "done");
+  EXPECT_EQ(to_string(r.model_outcome), "done");
   EXPECT_EQ(r.decisions, 2);
   const auto results = obs.of("tool_result");
   ASSERT_EQ(results.size(), 2u);
   EXPECT_EQ(results[0]["result"]["reason"], "completion_rejected");
-  EXPECT_NE(results[0]["result"]["message"].get<std::string>().find("not in a T"), std::string::npos);
+  EXPECT_NE(results[0]["result"]["message"].get<std::string>().find("not in a T"),
+            std::string::npos);
   EXPECT_EQ(obs.of("completion_review").size(), 2u);
   // The reviewer saw fresh images and the model's summary, and no tools.
   ASSERT_FALSE(reviewer.conversations.empty());
@@ -178,21 +190,24 @@ TEST(Episode, CompletionReviewSendsAnUnconfirmedDoneBackToTheLoop) {
 TEST(Episode, CompletionReviewsAreBounded) {
   Fixture f;
   ListProvider model({kDone, kDone, kDone});
-  ListProvider reviewer({R"({"verdict": "reject", "reason": "no"})", R"({"verdict": "reject", "reason": "no"})"});
+  ListProvider reviewer(
+      {R"({"verdict": "reject", "reason": "no"})", R"({"verdict": "reject", "reason": "no"})"});
   MemoryObserver obs;
   EpisodeOptions o;
   o.instruction = "arrange";
   o.reviewer = &reviewer;
   o.max_reviews = 1;
   const auto r = EpisodeRunner(f.robot, model, obs, o).run();
-  EXPECT_EQ(r.model_outcome, "done");
+  EXPECT_EQ(to_string(r.model_outcome), "done");
   EXPECT_EQ(r.decisions, 2);
   EXPECT_EQ(obs.of("completion_review").size(), 1u);
 }
 
 TEST(Episode, ReturnHomeBringsBothArmsHome) {
   Fixture f;
-  ListProvider p({R"({"name": "move_to", "arguments": {"target": {"left": null, "right": {"pose_xyzquat": [0.3, 0, 0.15, 0, 1, 0, 0]}}, "note": "down"}})", kDone});
+  ListProvider p(
+      {R"({"name": "move_to", "arguments": {"target": {"left": null, "right": {"pose_xyzquat": [0.3, 0, 0.15, 0, 1, 0, 0]}}, "note": "down"}})",
+       kDone});
   MemoryObserver obs;
   EpisodeRunner(f.robot, p, obs, {.instruction = "x", .return_home = true}).run();
   for (const auto& m : f.robot.measure())

@@ -17,7 +17,7 @@ using testing::FakeApiServer;
 struct Recorder : EpisodeObserver {
   std::vector<json> events, usages;
   void event(json e) override { events.push_back(std::move(e)); }
-  void frame(int, const std::string&, const std::vector<std::uint8_t>&) override {}
+  void frame(int, const std::string&, const std::vector<std::uint8_t>&, FrameSource) override {}
   void progress(const json&) override {}
   void usage(const json& u) override { usages.push_back(u); }
   int count(const std::string& type) const {
@@ -27,11 +27,13 @@ struct Recorder : EpisodeObserver {
   }
 };
 
-const json kMove = {{"target", {{"left", nullptr}, {"right", {{"pose_xyzquat", {0.3, 0, 0.15, 0, 1, 0, 0}}}}}},
-                    {"note", "lower the right gripper"}};
+const json kMove = {
+    {"target", {{"left", nullptr}, {"right", {{"pose_xyzquat", {0.3, 0, 0.15, 0, 1, 0, 0}}}}}},
+    {"note", "lower the right gripper"}};
 const json kDone = {{"summary", "done"}, {"hindsight", ""}};
 
-json call_for(const std::string& api, const std::string& name, const json& args, const std::string& id) {
+json call_for(const std::string& api, const std::string& name, const json& args,
+              const std::string& id) {
   if (api == "openai-responses") return testing::responses_call(name, args, id);
   if (api == "openai-chat") return testing::chat_call(name, args, id);
   return testing::anthropic_call(name, args, id);
@@ -40,7 +42,9 @@ json call_for(const std::string& api, const std::string& name, const json& args,
 class ModelEpisode : public ::testing::TestWithParam<std::string> {
  protected:
   std::unique_ptr<sim::Task> task = sim::make_task("arrange_t_shape");
-  sim::SimRobot robot{motion::load_robot_profile("yam"), task->objects_xml(), {.image_width = 160, .image_height = 120}};
+  sim::SimRobot robot{motion::load_robot_profile("yam"),
+                      task->objects_xml(),
+                      {.image_width = 160, .image_height = 120}};
   //! The provider of this test's API, pointed at server.
   std::unique_ptr<providers::ModelApiProvider> provider_for(const FakeApiServer& server) const {
     providers::ModelApiOptions o;
@@ -56,8 +60,17 @@ class ModelEpisode : public ::testing::TestWithParam<std::string> {
 TEST_P(ModelEpisode, RetriesThenMovesThenDoneWithLinkedResults) {
   const std::string api = GetParam();
   FakeApiServer server;
-  server.push({429, R"({"error": {"message": "rate limited", "type": "rate_limit_error"}})", {{"retry-after-ms", "10"}}, 0, false});
-  server.push({api == "anthropic" ? 529 : 500, R"({"type": "error", "error": {"type": "overloaded_error", "message": "Overloaded"}})", {{"retry-after", "0"}}, 0, false});
+  server.push({429,
+               R"({"error": {"message": "rate limited", "type": "rate_limit_error"}})",
+               {{"retry-after-ms", "10"}},
+               0,
+               false});
+  server.push(
+      {api == "anthropic" ? 529 : 500,
+       R"({"type": "error", "error": {"type": "overloaded_error", "message": "Overloaded"}})",
+       {{"retry-after", "0"}},
+       0,
+       false});
   server.push_json(call_for(api, "move_to", kMove, "a"));
   server.push_json(call_for(api, "done", kDone, "b"));
   task->reset(robot, 0);
@@ -67,7 +80,7 @@ TEST_P(ModelEpisode, RetriesThenMovesThenDoneWithLinkedResults) {
   eo.instruction = task->instruction();
   eo.retry.max_retries = 3;
   const auto result = EpisodeRunner(robot, *provider, rec, eo).run();
-  EXPECT_EQ(result.model_outcome, "done") << result.message;
+  EXPECT_EQ(to_string(result.model_outcome), "done") << result.message;
   EXPECT_EQ(result.decisions, 2);
   EXPECT_EQ(rec.count("provider_retry"), 2);
   // Step 0 was observed three times (two retries), and the motion ran once.
@@ -97,17 +110,22 @@ TEST_P(ModelEpisode, RetriesThenMovesThenDoneWithLinkedResults) {
   ASSERT_EQ(rec.usages.size(), 2u);
   EXPECT_EQ(rec.usages[0]["retries"], 2);
   EXPECT_GT(rec.usages[0]["input_tokens"].get<int>(), 0);
-  for (const auto& e : rec.events) EXPECT_EQ(e.dump().find("sk-never-in-a-record"), std::string::npos);
+  for (const auto& e : rec.events)
+    EXPECT_EQ(e.dump().find("sk-never-in-a-record"), std::string::npos);
 }
 
 TEST_P(ModelEpisode, NonRetryableErrorEndsAsAFaultWithTheApiMessage) {
   const std::string api = GetParam();
   FakeApiServer server;
-  server.push({401, R"({"error": {"type": "authentication_error", "message": "invalid x-api-key"}})", {}, 0, false});
+  server.push({401,
+               R"({"error": {"type": "authentication_error", "message": "invalid x-api-key"}})",
+               {},
+               0,
+               false});
   auto provider = provider_for(server);
   Recorder rec;
   const auto result = EpisodeRunner(robot, *provider, rec, {.instruction = "x"}).run();
-  EXPECT_EQ(result.model_outcome, "fault");
+  EXPECT_EQ(to_string(result.model_outcome), "fault");
   EXPECT_NE(result.message.find("invalid x-api-key"), std::string::npos);
   EXPECT_EQ(result.decisions, 0);
   EXPECT_EQ(server.requests().size(), 1u);
@@ -117,23 +135,29 @@ TEST_P(ModelEpisode, SeveralToolCallsInOneReplyAreARefusedDecision) {
   const std::string api = GetParam();
   FakeApiServer server;
   json two = call_for(api, "done", kDone, "a");
-  if (api == "openai-responses") two["output"].push_back(two["output"][0]);
-  else if (api == "openai-chat") two["choices"][0]["message"]["tool_calls"].push_back(two["choices"][0]["message"]["tool_calls"][0]);
-  else two["content"].push_back(two["content"][0]);
+  if (api == "openai-responses")
+    two["output"].push_back(two["output"][0]);
+  else if (api == "openai-chat")
+    two["choices"][0]["message"]["tool_calls"].push_back(
+        two["choices"][0]["message"]["tool_calls"][0]);
+  else
+    two["content"].push_back(two["content"][0]);
   server.push_json(two);
   server.push_json(call_for(api, "done", kDone, "b"));
   auto provider = provider_for(server);
   Recorder rec;
   const auto result = EpisodeRunner(robot, *provider, rec, {.instruction = "x"}).run();
   EXPECT_EQ(result.decisions, 2);
-  EXPECT_EQ(result.model_outcome, "done");
+  EXPECT_EQ(to_string(result.model_outcome), "done");
   bool refused = false;
   for (const auto& e : rec.events)
-    if (e["type"] == "tool_result" && e["step"] == 0) refused = e["result"]["reason"] == "multiple_objects";
+    if (e["type"] == "tool_result" && e["step"] == 0)
+      refused = e["result"]["reason"] == "multiple_objects";
   EXPECT_TRUE(refused);
 }
 
-INSTANTIATE_TEST_SUITE_P(Apis, ModelEpisode, ::testing::Values("openai-responses", "openai-chat", "anthropic"));
+INSTANTIATE_TEST_SUITE_P(Apis, ModelEpisode,
+                         ::testing::Values("openai-responses", "openai-chat", "anthropic"));
 
 }  // namespace
 }  // namespace gptpolicy::agent

@@ -1,6 +1,8 @@
 // `gptpolicy run` end to end through the real binary: run directory, labels, replay, crash
 // safety and the viewer in headless Chromium.
+#include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -8,11 +10,11 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <thread>
-
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
+#include <utility>
+#include <vector>
 
 namespace {
 
@@ -20,7 +22,8 @@ using nlohmann::json;
 namespace fs = std::filesystem;
 
 fs::path fresh(const std::string& name) {
-  const auto d = fs::temp_directory_path() / ("gptpolicy_run_" + name + "_" + std::to_string(::getpid()));
+  const auto d =
+      fs::temp_directory_path() / ("gptpolicy_run_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(d);
   return d;
 }
@@ -69,14 +72,18 @@ TEST(Run, ReplayEpisodeWritesTheWholeRunDirectory) {
   const auto out = fresh("replay");
   const auto replies = fresh("replies.txt");
   std::ofstream(replies)
-      << R"({"name": "check_path", "arguments": {"poses": [{"left": null, "right": {"pose_xyzquat": [0.3, 0, 0.15, 0, 1, 0, 0]}}], "note": "probe"}})" "\n"
+      << R"({"name": "check_path", "arguments": {"poses": [{"left": null, "right": {"pose_xyzquat": [0.3, 0, 0.15, 0, 1, 0, 0]}}], "note": "probe"}})"
+         "\n"
       << "```json\n"
-      << R"({"name": "move_to", "arguments": {"target": {"left": null, "right": {"pose_xyzquat": [0.3, 0, 0.15, 0, 1, 0, 0]}}, "note": "down"}})" "\n";
+      << R"({"name": "move_to", "arguments": {"target": {"left": null, "right": {"pose_xyzquat": [0.3, 0, 0.15, 0, 1, 0, 0]}}, "note": "down"}})"
+         "\n";
   ASSERT_EQ(sh(bin() + " run --task arrange_t_shape --seed 1 --policy replay --replay " +
-               replies.string() + " --out " + out.string() + " --video-fps 5 > " + out.string() + ".txt 2>&1"),
+               replies.string() + " --out " + out.string() + " --video-fps 5 > " + out.string() +
+               ".txt 2>&1"),
             0);
-  for (const char* f : {"config.json", "protocol.json", "events.jsonl", "status.json", "usage.json",
-                        "viewer.html", "video/top.mp4", "video/left_wrist.mp4", "video/right_wrist.mp4"})
+  for (const char* f :
+       {"config.json", "protocol.json", "events.jsonl", "status.json", "usage.json", "viewer.html",
+        "video/top.mp4", "video/left_wrist.mp4", "video/right_wrist.mp4"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
   const auto status = read_json(out / "status.json");
   EXPECT_EQ(status["state"], "finished");
@@ -108,12 +115,15 @@ TEST(Run, ReplayEpisodeWritesTheWholeRunDirectory) {
 TEST(Run, NoopFailsAndScriptedSucceeds) {
   const auto noop = fresh("noop");
   ASSERT_EQ(sh(bin() + " run --task arrange_t_shape --seed 2 --policy noop --video-fps 0 --out " +
-               noop.string() + " > /dev/null 2>&1"), 0);
+               noop.string() + " > /dev/null 2>&1"),
+            0);
   EXPECT_EQ(read_json(noop / "status.json")["outcome"], "failure");
   EXPECT_EQ(read_json(noop / "status.json")["model_outcome"], "done");
   const auto scripted = fresh("scripted");
-  ASSERT_EQ(sh(bin() + " run --task arrange_t_shape --seed 2 --policy scripted --video-fps 0 --out " +
-               scripted.string() + " > /dev/null 2>&1"), 0);
+  ASSERT_EQ(
+      sh(bin() + " run --task arrange_t_shape --seed 2 --policy scripted --video-fps 0 --out " +
+         scripted.string() + " > /dev/null 2>&1"),
+      0);
   EXPECT_EQ(read_json(scripted / "status.json")["outcome"], "success");
   fs::remove_all(noop);
   fs::remove_all(scripted);
@@ -123,7 +133,8 @@ TEST(Run, SecretsInTheEnvironmentNeverReachTheRecord) {
   const auto out = fresh("secret");
   ASSERT_EQ(sh("OPENAI_API_KEY=sk-test-secret-123 ANTHROPIC_API_KEY=ant-secret-456 " + bin() +
                " run --task arrange_t_shape --policy noop --video-fps 0 --out " + out.string() +
-               " > /dev/null 2>&1"), 0);
+               " > /dev/null 2>&1"),
+            0);
   for (const auto& f : fs::recursive_directory_iterator(out)) {
     if (!f.is_regular_file()) continue;
     std::ifstream in(f.path(), std::ios::binary);
@@ -153,6 +164,7 @@ TEST(Run, KilledRunKeepsEveryEventAndRecovers) {
   EXPECT_GE(status["step"].get<int>(), 2);
   ASSERT_EQ(sh(bin() + " view --recover " + out.string() + " > /dev/null"), 0);
   EXPECT_EQ(read_json(out / "status.json")["state"], "crashed");
+  EXPECT_EQ(read_json(out / "status.json")["model_outcome"], "crashed");  // killed, not interrupted
   EXPECT_TRUE(fs::exists(out / "video" / "top.mp4"));
   EXPECT_TRUE(fs::exists(out / "viewer.html"));
   fs::remove_all(out);
@@ -165,21 +177,32 @@ TEST(Tasks, ListsEveryTaskWithItsInstruction) {
   ASSERT_GE(tasks.size(), 2u);
   bool t_shape = false;
   for (const auto& t : tasks)
-    if (t["id"] == "arrange_t_shape") t_shape = t["success_criterion"] == true && !t["instruction"].get<std::string>().empty();
+    if (t["id"] == "arrange_t_shape")
+      t_shape = t["success_criterion"] == true && !t["instruction"].get<std::string>().empty();
   EXPECT_TRUE(t_shape);
-  EXPECT_NE(sh(bin() + " run --task juggle --policy noop --out " + list.string() + ".run > /dev/null 2>&1"), 0);
-  EXPECT_NE(sh(bin() + " run --context human_video --policy noop --out " + list.string() + ".run2 > /dev/null 2>&1"), 0);
+  EXPECT_NE(sh(bin() + " run --task juggle --policy noop --out " + list.string() +
+               ".run > /dev/null 2>&1"),
+            0);
+  EXPECT_NE(sh(bin() + " run --context human_video --policy noop --out " + list.string() +
+               ".run2 > /dev/null 2>&1"),
+            0);
   fs::remove(list);
 }
 
 TEST(Run, HumanLabelAsksTheOperatorAfterTheEpisode) {
   const auto out = fresh("label");
-  ASSERT_EQ(sh("echo y | " + bin() + " run --task arrange_t_shape --policy noop --label human --video-fps 0 --out " +
-               out.string() + " > /dev/null 2>&1"), 0);
+  ASSERT_EQ(sh("echo y | " + bin() +
+               " run --task arrange_t_shape --policy noop --label human --video-fps 0 --out " +
+               out.string() + " > /dev/null 2>&1"),
+            0);
   const auto status = read_json(out / "status.json");
   EXPECT_EQ(status["outcome"], "success");
   EXPECT_EQ(status["outcome_source"], "human");
   EXPECT_EQ(status["model_outcome"], "done");
+  // The simulator's own check is kept beside the human label: noop leaves the blocks scattered.
+  ASSERT_TRUE(status.contains("simulator_check")) << status.dump(1);
+  EXPECT_EQ(status["simulator_check"]["success"], false);
+  EXPECT_TRUE(status["simulator_check"]["details"].is_object());
   fs::remove_all(out);
 }
 
@@ -198,30 +221,121 @@ TEST(Run, CtrlCStopsAndFinishesTheRecordCleanly) {
   fs::remove_all(out);
 }
 
+// Runs `gptpolicy ARGS` with stdout and stderr captured in one string.
+std::pair<int, std::string> run_capture(const std::string& args) {
+  const auto log = fresh("log.txt");
+  const int code = sh(bin() + " " + args + " > " + log.string() + " 2>&1 < /dev/null");
+  std::ifstream in(log);
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  fs::remove(log);
+  return {code, text};
+}
+
+TEST(Run, EveryBadOptionIsRefusedBeforeTheRunDirectoryExists) {
+  const auto out = fresh("refused");
+  const auto missing_key = fresh("no-such-key");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"--history bogus", "--history"},
+      {"--history 'live-window 0'", "--history"},
+      {"--task juggle", "--task"},
+      {"--robot no_such_robot", "--robot"},
+      {"--policy replay", "--replay"},
+      {"--policy replay --replay " + fresh("no-such-replies").string(), "--replay"},
+      {"--policy noop --replay /etc/hostname", "--replay"},
+      {"--policy openai-chat", "--model"},
+      {"--policy anthropic --model m --key-file " + missing_key.string(), "--key-file"},
+      {"--policy noop --review-policy anthropic", "--review-model"},
+      {"--policy noop --context human_video", "--context"},
+      {"--policy noop --video-fps -1", "--video-fps"},
+      {"--policy noop --retries -1", "--retries"},
+      {"--policy noop --timeout 0", "--timeout"},
+      {"--policy noop --max-reviews -2", "--max-reviews"},
+      {"--policy noop --max-decisions 0", "--max-decisions"},
+      {"--policy noop --label maybe", "--label"},
+      {"--policy noop --tool-mode xml", "--tool-mode"},
+  };
+  for (const auto& [args, flag] : cases) {
+    const auto [code, text] = run_capture("run " + args + " --out " + out.string());
+    EXPECT_EQ(code, 2) << args << "\n" << text;
+    EXPECT_NE(text.find(flag), std::string::npos) << args << " does not name " << flag << ":\n"
+                                                  << text;
+    EXPECT_FALSE(fs::exists(out)) << args << " left a run directory";
+    fs::remove_all(out);
+  }
+  // The default location under runs/ is not created either.
+  const auto cwd = fresh("cwd");
+  fs::create_directories(cwd);
+  EXPECT_EQ(sh("cd " + cwd.string() + " && " + bin() + " run --history bogus > /dev/null 2>&1"), 2);
+  EXPECT_FALSE(fs::exists(cwd / "runs"));
+  fs::remove_all(cwd);
+}
+
+TEST(Run, ARecordThatCannotBeWrittenEndsTheRunAsAFault) {
+  // The file size limit makes writes fail like a full disk (SIGXFSZ ignored, so EFBIG).
+  const auto out = fresh("fsize");
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::signal(SIGXFSZ, SIG_IGN);
+    rlimit r{};
+    ::getrlimit(RLIMIT_FSIZE, &r);
+    r.rlim_cur = 40 * 1024;  // above every single file but events.jsonl, which passes it in ~12 steps
+    ::setrlimit(RLIMIT_FSIZE, &r);
+    const std::string b = bin(), o = out.string(), log = out.string() + ".txt";
+    ::freopen(log.c_str(), "w", stdout);
+    ::freopen(log.c_str(), "a", stderr);
+    ::execl(b.c_str(), b.c_str(), "run", "--task", "arrange_t_shape", "--policy", "scripted",
+            "--video-fps", "0", "--out", o.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  int wstatus = 0;
+  ::waitpid(pid, &wstatus, 0);
+  ASSERT_TRUE(WIFEXITED(wstatus));
+  std::ifstream log(out.string() + ".txt");
+  const std::string text((std::istreambuf_iterator<char>(log)), {});
+  const auto status = read_json(out / "status.json");
+  EXPECT_EQ(status["state"], "finished") << text;
+  EXPECT_EQ(status["model_outcome"], "fault") << text;
+  ASSERT_TRUE(status["record_error"].is_string()) << status.dump(1);
+  EXPECT_NE(status["record_error"].get<std::string>().find("cannot write " + out.string()),
+            std::string::npos);
+  EXPECT_NE(status["error"].get<std::string>().find("cannot write"), std::string::npos);
+  EXPECT_NE(text.find("fault"), std::string::npos) << text;
+  fs::remove_all(out);
+  fs::remove(out.string() + ".txt");
+}
+
 TEST(Viewer, RendersInHeadlessChromiumWithOneSectionPerDecision) {
-  if (sh("command -v chromium > /dev/null") != 0) GTEST_FAIL() << "chromium is not installed (make deps)";
+  if (sh("command -v chromium > /dev/null") != 0)
+    GTEST_FAIL() << "chromium is not installed (make deps)";
   const auto out = fresh("viewer");
-  ASSERT_EQ(sh(bin() + " run --task arrange_t_shape --seed 3 --policy scripted --video-fps 0 --max-decisions 5 --out " +
-               out.string() + " > /dev/null 2>&1"), 0);
+  ASSERT_EQ(sh(bin() +
+               " run --task arrange_t_shape --seed 3 --policy scripted --video-fps 0 "
+               "--max-decisions 5 --out " +
+               out.string() + " > /dev/null 2>&1"),
+            0);
   int decisions = 0;
   for (const auto& e : events(out)) decisions += e["type"] == "decision";
   ASSERT_EQ(decisions, 5);
   const std::string flags =
       " --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
       "--disable-background-networking --disable-component-update --disable-sync "
-      "--user-data-dir=" + out.string() + "/chrome-profile ";
+      "--user-data-dir=" +
+      out.string() + "/chrome-profile ";
   const std::string url = "file://" + (out / "viewer.html").string();
   ASSERT_EQ(sh("chromium" + flags + "--virtual-time-budget=5000 --dump-dom " + url + " > " +
-               out.string() + "/dom.html 2>/dev/null"), 0);
+               out.string() + "/dom.html 2>/dev/null"),
+            0);
   std::ifstream dom(out / "dom.html");
   const std::string html((std::istreambuf_iterator<char>(dom)), {});
   const std::regex section("<section class=\"step\"");
-  const auto n = std::distance(std::sregex_iterator(html.begin(), html.end(), section), std::sregex_iterator());
+  const auto n = std::distance(std::sregex_iterator(html.begin(), html.end(), section),
+                               std::sregex_iterator());
   EXPECT_EQ(n, decisions);
   EXPECT_NE(html.find("data:image/jpeg;base64,"), std::string::npos);
   // A screenshot that is not blank.
   ASSERT_EQ(sh("chromium" + flags + "--window-size=1000,800 --screenshot=" + out.string() +
-               "/shot.png " + url + " > /dev/null 2>&1"), 0);
+               "/shot.png " + url + " > /dev/null 2>&1"),
+            0);
   ASSERT_TRUE(fs::exists(out / "shot.png"));
   EXPECT_GT(fs::file_size(out / "shot.png"), 20000u);
   fs::remove_all(out);

@@ -1,2 +1,2 @@
-add_library(gptpolicy_agent episode.cpp executor.cpp)
-target_link_libraries(gptpolicy_agent PUBLIC gptpolicy_robot gptpolicy_providers)
+add_library(gptpolicy_agent episode.cpp episode_setup.cpp executor.cpp outcome.cpp)
+target_link_libraries(gptpolicy_agent PUBLIC gptpolicy_robot gptpolicy_providers gptpolicy_sim)

@@ -1,9 +1,11 @@
 #include "gptpolicy/agent/episode.hpp"
 
+#include <algorithm>
 #include <chrono>
-#include <thread>
+#include <cmath>
 
 #include "gptpolicy/data_paths.hpp"
+#include "gptpolicy/interrupt.hpp"
 #include "gptpolicy/perception/image.hpp"
 #include "gptpolicy/protocol/envelope.hpp"
 
@@ -36,32 +38,38 @@ protocol::ArmState to_state(const robot::ArmMeasurement& m) {
 // F1 orders the wrist views before the top view.
 int camera_rank(const std::string& c) { return c == "left_wrist" ? 0 : c == "right_wrist" ? 1 : 2; }
 
+const char* const kInterrupted = "the operator interrupted the episode";
+
 }  // namespace
-
-std::atomic<bool> EpisodeRunner::interrupted_{false};
-
-void EpisodeRunner::request_interrupt() { interrupted_ = true; }
-void EpisodeRunner::clear_interrupt() { interrupted_ = false; }
 
 EpisodeRunner::EpisodeRunner(robot::Robot& robot, providers::Provider& provider,
                              EpisodeObserver& observer, EpisodeOptions options)
-    : robot_(robot), provider_(provider), observer_(observer), options_(std::move(options)),
+    : robot_(robot),
+      provider_(provider),
+      observer_(observer),
+      options_(std::move(options)),
       executor_(robot) {}
 
-void EpisodeRunner::pause(double seconds) const {
-  const auto until = Clock::now() + std::chrono::duration<double>(seconds);
-  while (Clock::now() < until && !interrupted_)
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+void EpisodeRunner::pause(double seconds) {
+  const int ms = static_cast<int>(std::ceil(std::max(0.0, seconds) * 1000.0));
+  // The wake pipe never carries data of its own: this returns on the interrupt or the timeout.
+  if (interrupt::wake_fd() >= 0) {
+    interrupt::wait_readable(interrupt::wake_fd(), ms);
+    return;
+  }
+  const auto until = Clock::now() + std::chrono::milliseconds(ms);
+  while (Clock::now() < until && !interrupt::requested()) interrupt::wait_readable(-1, 20);
 }
 
 void EpisodeRunner::observe(int step, const std::optional<json>& previous_result,
-                            context::Conversation& conversation) {
+                            context::Conversation& conversation, FrameSource source) {
   const auto state = robot_.measure();
   auto frames = robot_.capture();
   std::sort(frames.begin(), frames.end(), [](const auto& a, const auto& b) {
     return camera_rank(a.camera) < camera_rank(b.camera);
   });
-  executor_.remember_cameras(step, frames);
+  // locate_point's reference_step refers to what the model saw, not the reviewer.
+  if (source == FrameSource::observation) executor_.remember_cameras(step, frames);
   protocol::Observation obs;
   obs.instruction = options_.instruction;
   obs.env_step = step;
@@ -73,7 +81,7 @@ void EpisodeRunner::observe(int step, const std::optional<json>& previous_result
     const std::string id = "live_" + f.camera;
     obs.images.push_back({f.camera, id, f.image.width, f.image.height, f.capture_s});
     auto jpeg = perception::encode_jpeg(f.image, options_.jpeg_quality);
-    observer_.frame(step, f.camera, jpeg);
+    observer_.frame(step, f.camera, jpeg, source);
     images.push_back(context::Block::make_image(std::move(jpeg), id, "live", f.camera));
   }
   const json envelope = protocol::build_envelope(obs);
@@ -81,14 +89,16 @@ void EpisodeRunner::observe(int step, const std::optional<json>& previous_result
   for (auto& b : images) turn.blocks.push_back(std::move(b));
   conversation.turns.push_back(std::move(turn));
   conversation.step = step;
-  observer_.event({{"type", "observation"}, {"step", step}, {"envelope", envelope}});
+  observer_.event({{"type", source == FrameSource::review ? "review_observation" : "observation"},
+                   {"step", step},
+                   {"envelope", envelope}});
 }
 
 std::optional<std::string> EpisodeRunner::review(const protocol::Done& done, int step) {
   context::Conversation c;
   c.system = context::load_system_prompt((asset_dir() / "prompts" / "review.md").string());
   c.step = step;
-  observe(step, std::nullopt, c);
+  observe(step, std::nullopt, c, FrameSource::review);
   c.turns.back().blocks.insert(c.turns.back().blocks.begin(),
                                context::Block::make_text("Robot's summary: " + done.summary));
   ++reviews_;
@@ -99,184 +109,287 @@ std::optional<std::string> EpisodeRunner::review(const protocol::Done& done, int
     reason = "review unavailable (" + reply.error().message + "); done stands";
   } else {
     const auto obj = protocol::extract_object(reply->text);
-    if (obj && obj->value("verdict", "") == "reject") outcome = "reject";
-    reason = obj ? obj->value("reason", "") : "unreadable review reply; done stands";
+    const auto field = [&](const char* key) {
+      const auto it = obj->find(key);
+      return it != obj->end() && it->is_string() ? it->get<std::string>() : std::string();
+    };
+    if (obj && obj->is_object() && field("verdict") == "reject") outcome = "reject";
+    reason = obj && obj->is_object() ? field("reason") : "unreadable review reply; done stands";
     verdict = {{"raw", reply->text}};
   }
-  verdict.update({{"type", "completion_review"}, {"step", step}, {"verdict", outcome},
-                  {"reason", reason}, {"review", reviews_}});
+  verdict.update({{"type", "completion_review"},
+                  {"step", step},
+                  {"verdict", outcome},
+                  {"reason", reason},
+                  {"review", reviews_}});
   observer_.event(verdict);
-  if (outcome == "reject") return reason.empty() ? "the reviewer did not see the task done" : reason;
+  if (outcome == "reject")
+    return reason.empty() ? "the reviewer did not see the task done" : reason;
   return std::nullopt;
 }
 
-EpisodeResult EpisodeRunner::run() {
-  EpisodeResult result;
+void EpisodeRunner::end(Loop& loop, ModelOutcome outcome, std::string message) {
+  loop.result.model_outcome = outcome;
+  loop.result.message = std::move(message);
+  loop.ended = true;
+}
+
+bool EpisodeRunner::stop_if_interrupted(Loop& loop) {
+  if (!interrupt::requested()) return false;
+  robot_.stop();
+  end(loop, ModelOutcome::interrupted, kInterrupted);
+  return true;
+}
+
+void EpisodeRunner::begin(Loop& loop) {
   const auto& catalog = protocol::ToolCatalog::builtin(options_.embodiment);
-  context::Conversation conversation;
-  conversation.system = context::load_system_prompt();
-  conversation.tools = catalog.to_json();
+  loop.conversation.system = context::load_system_prompt();
+  loop.conversation.tools = catalog.to_json();
   if (!options_.references.empty()) {
     context::Turn refs;
     refs.blocks = options_.references;
-    conversation.turns.push_back(std::move(refs));
+    loop.conversation.turns.push_back(std::move(refs));
   }
-  const double sim_start = robot_.now();
-  observer_.event({{"type", "episode_start"}, {"step", 0}, {"instruction", options_.instruction},
-                   {"provider", provider_.name()}, {"robot", robot_.profile().name},
+  loop.sim_start = robot_.now();
+  observer_.event({{"type", "episode_start"},
+                   {"step", 0},
+                   {"instruction", options_.instruction},
+                   {"provider", provider_.name()},
+                   {"robot", robot_.profile().name},
                    {"max_decisions", options_.max_decisions}});
-  std::optional<json> previous_result;
-  int consecutive_errors = 0;
-  std::string last_tool;
-  auto finish = [&](std::string outcome, std::string message) {
-    result.model_outcome = std::move(outcome);
-    result.message = std::move(message);
-  };
+}
 
-  for (int step = 0;; ++step) {
-    if (interrupted_) {
-      robot_.stop();
-      finish("interrupted", "the operator interrupted the episode");
-      break;
-    }
-    if (result.decisions >= options_.max_decisions) {
-      finish("budget", "the decision budget of " + std::to_string(options_.max_decisions) + " is spent");
-      break;
-    }
-    // Observation: state, images, envelope (F1).
-    const auto host_start = Clock::now();
-    observe(step, previous_result, conversation);
-    double host = seconds_since(host_start);
+EpisodeRunner::Decision EpisodeRunner::ask(Loop& loop, int step) {
+  const auto call_start = Clock::now();
+  Decision d{provider_.decide(context::apply_history(loop.conversation, options_.history))};
+  while (!d.reply && d.reply.error().retryable && !interrupt::requested() &&
+         d.retries < options_.retry.max_retries) {
+    const auto& e = d.reply.error();
+    const double delay = providers::retry_delay_s(options_.retry, d.retries, e.retry_after_s, rng_);
+    if (seconds_since(call_start) + delay > options_.retry.total_deadline_s) break;
+    observer_.event({{"type", "provider_retry"},
+                     {"step", step},
+                     {"attempt", d.retries + 1},
+                     {"code", e.code},
+                     {"message", e.message},
+                     {"delay_s", delay}});
+    pause(delay);
+    if (interrupt::requested()) break;
+    // The same step again, from a fresh observation; nothing has moved.
+    loop.conversation.turns.pop_back();
+    observe(step, loop.previous_result, loop.conversation, FrameSource::observation);
+    ++d.retries;
+    d.reply = provider_.decide(context::apply_history(loop.conversation, options_.history));
+  }
+  d.latency_s = seconds_since(call_start);
+  return d;
+}
 
-    // Decision.
-    const auto call_start = Clock::now();
-    auto reply = provider_.decide(context::apply_history(conversation, options_.history));
-    int retries = 0;
-    while (!reply && reply.error().retryable && !interrupted_ && retries < options_.retry.max_retries) {
-      const double delay = providers::retry_delay_s(options_.retry, retries, reply.error().retry_after_s, rng_);
-      if (seconds_since(call_start) + delay > options_.retry.total_deadline_s) break;
-      observer_.event({{"type", "provider_retry"}, {"step", step}, {"attempt", retries + 1},
-                       {"code", reply.error().code}, {"message", reply.error().message}, {"delay_s", delay}});
-      pause(delay);
-      // The same step again, from a fresh observation; nothing has moved.
-      conversation.turns.pop_back();
-      observe(step, previous_result, conversation);
-      ++retries;
-      reply = provider_.decide(context::apply_history(conversation, options_.history));
-    }
-    const double latency = seconds_since(call_start);
-    if (!reply) {
-      const auto& e = reply.error();
-      observer_.event({{"type", "provider_error"}, {"step", step}, {"code", e.code}, {"message", e.message}});
-      if (e.code == "replay_exhausted") finish("replay_exhausted", e.message);
-      else if (e.code == "interrupted") finish("interrupted", e.message);
-      else finish("fault", "provider " + provider_.name() + ": " + e.message);
-      break;
-    }
-    ++result.decisions;
-    json usage = reply->usage;
-    usage["step"] = step;
-    usage["latency_s"] = latency;
-    usage["retries"] = retries;
-    observer_.usage(usage);
+Expected<protocol::ToolCall, protocol::Rejection> EpisodeRunner::validate(
+    const providers::Reply& reply) const {
+  const auto& catalog = protocol::ToolCatalog::builtin(options_.embodiment);
+  if (reply.tool_calls > 1)
+    return unexpected(
+        protocol::Rejection{protocol::Reason::multiple_objects,
+                            std::to_string(reply.tool_calls) +
+                                " tool calls in one reply; call exactly one tool per decision",
+                            ""});
+  if (reply.tool_name)
+    return protocol::normalize_call(*reply.tool_name, reply.tool_arguments, catalog,
+                                    options_.limits);
+  return protocol::normalize_reply(reply.text, catalog, options_.limits);
+}
 
-    const auto parse_start = Clock::now();
-    Expected<protocol::ToolCall, protocol::Rejection> call =
-        reply->tool_calls > 1
-            ? Expected<protocol::ToolCall, protocol::Rejection>(unexpected(protocol::Rejection{
-                  protocol::Reason::multiple_objects,
-                  std::to_string(reply->tool_calls) + " tool calls in one reply; call exactly one tool per decision", ""}))
-        : reply->tool_name
-            ? protocol::normalize_call(*reply->tool_name, reply->tool_arguments, catalog, options_.limits)
-            : protocol::normalize_reply(reply->text, catalog, options_.limits);
-    json decision = {{"type", "decision"}, {"step", step}, {"raw", reply->text}, {"latency_s", latency}};
-    if (reply->tool_name) decision["native_call"] = {{"name", *reply->tool_name}, {"arguments", reply->tool_arguments}};
-    context::Turn answer;
-    answer.role = context::Turn::Role::assistant;
-    answer.blocks.push_back(context::Block::make_text(reply->text));
-    answer.call_id = reply->call_id;
-    if (reply->tool_name) {
-      answer.tool_name = *reply->tool_name;
-      answer.tool_arguments = reply->tool_arguments;
-    }
-    conversation.turns.push_back(std::move(answer));
-
-    protocol::ToolResult tool_result;
-    bool ends = false;
-    std::optional<robot::Fault> fault;
-    double motion_s = 0.0;
-    if (!call) {
-      decision["rejection"] = protocol::to_json(call.error());
-      observer_.event(decision);
-      tool_result = protocol::rejected("", call.error());
-      host += seconds_since(parse_start);
-      ++consecutive_errors;
-      last_tool = "(rejected)";
-    } else {
-      consecutive_errors = 0;
-      decision["request"] = call->to_json();
-      observer_.event(decision);
-      last_tool = call->name;
-      host += seconds_since(parse_start);
-      const auto exec_start = Clock::now();
-      Execution ex = executor_.execute(*call, step);
-      // Planning counts as host time; executing the motion on the robot does not.
-      motion_s = ex.dispatch_wall_s;
-      host += seconds_since(exec_start) - motion_s;
-      tool_result = std::move(ex.result);
-      ends = ex.ends_episode;
-      fault = ex.fault;
-      const auto* done_request = std::get_if<protocol::Done>(&call->request);
-      if (ends && done_request && options_.reviewer && reviews_ < options_.max_reviews) {
-        if (auto why = review(*done_request, step)) {
-          // An unconfirmed done goes back to the loop as the result of done.
-          tool_result = protocol::rejected("done", {protocol::Reason::completion_rejected,
-                                                    "completion review: " + *why, ""});
-          ends = false;
-        }
-      }
-      if (ends) {
-        if (const auto* d = std::get_if<protocol::Done>(&call->request)) finish("done", d->summary);
-        if (const auto* g = std::get_if<protocol::GiveUp>(&call->request)) finish("give_up", g->reason);
-      }
-    }
-    const auto record_start = Clock::now();
-    const json feedback = protocol::build_feedback(tool_result);
-    observer_.event({{"type", "tool_result"}, {"step", step}, {"result", feedback},
-                     {"trace", tool_result.trace}, {"sim_time_s", robot_.now() - sim_start}});
-    previous_result = feedback;
-    context::Turn tool_turn;
-    tool_turn.role = context::Turn::Role::tool;
-    tool_turn.call_id = conversation.turns.back().call_id;
-    tool_turn.is_error = tool_result.status == protocol::ResultStatus::rejected;
-    tool_turn.blocks.push_back(context::Block::make_text(feedback.dump()));
-    conversation.turns.push_back(std::move(tool_turn));
-    observer_.progress({{"state", "running"}, {"step", step}, {"decisions", result.decisions},
-                        {"last_tool", last_tool}, {"sim_time_s", robot_.now() - sim_start}});
-    host += seconds_since(record_start);
-    result.host_overhead_s.push_back(host);
-    observer_.event({{"type", "timing"}, {"step", step}, {"host_s", host}, {"model_s", latency},
-                     {"motion_wall_s", motion_s}});
-    if (fault) {
-      finish("fault", fault->code + ": " + fault->message);
-      break;
-    }
-    if (ends) break;
-    if (consecutive_errors >= options_.max_consecutive_protocol_errors) {
-      finish("protocol_error", std::to_string(consecutive_errors) + " consecutive replies were refused");
-      break;
+EpisodeRunner::Action EpisodeRunner::act(const protocol::ToolCall& call, int step) {
+  Action a;
+  Execution ex = executor_.execute(call, step);
+  a.motion_s = ex.dispatch_wall_s;
+  a.result = std::move(ex.result);
+  a.ends = ex.ends_episode;
+  a.fault = ex.fault;
+  const auto* done = std::get_if<protocol::Done>(&call.request);
+  if (a.ends && done && options_.reviewer && reviews_ < options_.max_reviews &&
+      !interrupt::requested()) {
+    if (auto why = review(*done, step)) {
+      // An unconfirmed done goes back to the loop as the result of done.
+      a.result = protocol::rejected(
+          "done", {protocol::Reason::completion_rejected, "completion review: " + *why, ""});
+      a.ends = false;
     }
   }
-  if (options_.return_home && result.model_outcome != "fault") {
-    auto home = executor_.return_home();
-    observer_.event({{"type", "return_home"}, {"step", result.decisions},
-                     {"result", protocol::build_feedback(home.result)}});
+  if (a.ends) {
+    if (done) a.outcome = ModelOutcome::done, a.message = done->summary;
+    if (const auto* g = std::get_if<protocol::GiveUp>(&call.request))
+      a.outcome = ModelOutcome::give_up, a.message = g->reason;
   }
-  result.sim_time_s = robot_.now() - sim_start;
-  observer_.event({{"type", "episode_end"}, {"step", result.decisions},
-                   {"model_outcome", result.model_outcome}, {"message", result.message},
-                   {"decisions", result.decisions}, {"sim_time_s", result.sim_time_s}});
-  return result;
+  return a;
+}
+
+void EpisodeRunner::feed_back(Loop& loop, int step, const protocol::ToolResult& result) {
+  const json feedback = protocol::build_feedback(result);
+  observer_.event({{"type", "tool_result"},
+                   {"step", step},
+                   {"result", feedback},
+                   {"trace", result.trace},
+                   {"sim_time_s", robot_.now() - loop.sim_start}});
+  loop.previous_result = feedback;
+  context::Turn tool_turn;
+  tool_turn.role = context::Turn::Role::tool;
+  tool_turn.call_id = loop.conversation.turns.back().call_id;
+  tool_turn.is_error = result.status == protocol::ResultStatus::rejected;
+  tool_turn.blocks.push_back(context::Block::make_text(feedback.dump()));
+  loop.conversation.turns.push_back(std::move(tool_turn));
+  observer_.progress({{"state", "running"},
+                      {"step", step},
+                      {"decisions", loop.result.decisions},
+                      {"last_tool", loop.last_tool},
+                      {"sim_time_s", robot_.now() - loop.sim_start}});
+}
+
+void EpisodeRunner::step(Loop& loop, int step) {
+  if (stop_if_interrupted(loop)) return;
+  if (loop.result.decisions >= options_.max_decisions) {
+    end(loop, ModelOutcome::budget,
+        "the decision budget of " + std::to_string(options_.max_decisions) + " is spent");
+    return;
+  }
+  // Observation: state, images, envelope (F1).
+  const auto host_start = Clock::now();
+  observe(step, loop.previous_result, loop.conversation, FrameSource::observation);
+  double host = seconds_since(host_start);
+
+  Decision d = ask(loop, step);
+  if (!d.reply) {
+    const auto& e = d.reply.error();
+    observer_.event(
+        {{"type", "provider_error"}, {"step", step}, {"code", e.code}, {"message", e.message}});
+    if (stop_if_interrupted(loop)) return;
+    if (e.code == "replay_exhausted")
+      end(loop, ModelOutcome::replay_exhausted, e.message);
+    else if (e.code == "interrupted")
+      end(loop, ModelOutcome::interrupted, e.message);
+    else
+      end(loop, ModelOutcome::fault, "provider " + provider_.name() + ": " + e.message);
+    return;
+  }
+  const providers::Reply& reply = *d.reply;
+  ++loop.result.decisions;
+  json usage = reply.usage;
+  usage["step"] = step;
+  usage["latency_s"] = d.latency_s;
+  usage["retries"] = d.retries;
+  observer_.usage(usage);
+  // A reply that arrives after Ctrl+C is recorded but never executed.
+  if (stop_if_interrupted(loop)) return;
+
+  const auto parse_start = Clock::now();
+  const auto call = validate(reply);
+  json decision = {
+      {"type", "decision"}, {"step", step}, {"raw", reply.text}, {"latency_s", d.latency_s}};
+  if (reply.tool_name)
+    decision["native_call"] = {{"name", *reply.tool_name}, {"arguments", reply.tool_arguments}};
+  context::Turn answer;
+  answer.role = context::Turn::Role::assistant;
+  answer.blocks.push_back(context::Block::make_text(reply.text));
+  answer.call_id = reply.call_id;
+  if (reply.tool_name) {
+    answer.tool_name = *reply.tool_name;
+    answer.tool_arguments = reply.tool_arguments;
+  }
+  loop.conversation.turns.push_back(std::move(answer));
+
+  Action action;
+  if (!call) {
+    decision["rejection"] = protocol::to_json(call.error());
+    observer_.event(decision);
+    action.result = protocol::rejected("", call.error());
+    host += seconds_since(parse_start);
+    ++loop.consecutive_errors;
+    loop.last_tool = "(rejected)";
+  } else {
+    loop.consecutive_errors = 0;
+    decision["request"] = call->to_json();
+    observer_.event(decision);
+    loop.last_tool = call->name;
+    host += seconds_since(parse_start);
+    const auto exec_start = Clock::now();
+    action = act(*call, step);
+    // Planning counts as host time; executing the motion on the robot does not.
+    host += seconds_since(exec_start) - action.motion_s;
+  }
+  const auto record_start = Clock::now();
+  feed_back(loop, step, action.result);
+  host += seconds_since(record_start);
+  loop.result.host_overhead_s.push_back(host);
+  observer_.event({{"type", "timing"},
+                   {"step", step},
+                   {"host_s", host},
+                   {"model_s", d.latency_s},
+                   {"motion_wall_s", action.motion_s}});
+
+  // An interrupt during the motion stops it; the stop is the operator's, not a fault.
+  if (stop_if_interrupted(loop)) return;
+  if (action.fault)
+    return end(loop, ModelOutcome::fault, action.fault->code + ": " + action.fault->message);
+  if (action.ends && action.outcome) return end(loop, *action.outcome, action.message);
+  if (loop.consecutive_errors >= options_.max_consecutive_protocol_errors)
+    end(loop, ModelOutcome::protocol_error,
+        std::to_string(loop.consecutive_errors) + " consecutive replies were refused");
+}
+
+void EpisodeRunner::close(Loop& loop) {
+  EpisodeResult& r = loop.result;
+  const bool may_move = r.model_outcome != ModelOutcome::fault &&
+                        r.model_outcome != ModelOutcome::interrupted && !interrupt::requested();
+  try {
+    if (options_.return_home && may_move) {
+      auto home = executor_.return_home();
+      observer_.event({{"type", "return_home"},
+                       {"step", r.decisions},
+                       {"result", protocol::build_feedback(home.result)}});
+      if (home.fault)
+        end(loop, ModelOutcome::fault,
+            "return home: " + home.fault->code + ": " + home.fault->message);
+    }
+  } catch (const std::exception& e) {
+    end(loop, ModelOutcome::fault, std::string("return home: ") + e.what());
+  }
+  try {
+    r.sim_time_s = robot_.now() - loop.sim_start;
+  } catch (const std::exception&) {
+  }
+  try {
+    observer_.event({{"type", "episode_end"},
+                     {"step", r.decisions},
+                     {"model_outcome", std::string(to_string(r.model_outcome))},
+                     {"message", r.message},
+                     {"decisions", r.decisions},
+                     {"sim_time_s", r.sim_time_s}});
+  } catch (const std::exception& e) {
+    // The record could not take the last event: that is a fault unless one is already known.
+    if (r.model_outcome != ModelOutcome::fault) end(loop, ModelOutcome::fault, e.what());
+  }
+}
+
+EpisodeResult EpisodeRunner::run() {
+  Loop loop;
+  // The one guard: whatever throws ends the episode as a fault with a finished record.
+  try {
+    begin(loop);
+    for (int s = 0; !loop.ended; ++s) step(loop, s);
+  } catch (const std::exception& e) {
+    end(loop, ModelOutcome::fault, e.what());
+  } catch (...) {
+    end(loop, ModelOutcome::fault, "unknown exception");
+  }
+  if (loop.result.model_outcome == ModelOutcome::fault) {
+    try {
+      robot_.stop();  // hold where the arms are
+    } catch (...) {
+    }
+  }
+  close(loop);
+  return loop.result;
 }
 
 }  // namespace gptpolicy::agent

@@ -3,19 +3,19 @@
 // protocol errors, the end of a replay, or an interrupt.
 #pragma once
 
-#include <atomic>
 #include <cstdint>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "gptpolicy/agent/executor.hpp"
+#include "gptpolicy/agent/outcome.hpp"
 #include "gptpolicy/context/conversation.hpp"
 #include "gptpolicy/context/history.hpp"
-#include "gptpolicy/providers/retry.hpp"
 #include "gptpolicy/providers/provider.hpp"
+#include "gptpolicy/providers/retry.hpp"
 #include "gptpolicy/robot/robot.hpp"
 
 namespace gptpolicy::agent {
@@ -31,20 +31,25 @@ struct EpisodeOptions {
   double video_fps = 0.0;  //!< 0: no video frames are passed to the observer
   //! Reference inputs shown before the live observation (goal image, demonstrations).
   std::vector<context::Block> references{};
-  providers::RetryPolicy retry{};        //!< retries of retryable provider failures
-  context::HistoryPolicy history{};      //!< what of the interaction each request carries
+  providers::RetryPolicy retry{};           //!< retries of retryable provider failures
+  context::HistoryPolicy history{};         //!< what of the interaction each request carries
   providers::Provider* reviewer = nullptr;  //!< completion review of done (paper), optional
-  int max_reviews = 2;                   //!< reviews per episode; later done requests stand
+  int max_reviews = 2;                      //!< reviews per episode; later done requests stand
 };
 
-//! Where the runner reports what happens (the run recorder implements it).
+//! Whose eyes a frame was captured for: the decision's observation or the completion review.
+enum class FrameSource { observation, review };
+
+//! Where the runner reports what happens (the run recorder implements it). Any method may
+//! throw (a failed write); the runner then ends the episode as fault.
 class EpisodeObserver {
  public:
   virtual ~EpisodeObserver() = default;
   //! One event: {"type", "step", ...}; the observer stamps "t".
   virtual void event(nlohmann::json e) = 0;
-  //! A JPEG exactly as sent to the model.
-  virtual void frame(int step, const std::string& camera, const std::vector<std::uint8_t>& jpeg) = 0;
+  //! A JPEG exactly as sent to the model (or to the reviewer).
+  virtual void frame(int step, const std::string& camera, const std::vector<std::uint8_t>& jpeg,
+                     FrameSource source) = 0;
   //! Progress after every decision: {"state", "step", "decisions", "last_tool", ...}.
   virtual void progress(const nlohmann::json& status) = 0;
   //! One provider call's usage.
@@ -52,40 +57,80 @@ class EpisodeObserver {
 };
 
 struct EpisodeResult {
-  std::string model_outcome;  //!< done, give_up, budget, protocol_error, fault, safety_stop, interrupted, replay_exhausted
+  ModelOutcome model_outcome = ModelOutcome::fault;
   int decisions = 0;
   double sim_time_s = 0.0;
-  std::string message;                 //!< the model's summary / reason, or the fault
-  std::vector<double> host_overhead_s; //!< per decision, without model latency and motion
+  std::string message;                  //!< the model's summary / reason, or the fault
+  std::vector<double> host_overhead_s;  //!< per decision, without model latency and motion
 };
 
 class EpisodeRunner {
  public:
   EpisodeRunner(robot::Robot& robot, providers::Provider& provider, EpisodeObserver& observer,
                 EpisodeOptions options);
+  //! Runs to an end. An exception from the robot, the simulator, the provider or the observer
+  //! ends the episode as fault with its text; interrupt::request() (Ctrl+C) ends it as
+  //! interrupted after stopping the arms. Never throws a std::exception.
   EpisodeResult run();
-  //! Request a clean stop (Ctrl+C): motion stops, the arms hold, the record is finished.
-  static void request_interrupt();
-  static void clear_interrupt();
 
  private:
+  //! What one episode carries from step to step.
+  struct Loop {
+    context::Conversation conversation;
+    std::optional<nlohmann::json> previous_result;
+    int consecutive_errors = 0;
+    std::string last_tool;
+    double sim_start = 0.0;
+    bool ended = false;
+    EpisodeResult result;
+  };
+  //! The provider's answer for a step, after retries.
+  struct Decision {
+    Expected<providers::Reply, providers::ProviderError> reply;
+    double latency_s = 0.0;
+    int retries = 0;
+  };
+  //! What executing (or refusing) a reply did.
+  struct Action {
+    protocol::ToolResult result;
+    bool ends = false;
+    std::optional<robot::Fault> fault;
+    double motion_s = 0.0;
+    std::optional<ModelOutcome> outcome;  //!< done / give_up when ends
+    std::string message;
+  };
+
   robot::Robot& robot_;
   providers::Provider& provider_;
   EpisodeObserver& observer_;
   EpisodeOptions options_;
   Executor executor_;
-  static std::atomic<bool> interrupted_;
   std::mt19937 rng_{12345};  //!< retry jitter
   int reviews_ = 0;
 
+  void begin(Loop& loop);
+  //! One decision: observe, ask, validate, execute, feed back, and decide whether it ended.
+  void step(Loop& loop, int step);
+  //! Stops the arms and ends the episode as interrupted when the operator asked; true then.
+  bool stop_if_interrupted(Loop& loop);
+  Decision ask(Loop& loop, int step);
+  //! The reply as a validated tool call, or why it was refused.
+  Expected<protocol::ToolCall, protocol::Rejection> validate(const providers::Reply& reply) const;
+  Action act(const protocol::ToolCall& call, int step);
+  //! Records the result, appends it to the conversation and reports progress.
+  void feed_back(Loop& loop, int step, const protocol::ToolResult& result);
+  void end(Loop& loop, ModelOutcome outcome, std::string message);
+  //! Return home (when asked and safe) and the episode_end event.
+  void close(Loop& loop);
+
   //! Captures state and images for a step and appends the observation turn (F1 + images).
   void observe(int step, const std::optional<nlohmann::json>& previous_result,
-               context::Conversation& conversation);
+               context::Conversation& conversation, FrameSource source);
   //! A separate review of a done request from a fresh observation: nullopt accepts, a value
   //! is the rejection reason.
   std::optional<std::string> review(const protocol::Done& done, int step);
-  //! Sleeps up to seconds, waking early on an interrupt.
-  void pause(double seconds) const;
+  //! Sleeps up to seconds, waking at once on an interrupt.
+  static void pause(double seconds);
 };
 
 }  // namespace gptpolicy::agent

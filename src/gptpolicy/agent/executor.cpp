@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "gptpolicy/motion/profile.hpp"
+#include "gptpolicy/perception/triangulation.hpp"
 
 namespace gptpolicy::agent {
 namespace {
@@ -22,7 +23,8 @@ template <class Command>
 auto run_on_robot(Execution& out, Command&& command) {
   const auto t0 = std::chrono::steady_clock::now();
   auto report = command();
-  out.dispatch_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  out.dispatch_wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   out.result.status = protocol::ResultStatus::executed;
   if (!report) {
     out.fault = report.error();
@@ -44,7 +46,8 @@ json plan_summary(const motion::Plan& plan, const motion::RobotProfile& profile)
   for (const auto& a : plan.arms) {
     if (!a.moves) continue;
     json tcp = json::array();
-    for (const auto& p : a.planned_tcp) tcp.push_back({p.position.x(), p.position.y(), p.position.z()});
+    for (const auto& p : a.planned_tcp)
+      tcp.push_back({p.position.x(), p.position.y(), p.position.z()});
     arms[a.arm] = {{"planned_tcp_points", tcp},
                    {"segment_endpoint_error_m", a.segment_error_m},
                    {"segment_endpoint_error_rad", a.segment_error_rad},
@@ -54,8 +57,9 @@ json plan_summary(const motion::Plan& plan, const motion::RobotProfile& profile)
           {"segment_durations_s", plan.segment_durations_s},
           {"start_delay_s", plan.start_delay_s},
           {"final_hold_s", plan.final_hold_s},
-          {"ik_tolerances", {{"m", profile.motion.ik.execution_tolerance_m},
-                             {"rad", profile.motion.ik.execution_tolerance_rad}}},
+          {"ik_tolerances",
+           {{"m", profile.motion.ik.execution_tolerance_m},
+            {"rad", profile.motion.ik.execution_tolerance_rad}}},
           {"arms", arms}};
 }
 
@@ -69,28 +73,35 @@ Execution Executor::motion(const std::vector<motion::Waypoint>& waypoints, const
   const motion::Plan plan = planner_.plan(waypoints, q, robot_.arm_names(), scratch_);
   if (!plan.accepted) {
     const auto& r = *plan.rejection;
-    json details = {{"requested_motion", tool}, {"arm", r.arm}, {"segment", r.segment},
-                    {"sample", r.sample}, {"ik_reason", r.reason},
+    json details = {{"requested_motion", tool},
+                    {"arm", r.arm},
+                    {"segment", r.segment},
+                    {"sample", r.sample},
+                    {"ik_reason", r.reason},
                     {"translation_residual_m", r.residual_m},
                     {"rotation_residual_rad", r.residual_rad},
-                    {"best_residual_m", r.residual_m}, {"best_residual_rad", r.residual_rad}};
+                    {"best_residual_m", r.residual_m},
+                    {"best_residual_rad", r.residual_rad}};
     if (!dispatch) {
       out.result.status = protocol::ResultStatus::answered;
-      out.result.result = {{"accepted", false}, {"executed", false}, {"reason", r.reason},
-                           {"message", r.message}, {"failure", details}};
+      out.result.result = {{"accepted", false},
+                           {"executed", false},
+                           {"reason", r.reason},
+                           {"message", r.message},
+                           {"failure", details}};
       return out;
     }
-    out.result = protocol::rejected(tool, {protocol::Reason::motion_not_executed,
-                                           r.message + " (" + r.reason + "); nothing was sent",
-                                           ""});
+    out.result =
+        protocol::rejected(tool, {protocol::Reason::motion_not_executed,
+                                  r.message + " (" + r.reason + "); nothing was sent", ""});
     out.result.result = details;
     return out;
   }
   const json summary = plan_summary(plan, robot_.profile());
   if (!dispatch) {
     out.result.status = protocol::ResultStatus::answered;
-    out.result.result = {{"accepted", true}, {"executed", false}, {"plan", summary},
-                         {"collision_checked", false}};
+    out.result.result = {
+        {"accepted", true}, {"executed", false}, {"plan", summary}, {"collision_checked", false}};
     return out;
   }
   auto report = run_on_robot(out, [&] { return robot_.execute(plan); });
@@ -108,7 +119,21 @@ Execution Executor::gripper(const protocol::SetGripper& g) {
   Execution out;
   out.result.tool = "set_gripper";
   auto report = run_on_robot(out, [&] { return robot_.set_gripper(g.openings); });
-  if (report) out.result.execution_feedback = report->to_json();
+  if (report) {
+    out.result.execution_feedback = report->to_json();
+    return out;
+  }
+  // A command the robot refused moved nothing: the model gets the reason and may try again.
+  if (report.error().code == "invalid_command") {
+    const robot::Fault refused = *out.fault;
+    out.fault.reset();
+    out.result = protocol::rejected(
+        "set_gripper", {protocol::Reason::motion_not_executed,
+                        "the robot refused the gripper command (" + refused.code + ": " +
+                            refused.message + "); nothing was sent",
+                        "arguments.openings"});
+    out.result.execution_feedback = {{"fault", refused.to_json()}};
+  }
   return out;
 }
 
@@ -119,13 +144,14 @@ Execution Executor::locate(const protocol::LocatePoint& l, int step) {
   const std::string cam = camera_label(l.camera);
   const auto now = cameras_.find(step);
   if (now == cameras_.end() || !now->second.count(cam)) {
-    out.result = protocol::rejected("locate_point", {protocol::Reason::out_of_range,
-                                                     "no image from camera " + l.camera + " at this step",
-                                                     "arguments.camera"});
+    out.result = protocol::rejected(
+        "locate_point", {protocol::Reason::out_of_range,
+                         "no image from camera " + l.camera + " at this step", "arguments.camera"});
     return out;
   }
   const auto& model = now->second.at(cam);
-  if (l.pixel_xy.x() >= model.width || l.pixel_xy.y() >= model.height) {
+  if (!(l.pixel_xy.x() >= 0 && l.pixel_xy.y() >= 0 && l.pixel_xy.x() < model.width &&
+        l.pixel_xy.y() < model.height)) {
     out.result = protocol::rejected(
         "locate_point", {protocol::Reason::out_of_range,
                          "pixel_xy must lie inside the " + std::to_string(model.width) + "x" +
@@ -142,41 +168,44 @@ Execution Executor::locate(const protocol::LocatePoint& l, int step) {
     const Eigen::Vector3d o = inv.transform(origin), d = inv.orientation * dir;
     rays[mount.name] = {{"origin", {o.x(), o.y(), o.z()}}, {"direction", {d.x(), d.y(), d.z()}}};
   }
-  json answer = {{"camera", l.camera}, {"pixel_xy", {l.pixel_xy.x(), l.pixel_xy.y()}},
-                 {"ray", rays}, {"metric_position_available", false}};
+  json answer = {{"camera", l.camera},
+                 {"pixel_xy", {l.pixel_xy.x(), l.pixel_xy.y()}},
+                 {"ray", rays},
+                 {"metric_position_available", false}};
   if (l.reference_step) {
     const auto ref = cameras_.find(*l.reference_step);
     if (ref == cameras_.end() || !ref->second.count(cam)) {
       answer["triangulation"] = {{"valid", false}, {"reason", "no such reference observation"}};
     } else {
       const auto& m0 = ref->second.at(cam);
-      const Eigen::Vector3d o0 = m0.world_from_camera.position, d0 = m0.ray(*l.reference_pixel_xy);
-      // Closest points of the two rays (midpoint triangulation).
-      const Eigen::Vector3d w = o0 - origin;
-      const double a = d0.dot(d0), b = d0.dot(dir), c = dir.dot(dir), d = d0.dot(w), e = dir.dot(w);
-      const double den = a * c - b * b;
-      const double parallax = std::acos(std::clamp(d0.dot(dir), -1.0, 1.0));
-      json tri = {{"parallax_rad", parallax}};
-      if (den < 1e-12) {
-        tri["valid"] = false;
-        tri["reason"] = "parallel rays: move the wrist for more parallax";
+      const Eigen::Vector2d& px0 = *l.reference_pixel_xy;
+      if (!(px0.x() >= 0 && px0.y() >= 0 && px0.x() < m0.width && px0.y() < m0.height)) {
+        answer["triangulation"] = {
+            {"valid", false},
+            {"reason", "reference_pixel_xy lies outside the " + std::to_string(m0.width) + "x" +
+                           std::to_string(m0.height) + " reference image"}};
+        out.result.result = answer;
+        return out;
+      }
+      const auto tri = perception::triangulate_midpoint(
+          {m0.world_from_camera.position, m0.ray(px0)}, {origin, dir});
+      json t = {{"parallax_rad", tri.parallax_rad}, {"valid", tri.valid()}};
+      if (tri.status == perception::TriangulationStatus::parallel) {
+        t["reason"] = "parallel rays: move the wrist for more parallax";
       } else {
-        const double s = (b * e - c * d) / den, t = (a * e - b * d) / den;
-        const Eigen::Vector3d p0 = o0 + s * d0, p1 = origin + t * dir, mid = 0.5 * (p0 + p1);
-        const double gap = (p0 - p1).norm();
-        const bool valid = s > 0 && t > 0 && parallax > 0.05 && gap < 0.01;
-        tri["valid"] = valid;
-        tri["ray_gap_m"] = gap;
+        t["ray_gap_m"] = tri.gap_m;
         json pts = json::object();
         for (const auto& mount : robot_.profile().arms) {
-          const Eigen::Vector3d pb = mount.base_in_world.inverse().transform(mid);
+          const Eigen::Vector3d pb = mount.base_in_world.inverse().transform(*tri.midpoint);
           pts[mount.name] = {pb.x(), pb.y(), pb.z()};
         }
-        tri["position"] = pts;
-        if (!valid) tri["reason"] = "degenerate geometry: diagnostic only, not a motion target";
-        answer["metric_position_available"] = valid;
+        t["position"] = pts;
+        if (!tri.valid())
+          t["reason"] = "degenerate geometry (" + std::string(perception::to_string(tri.status)) +
+                        "): diagnostic only, not a motion target";
+        answer["metric_position_available"] = tri.valid();
       }
-      answer["triangulation"] = tri;
+      answer["triangulation"] = t;
     }
   }
   out.result.result = answer;
@@ -248,9 +277,19 @@ Execution Executor::return_home() {
       plan.arms.push_back(std::move(idle));
     }
   }
-  robot_.set_gripper(std::vector<std::optional<double>>(state.size(), 1.0));
+  // Open the grippers first; a gripper that fails is a fault and nothing else moves.
+  auto opened = run_on_robot(out, [&] {
+    return robot_.set_gripper(std::vector<std::optional<double>>(state.size(), 1.0));
+  });
+  if (!opened) return out;
+  const json gripper_feedback = opened->to_json();
+  const double gripper_s = out.dispatch_wall_s;
   auto report = run_on_robot(out, [&] { return robot_.execute(plan); });
-  if (report) out.result.execution_feedback = report->to_json();
+  out.dispatch_wall_s += gripper_s;
+  if (report) {
+    out.result.execution_feedback = report->to_json();
+    out.result.execution_feedback["gripper"] = gripper_feedback;
+  }
   return out;
 }
 

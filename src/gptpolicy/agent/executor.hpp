@@ -17,7 +17,7 @@ namespace gptpolicy::agent {
 //! What a tool call did to the episode.
 struct Execution {
   protocol::ToolResult result;
-  bool ends_episode = false;    //!< done or give_up
+  bool ends_episode = false;          //!< done or give_up
   std::optional<robot::Fault> fault;  //!< a motion fault: the episode ends as "fault"
   double dispatch_wall_s = 0.0;       //!< wall time spent executing on the robot (not host work)
 };

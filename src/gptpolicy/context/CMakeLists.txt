@@ -1,2 +1,2 @@
-add_library(gptpolicy_context conversation.cpp history.cpp)
-target_link_libraries(gptpolicy_context PUBLIC gptpolicy_protocol)
+add_library(gptpolicy_context conversation.cpp goal_image.cpp history.cpp)
+target_link_libraries(gptpolicy_context PUBLIC gptpolicy_protocol gptpolicy_perception)

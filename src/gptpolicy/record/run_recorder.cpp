@@ -1,7 +1,9 @@
 #include "gptpolicy/record/run_recorder.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <regex>
 #include <sstream>
@@ -16,14 +18,40 @@ namespace {
 using nlohmann::json;
 namespace fs = std::filesystem;
 
+// The error text of errno, for a failed write.
+std::string errno_text(int err) { return err ? std::strerror(err) : "short write"; }
+
+// Writes path.tmp in full, flushes it and renames it over path; throws WriteError naming path.
 void write_atomic(const fs::path& path, const std::string& text) {
   const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot write " + tmp.string());
-    out << text;
+  std::FILE* out = std::fopen(tmp.c_str(), "wb");
+  if (!out) throw WriteError("cannot write " + tmp.string() + ": " + errno_text(errno));
+  errno = 0;
+  const bool written =
+      std::fwrite(text.data(), 1, text.size(), out) == text.size() && std::fflush(out) == 0;
+  const int err = errno;
+  const bool closed = std::fclose(out) == 0;
+  if (!written || !closed) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw WriteError("cannot write " + path.string() + ": " + errno_text(err ? err : errno));
   }
-  fs::rename(tmp, path);
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) throw WriteError("cannot write " + path.string() + ": " + ec.message());
+}
+
+// Writes bytes to path in full; throws WriteError naming path.
+void write_file(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
+  std::FILE* out = std::fopen(path.c_str(), "wb");
+  if (!out) throw WriteError("cannot write " + path.string() + ": " + errno_text(errno));
+  errno = 0;
+  const bool written =
+      std::fwrite(bytes.data(), 1, bytes.size(), out) == bytes.size() && std::fflush(out) == 0;
+  const int err = errno;
+  const bool closed = std::fclose(out) == 0;
+  if (!written || !closed)
+    throw WriteError("cannot write " + path.string() + ": " + errno_text(err ? err : errno));
 }
 
 std::string zero_pad(int n, int width) {
@@ -85,14 +113,29 @@ void RunRecorder::event(json e) {
   e["t"] = elapsed_s();
   if (!e.contains("step")) e["step"] = status_.value("step", 0);
   const std::string line = e.dump(-1, ' ', false, json::error_handler_t::replace) + "\n";
-  std::fwrite(line.data(), 1, line.size(), events_);
-  std::fflush(events_);  // in the kernel's hands now: survives kill -9
+  const fs::path path = dir_ / "events.jsonl";
+  // After one failure the file may end in a cut line; nothing more is appended behind it.
+  if (!write_error_.empty()) throw WriteError("events are no longer recorded: " + write_error_);
+  errno = 0;
+  if (std::fwrite(line.data(), 1, line.size(), events_) != line.size() || std::fflush(events_) != 0)
+    fail("cannot write " + path.string() + ": " + errno_text(errno));
+  // In the kernel's hands now: survives kill -9.
 }
 
-void RunRecorder::frame(int step, const std::string& camera, const std::vector<std::uint8_t>& jpeg) {
-  std::ofstream out(dir_ / "frames" / (frame_prefix(step) + camera + ".jpg"),
-                    std::ios::binary);
-  out.write(reinterpret_cast<const char*>(jpeg.data()), static_cast<std::streamsize>(jpeg.size()));
+void RunRecorder::fail(const std::string& what) {
+  if (write_error_.empty()) write_error_ = what;
+  throw WriteError(what);
+}
+
+void RunRecorder::frame(int step, const std::string& camera, const std::vector<std::uint8_t>& jpeg,
+                        FrameKind kind) {
+  const std::string name =
+      frame_prefix(step) + (kind == FrameKind::review ? "review-" : "") + camera + ".jpg";
+  try {
+    write_file(dir_ / "frames" / name, jpeg);
+  } catch (const WriteError& e) {
+    fail(e.what());
+  }
 }
 
 void RunRecorder::video_frame(const std::string& camera, const std::vector<std::uint8_t>& jpeg) {
@@ -107,20 +150,33 @@ void RunRecorder::usage(const json& call) {
   calls_.push_back(call);
   add_numbers(totals_, call);
   totals_["calls"] = static_cast<int>(calls_.size());
-  write_atomic(dir_ / "usage.json", json{{"calls", calls_}, {"totals", totals_}}.dump(2) + "\n");
+  try {
+    write_atomic(dir_ / "usage.json", json{{"calls", calls_}, {"totals", totals_}}.dump(2) + "\n");
+  } catch (const WriteError& e) {
+    fail(e.what());
+  }
 }
 
 void RunRecorder::status(const json& fields) {
   for (const auto& [k, v] : fields.items()) status_[k] = v;
   status_["elapsed_s"] = elapsed_s();
   status_["usage"] = totals_;
-  write_atomic(dir_ / "status.json", status_.dump(2) + "\n");
+  try {
+    write_atomic(dir_ / "status.json", status_.dump(2) + "\n");
+  } catch (const WriteError& e) {
+    fail(e.what());
+  }
 }
 
 void RunRecorder::finish(const json& final_status, double video_fps) {
   json s = final_status;
   s["state"] = "finished";
-  status(s);
+  if (!write_error_.empty()) s["record_error"] = write_error_;
+  // The last status is written even after an earlier failure: it says what was lost.
+  for (const auto& [k, v] : s.items()) status_[k] = v;
+  status_["elapsed_s"] = elapsed_s();
+  status_["usage"] = totals_;
+  write_atomic(dir_ / "status.json", status_.dump(2) + "\n");
   if (video_fps > 0.0) encode_videos(dir_, video_fps);
   write_viewer(dir_);
 }
@@ -175,13 +231,13 @@ json recover(const fs::path& run, double fps) {
   if (!fs::exists(run / "status.json")) throw std::runtime_error(run.string() + " is not a run directory");
   std::ifstream in(run / "status.json");
   json status = json::parse(in, nullptr, false);
-  if (status.is_discarded()) status = json::object();
+  if (!status.is_object()) status = json::object();
   encode_videos(run, fps);
-  if (status.value("state", "") == "running") {
+  if (const auto state = status.find("state"); state != status.end() && *state == "running") {
     status["state"] = "crashed";
-    status["model_outcome"] = status.value("model_outcome", json(nullptr)).is_null()
-                                  ? json("interrupted")
-                                  : status["model_outcome"];
+    // A run left "running" was killed: an operator's interrupt finishes its record itself.
+    const auto it = status.find("model_outcome");
+    if (it == status.end() || !it->is_string()) status["model_outcome"] = "crashed";
     status["recovered"] = true;
     write_atomic(run / "status.json", status.dump(2) + "\n");
   }

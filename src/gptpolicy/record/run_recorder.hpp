@@ -8,12 +8,23 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 namespace gptpolicy::record {
+
+//! A write to the run directory failed (full disk, file size limit, I/O error): the record
+//! would lose data, so the run must end as a fault. what() names the file and the error.
+class WriteError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+//! Whose frame a JPEG is: the decision's observation or the completion review's own.
+enum class FrameKind { observation, review };
 
 class RunRecorder {
  public:
@@ -26,18 +37,26 @@ class RunRecorder {
   RunRecorder& operator=(const RunRecorder&) = delete;
 
   const std::filesystem::path& dir() const { return dir_; }
-  //! Appends {"type", "t", "step", ...} as one line and flushes it.
+  //! Appends {"type", "t", "step", ...} as one line and flushes it. Throws WriteError when the
+  //! line cannot be written in full; after that every event() throws (the file ends at the
+  //! last complete line before the failure, or a cut one that read_events skips).
   void event(nlohmann::json e);
-  //! frames/step-NNNNN-<camera>.jpg, the bytes sent to the model.
-  void frame(int step, const std::string& camera, const std::vector<std::uint8_t>& jpeg);
+  //! frames/step-NNNNN-<camera>.jpg, the bytes sent to the model; a review's frames are
+  //! frames/step-NNNNN-review-<camera>.jpg. Throws WriteError.
+  void frame(int step, const std::string& camera, const std::vector<std::uint8_t>& jpeg,
+             FrameKind kind = FrameKind::observation);
   //! One video frame per camera, kept as JPEG parts until finish() encodes video/<camera>.mp4.
   void video_frame(const std::string& camera, const std::vector<std::uint8_t>& jpeg);
-  //! One provider call; usage.json is rewritten with calls and totals.
+  //! One provider call; usage.json is rewritten with calls and totals. Throws WriteError.
   void usage(const nlohmann::json& call);
-  //! Merges fields into status.json (written atomically).
+  //! Merges fields into status.json (written atomically). Throws WriteError.
   void status(const nlohmann::json& fields);
-  //! Final status, videos at fps, viewer.html.
+  //! Final status (state finished; with record_error when a write failed), videos at fps,
+  //! viewer.html. Writes status.json even after an earlier write failure; throws WriteError
+  //! when that last write fails too.
   void finish(const nlohmann::json& final_status, double video_fps);
+  //! The first write failure ("" when none).
+  const std::string& write_error() const { return write_error_; }
   double elapsed_s() const;
   const nlohmann::json& usage_totals() const { return totals_; }
 
@@ -52,6 +71,10 @@ class RunRecorder {
   nlohmann::json calls_ = nlohmann::json::array();
   nlohmann::json totals_ = nlohmann::json::object();
   std::map<std::string, int> video_count_;
+  std::string write_error_;
+
+  //! Remembers the first failure and throws it.
+  [[noreturn]] void fail(const std::string& what);
 };
 
 //! "step-NNNNN-": the start of every frame file of a step.
@@ -64,8 +87,10 @@ std::vector<std::string> encode_videos(const std::filesystem::path& run, double 
 //! Writes run/viewer.html from events.jsonl and frames/ (self-contained: images inline).
 void write_viewer(const std::filesystem::path& run);
 
-//! After a crash: encodes leftover video parts, marks a "running" status as "crashed", writes
-//! the viewer. Returns the resulting status.
+//! After a crash: encodes leftover video parts, marks a "running" status as state "crashed"
+//! and, when the loop had not ended, model_outcome "crashed" (an operator's interrupt always
+//! finishes the record, so a run left running was killed); writes the viewer. Returns the
+//! resulting status.
 nlohmann::json recover(const std::filesystem::path& run, double fps = 10.0);
 
 //! Reads events.jsonl, skipping a truncated last line.

@@ -1,0 +1,129 @@
+// Episode set-up for `gptpolicy run`: plain option values are checked in full (every option, the
+// task, the robot profile, the policy and its key, the history and review policies, the replay
+// file) before anything is written, then turned into the robot, the providers and the options.
+#pragma once
+
+#include <filesystem>
+#include <iosfwd>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "gptpolicy/agent/episode.hpp"
+#include "gptpolicy/providers/model_api.hpp"
+#include "gptpolicy/sim/oracle.hpp"
+#include "gptpolicy/sim/sim_robot.hpp"
+#include "gptpolicy/sim/task.hpp"
+
+namespace gptpolicy::agent {
+
+//! The options of `gptpolicy run` as plain values (defaults are the command's).
+struct EpisodeConfig {
+  std::string instruction;  //!< empty: the task's own
+  std::string task = "arrange_t_shape";
+  unsigned seed = 0;
+  std::string context = "goal_image";
+  std::string policy = "scripted";
+  std::string model, base_url;
+  std::string robot = "yam";
+  int max_decisions = 100;
+  int max_protocol_errors = 3;
+  std::string out;  //!< empty: runs/<time>-<task>-<policy>-seed<N>
+  std::string replay;
+  std::string label = "auto";
+  double video_fps = 10.0;
+  bool return_home = false;
+  std::string tool_mode = "native";
+  std::string history = "full";
+  std::string key_file;
+  double timeout_s = 600.0;
+  int retries = 2;
+  double retry_deadline_s = 300.0;
+  int max_output_tokens = 4096;
+  std::string review_policy;  //!< empty: no completion review
+  std::string review_model, review_base_url;
+  int max_reviews = 2;
+};
+
+//! A configuration that cannot run: names the option (e.g. "--history") and why.
+class ConfigError : public std::invalid_argument {
+ public:
+  ConfigError(std::string option, const std::string& why)
+      : std::invalid_argument(option + ": " + why), option_(std::move(option)) {}
+  const std::string& option() const { return option_; }
+
+ private:
+  std::string option_;
+};
+
+//! Context conditions and policies the command line accepts.
+const std::vector<std::string>& context_names();
+const std::vector<std::string>& policy_names();
+bool is_offline_policy(const std::string& policy);
+
+//! The model API options of a model policy (the key resolved). Throws ConfigError.
+providers::ModelApiOptions model_api_options(const EpisodeConfig& c);
+
+//! How the episode is labelled after it ended.
+enum class LabelMode { simulator, human };
+
+//! Everything checked and loaded; nothing built that touches the simulator or the disk.
+struct ValidatedConfig {
+  EpisodeConfig plain;
+  std::unique_ptr<sim::Task> task;
+  motion::RobotProfile profile;
+  std::string instruction;
+  context::HistoryPolicy history;
+  LabelMode label = LabelMode::simulator;
+  std::optional<providers::ModelApiOptions> model;   //!< model API policies
+  std::optional<providers::ModelApiOptions> review;  //!< with --review-policy
+  std::filesystem::path run_dir;
+};
+
+//! Checks every value and loads the task and the robot profile; reads the key and the replay
+//! file; writes nothing. Throws ConfigError naming the option.
+ValidatedConfig validate(const EpisodeConfig& config);
+
+//! The episode's objects, built from a validated configuration (still nothing written).
+class EpisodeSetup {
+ public:
+  //! operator_in / operator_out: the human policy's terminal.
+  EpisodeSetup(ValidatedConfig config, std::istream& operator_in, std::ostream& operator_out);
+  EpisodeSetup(const EpisodeSetup&) = delete;
+  EpisodeSetup& operator=(const EpisodeSetup&) = delete;
+
+  const ValidatedConfig& config() const { return config_; }
+  const std::filesystem::path& run_dir() const { return config_.run_dir; }
+  //! config.json: the resolved configuration (robot profile included); secrets are the
+  //! recorder's to redact.
+  nlohmann::json config_json() const;
+  //! protocol.json: system instructions, tool catalog as sent, instruction, context.
+  nlohmann::json protocol_json() const;
+
+  sim::SimRobot& robot() { return *robot_; }
+  const sim::Task& task() const { return *config_.task; }
+  providers::Provider& provider() { return *provider_; }
+  EpisodeOptions options() const;
+
+  //! The final status fields: model outcome, labels (outcome, outcome_source), the simulator's
+  //! check (always recorded beside a human label), timing. human_answer is the operator's
+  //! reply to "did it succeed" with --label human.
+  nlohmann::json final_status(const EpisodeResult& result,
+                              const std::optional<std::string>& human_answer);
+
+ private:
+  ValidatedConfig config_;
+  std::vector<context::Block> references_;
+  std::unique_ptr<sim::SimRobot> robot_;
+  std::unique_ptr<sim::PickPlaceOracle> oracle_;
+  std::unique_ptr<providers::Provider> provider_;
+  std::unique_ptr<providers::Provider> reviewer_;
+};
+
+//! Median of the values (0 for none).
+double median(std::vector<double> values);
+
+}  // namespace gptpolicy::agent

@@ -1,0 +1,165 @@
+// Episode set-up: every option is checked before anything is written, and the labels keep
+// the simulator's check beside the operator's.
+#include "gptpolicy/agent/episode_setup.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace gptpolicy::agent {
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+fs::path fresh(const std::string& name) {
+  const auto d =
+      fs::temp_directory_path() / ("gptpolicy_setup_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  return d;
+}
+
+EpisodeConfig noop_config(const fs::path& out) {
+  EpisodeConfig c;
+  c.policy = "noop";
+  c.context = "none";
+  c.video_fps = 0.0;
+  c.out = out.string();
+  return c;
+}
+
+// The option a refused configuration names.
+std::string refused_option(const EpisodeConfig& c) {
+  try {
+    validate(c);
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind(e.option() + ": ", 0), 0u) << e.what();
+    return e.option();
+  }
+  return "(accepted)";
+}
+
+TEST(EpisodeSetup, EveryBadValueIsRefusedNamingItsOption) {
+  const auto out = fresh("refused");
+  const auto base = noop_config(out);
+  auto with = [&](auto change) {
+    EpisodeConfig c = base;
+    change(c);
+    return refused_option(c);
+  };
+  EXPECT_EQ(with([](auto& c) { c.history = "bogus"; }), "--history");
+  EXPECT_EQ(with([](auto& c) { c.history = "summarize -3"; }), "--history");
+  EXPECT_EQ(with([](auto& c) { c.task = "juggle"; }), "--task");
+  EXPECT_EQ(with([](auto& c) { c.task = "../tasks/arrange_t_shape"; }), "--task");
+  EXPECT_EQ(with([](auto& c) { c.robot = "no_such_robot"; }), "--robot");
+  EXPECT_EQ(with([](auto& c) { c.policy = "telepathy"; }), "--policy");
+  EXPECT_EQ(with([](auto& c) { c.policy = "replay"; }), "--replay");
+  EXPECT_EQ(with([](auto& c) { c.policy = "replay", c.replay = "/no/such/replies.txt"; }),
+            "--replay");
+  EXPECT_EQ(with([](auto& c) { c.policy = "replay", c.replay = "/tmp"; }), "--replay");
+  EXPECT_EQ(with([](auto& c) { c.policy = "openai-responses"; }), "--model");
+  EXPECT_EQ(
+      with([](auto& c) { c.policy = "anthropic", c.model = "m", c.key_file = "/no/such/key"; }),
+      "--key-file");
+  EXPECT_EQ(with([](auto& c) { c.review_policy = "openai-chat"; }), "--review-model");
+  EXPECT_EQ(with([](auto& c) { c.review_policy = "noop"; }), "--review-policy");
+  EXPECT_EQ(with([](auto& c) { c.context = "hri"; }), "--context");
+  EXPECT_EQ(with([](auto& c) { c.context = "dreams"; }), "--context");
+  EXPECT_EQ(with([](auto& c) { c.label = "maybe"; }), "--label");
+  EXPECT_EQ(with([](auto& c) { c.tool_mode = "xml"; }), "--tool-mode");
+  EXPECT_EQ(with([](auto& c) { c.max_decisions = 0; }), "--max-decisions");
+  EXPECT_EQ(with([](auto& c) { c.max_protocol_errors = -1; }), "--max-protocol-errors");
+  EXPECT_EQ(with([](auto& c) { c.retries = -1; }), "--retries");
+  EXPECT_EQ(with([](auto& c) { c.max_reviews = -1; }), "--max-reviews");
+  EXPECT_EQ(with([](auto& c) { c.video_fps = -2; }), "--video-fps");
+  EXPECT_EQ(with([](auto& c) { c.video_fps = NAN; }), "--video-fps");
+  EXPECT_EQ(with([](auto& c) { c.timeout_s = 0; }), "--timeout");
+  EXPECT_EQ(with([](auto& c) { c.retry_deadline_s = -1; }), "--retry-deadline");
+  EXPECT_EQ(with([](auto& c) { c.max_output_tokens = 0; }), "--max-output-tokens");
+  EXPECT_EQ(with([](auto& c) { c.instruction = "  \n"; }), "instruction");
+  EXPECT_EQ(with([](auto&) {}), "(accepted)");
+  EXPECT_FALSE(fs::exists(out)) << "validation wrote the run directory";
+}
+
+TEST(EpisodeSetup, ANonEmptyRunDirectoryIsRefusedBeforeTheEpisode) {
+  const auto out = fresh("nonempty");
+  fs::create_directories(out);
+  std::ofstream(out / "keep.txt") << "earlier run";
+  EXPECT_EQ(refused_option(noop_config(out)), "--out");
+  fs::remove_all(out);
+}
+
+TEST(EpisodeSetup, TheHumanLabelIsTheOutcomeAndTheSimulatorsCheckIsKeptBesideIt) {
+  const auto out = fresh("label");
+  auto c = noop_config(out);
+  c.label = "human";
+  std::istringstream in;
+  std::ostringstream operator_out;
+  EpisodeSetup setup(validate(c), in, operator_out);
+  EpisodeResult r;
+  r.model_outcome = ModelOutcome::done;
+  r.decisions = 1;
+  const auto yes = setup.final_status(r, std::string("y"));
+  EXPECT_EQ(yes["outcome"], "success");
+  EXPECT_EQ(yes["outcome_source"], "human");
+  EXPECT_EQ(yes["model_outcome"], "done");
+  // The scattered start is not the T: the simulator disagrees with the operator, and says so.
+  const auto check = setup.task().check(setup.robot());
+  ASSERT_TRUE(check.has_criterion);
+  ASSERT_TRUE(yes.contains("simulator_check")) << yes.dump(1);
+  EXPECT_EQ(yes["simulator_check"]["success"], false);
+  EXPECT_EQ(yes["simulator_check"]["details"], check.details);
+  const auto none = setup.final_status(r, std::nullopt);
+  EXPECT_EQ(none["outcome"], "unlabeled");
+  EXPECT_EQ(none["outcome_source"], "none");
+  EXPECT_EQ(none["simulator_check"]["success"], false);
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(EpisodeSetup, TheSimulatorLabelsAutomatically) {
+  const auto out = fresh("auto");
+  std::istringstream in;
+  std::ostringstream operator_out;
+  EpisodeSetup setup(validate(noop_config(out)), in, operator_out);
+  EpisodeResult r;
+  r.model_outcome = ModelOutcome::fault;
+  r.message = "boom";
+  const auto s = setup.final_status(r, std::nullopt);
+  EXPECT_EQ(s["outcome"], "failure");
+  EXPECT_EQ(s["outcome_source"], "simulator");
+  EXPECT_EQ(s["error"], "boom");
+  EXPECT_EQ(s["model_outcome"], "fault");
+  EXPECT_TRUE(s["task_check"].is_object());
+}
+
+TEST(EpisodeSetup, TheGoalImageContextPinsTheReferenceBeforeTheLiveObservations) {
+  const auto out = fresh("goal");
+  auto c = noop_config(out);
+  c.context = "goal_image";
+  std::istringstream in;
+  std::ostringstream operator_out;
+  EpisodeSetup setup(validate(c), in, operator_out);
+  const auto refs = setup.options().references;
+  ASSERT_EQ(refs.size(), 2u);
+  EXPECT_EQ(refs[1].kind, context::Block::Kind::image);
+  EXPECT_EQ(refs[1].source, "goal");
+  EXPECT_TRUE(refs[0].pinned && refs[1].pinned);
+  EXPECT_EQ(setup.protocol_json()["references"], "goal_image");
+  EXPECT_EQ(setup.config_json()["robot"], "yam");
+}
+
+TEST(ModelOutcome, EveryOutcomeHasItsWireNameAndBack) {
+  for (auto o : {ModelOutcome::done, ModelOutcome::give_up, ModelOutcome::budget,
+                 ModelOutcome::protocol_error, ModelOutcome::fault, ModelOutcome::safety_stop,
+                 ModelOutcome::interrupted, ModelOutcome::replay_exhausted})
+    EXPECT_EQ(parse_model_outcome(to_string(o)), o);
+  EXPECT_EQ(to_string(ModelOutcome::give_up), "give_up");
+  EXPECT_EQ(to_string(ModelOutcome::replay_exhausted), "replay_exhausted");
+  EXPECT_FALSE(parse_model_outcome("crashed"));
+}
+
+}  // namespace
+}  // namespace gptpolicy::agent
