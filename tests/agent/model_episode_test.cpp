@@ -17,7 +17,7 @@ using testing::FakeApiServer;
 struct Recorder : EpisodeObserver {
   std::vector<json> events, usages;
   void event(json e) override { events.push_back(std::move(e)); }
-  void frame(int, const std::string&, const std::vector<std::uint8_t>&) override {}
+  void frame(int, const std::string&, const std::vector<std::uint8_t>&, FrameSource) override {}
   void progress(const json&) override {}
   void usage(const json& u) override { usages.push_back(u); }
   int count(const std::string& type) const {
@@ -78,7 +78,7 @@ TEST_P(ModelEpisode, RetriesThenMovesThenDoneWithLinkedResults) {
   eo.instruction = task->instruction();
   eo.retry.max_retries = 3;
   const auto result = EpisodeRunner(robot, *provider, rec, eo).run();
-  EXPECT_EQ(result.model_outcome, "done") << result.message;
+  EXPECT_EQ(to_string(result.model_outcome), "done") << result.message;
   EXPECT_EQ(result.decisions, 2);
   EXPECT_EQ(rec.count("provider_retry"), 2);
   // Step 0 was observed three times (two retries), and the motion ran once.
@@ -123,7 +123,7 @@ TEST_P(ModelEpisode, NonRetryableErrorEndsAsAFaultWithTheApiMessage) {
   auto provider = provider_for(server);
   Recorder rec;
   const auto result = EpisodeRunner(robot, *provider, rec, {.instruction = "x"}).run();
-  EXPECT_EQ(result.model_outcome, "fault");
+  EXPECT_EQ(to_string(result.model_outcome), "fault");
   EXPECT_NE(result.message.find("invalid x-api-key"), std::string::npos);
   EXPECT_EQ(result.decisions, 0);
   EXPECT_EQ(server.requests().size(), 1u);
@@ -146,7 +146,7 @@ TEST_P(ModelEpisode, SeveralToolCallsInOneReplyAreARefusedDecision) {
   Recorder rec;
   const auto result = EpisodeRunner(robot, *provider, rec, {.instruction = "x"}).run();
   EXPECT_EQ(result.decisions, 2);
-  EXPECT_EQ(result.model_outcome, "done");
+  EXPECT_EQ(to_string(result.model_outcome), "done");
   bool refused = false;
   for (const auto& e : rec.events)
     if (e["type"] == "tool_result" && e["step"] == 0)
