@@ -11,7 +11,7 @@ DEB_PACKAGES := build-essential cmake pkg-config \
   libeigen3-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev \
   liburdfdom-dev liborocos-kdl-dev libkdl-parser-dev libtinyxml-dev libtinyxml2-dev \
   libmujoco-dev libqhull-dev libosmesa6-dev \
-  libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-videoio-dev \
+  libjpeg62-turbo-dev libpng-dev ffmpeg \
   libcurl4-openssl-dev libcpp-httplib-dev libssl-dev zlib1g-dev libbrotli-dev \
   libgtest-dev libgmock-dev libbenchmark-dev \
   chromium
@@ -49,6 +49,7 @@ demo: build
 demo-protocol: build
 	./scripts/demo.sh $(BUILD_DIR)/bin/gptpolicy
 
+# Medians of 5 repetitions; bench_startup times the real binary's start-up (20 runs each).
 bench: build
 	@for b in $(BUILD_DIR)/bin/bench_*; do echo "== $$b"; $$b --benchmark_repetitions=5 --benchmark_report_aggregates_only=true; done
 

@@ -1,29 +1,142 @@
 #include "gptpolicy/perception/image.hpp"
 
-#include <cmath>
-#include <stdexcept>
+// clang-format off
+#include <cstdio>  // jpeglib.h needs FILE and size_t first
+#include <jpeglib.h>
+// clang-format on
+#include <png.h>
 
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
+#include <algorithm>
+#include <cmath>
+#include <csetjmp>
+#include <fstream>
+#include <iterator>
+#include <stdexcept>
 
 namespace gptpolicy::perception {
 namespace {
 
-cv::Mat to_bgr(const Image& image) {
-  cv::Mat rgb(image.height, image.width, CV_8UC3, const_cast<std::uint8_t*>(image.rgb.data()));
-  cv::Mat bgr;
-  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-  return bgr;
+void check_encodable(const Image& image) {
+  if (image.empty()) throw std::runtime_error("cannot encode an empty image");
+  if (image.width <= 0 || image.height <= 0 || image.width > kMaxImageSide ||
+      image.height > kMaxImageSide ||
+      image.rgb.size() != static_cast<size_t>(image.width) * image.height * 3)
+    throw std::runtime_error("cannot encode an image of " + std::to_string(image.width) + "x" +
+                             std::to_string(image.height) + " with " +
+                             std::to_string(image.rgb.size()) + " bytes");
 }
 
-std::vector<std::uint8_t> encode(const Image& image, const std::string& ext,
-                                 const std::vector<int>& params) {
-  if (image.empty()) throw std::runtime_error("cannot encode an empty image");
-  std::vector<std::uint8_t> out;
-  if (!cv::imencode(ext, to_bgr(image), out, params))
-    throw std::runtime_error("image encoding to " + ext + " failed");
-  return out;
+void check_side(long long width, long long height, const char* format) {
+  if (width <= 0 || height <= 0 || width > kMaxImageSide || height > kMaxImageSide)
+    throw std::runtime_error(std::string(format) + " of " + std::to_string(width) + "x" +
+                             std::to_string(height) + " is outside 1.." +
+                             std::to_string(kMaxImageSide));
+}
+
+// libjpeg reports errors by calling error_exit, which must not return: jump back to the caller.
+struct JpegError {
+  jpeg_error_mgr mgr;
+  std::jmp_buf jump;
+  char message[JMSG_LENGTH_MAX] = {};
+};
+
+void jpeg_exit(j_common_ptr c) {
+  auto* e = reinterpret_cast<JpegError*>(c->err);
+  (*c->err->format_message)(c, e->message);
+  std::longjmp(e->jump, 1);
+}
+
+void jpeg_silent(j_common_ptr) {}  // warnings are counted (num_warnings), not printed
+
+void install(JpegError& err) {
+  jpeg_std_error(&err.mgr);
+  err.mgr.error_exit = jpeg_exit;
+  err.mgr.output_message = jpeg_silent;
+}
+
+// Only trivially destructible locals live across setjmp here; the result is copied out after.
+bool compress(const Image& image, int quality, unsigned char** out, unsigned long* size,
+              JpegError& err) {
+  jpeg_compress_struct c;
+  c.err = &err.mgr;
+  if (setjmp(err.jump)) {
+    jpeg_destroy_compress(&c);
+    return false;
+  }
+  jpeg_create_compress(&c);
+  jpeg_mem_dest(&c, out, size);
+  c.image_width = static_cast<JDIMENSION>(image.width);
+  c.image_height = static_cast<JDIMENSION>(image.height);
+  c.input_components = 3;
+  c.in_color_space = JCS_RGB;
+  jpeg_set_defaults(&c);
+  jpeg_set_quality(&c, quality, TRUE);
+  jpeg_start_compress(&c, TRUE);
+  const size_t row = static_cast<size_t>(image.width) * 3;
+  while (c.next_scanline < c.image_height) {
+    JSAMPROW line = const_cast<JSAMPROW>(image.rgb.data() + c.next_scanline * row);
+    jpeg_write_scanlines(&c, &line, 1);
+  }
+  jpeg_finish_compress(&c);
+  jpeg_destroy_compress(&c);
+  return true;
+}
+
+enum class Decoded { ok, error, bad_size, warnings };
+
+bool read_header(const std::vector<std::uint8_t>& bytes, ImageSize& size, JpegError& err) {
+  jpeg_decompress_struct d;
+  d.err = &err.mgr;
+  if (setjmp(err.jump)) {
+    jpeg_destroy_decompress(&d);
+    return false;
+  }
+  jpeg_create_decompress(&d);
+  jpeg_mem_src(&d, bytes.data(), static_cast<unsigned long>(bytes.size()));
+  jpeg_read_header(&d, TRUE);
+  size.width = static_cast<int>(std::min<JDIMENSION>(d.image_width, kMaxImageSide + 1));
+  size.height = static_cast<int>(std::min<JDIMENSION>(d.image_height, kMaxImageSide + 1));
+  jpeg_destroy_decompress(&d);
+  return true;
+}
+
+Decoded decompress(const std::vector<std::uint8_t>& bytes, Image& image, JpegError& err) {
+  jpeg_decompress_struct d;
+  d.err = &err.mgr;
+  if (setjmp(err.jump)) {
+    jpeg_destroy_decompress(&d);
+    return Decoded::error;
+  }
+  jpeg_create_decompress(&d);
+  jpeg_mem_src(&d, bytes.data(), static_cast<unsigned long>(bytes.size()));
+  jpeg_read_header(&d, TRUE);
+  if (d.image_width == 0 || d.image_height == 0 || d.image_width > kMaxImageSide ||
+      d.image_height > kMaxImageSide) {
+    image.width = static_cast<int>(std::min<JDIMENSION>(d.image_width, kMaxImageSide + 1));
+    image.height = static_cast<int>(std::min<JDIMENSION>(d.image_height, kMaxImageSide + 1));
+    jpeg_destroy_decompress(&d);
+    return Decoded::bad_size;
+  }
+  d.out_color_space = JCS_RGB;  // grey and YCbCr alike come out as RGB
+  jpeg_start_decompress(&d);
+  image.width = static_cast<int>(d.output_width);
+  image.height = static_cast<int>(d.output_height);
+  image.rgb.resize(static_cast<size_t>(image.width) * image.height * 3);
+  const size_t row = static_cast<size_t>(image.width) * 3;
+  while (d.output_scanline < d.output_height) {
+    JSAMPROW line = image.rgb.data() + d.output_scanline * row;
+    jpeg_read_scanlines(&d, &line, 1);
+  }
+  jpeg_finish_decompress(&d);
+  const bool warned = err.mgr.num_warnings > 0;
+  jpeg_destroy_decompress(&d);
+  return warned ? Decoded::warnings : Decoded::ok;
+}
+
+std::vector<std::uint8_t> read_all(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path.string() + " is missing or not an image");
+  return std::vector<std::uint8_t>(std::istreambuf_iterator<char>(in), {});
 }
 
 }  // namespace
@@ -47,28 +160,109 @@ double mean_abs_difference(const Image& a, const Image& b) {
   return a.rgb.empty() ? 0.0 : sum / static_cast<double>(a.rgb.size());
 }
 
-std::vector<std::uint8_t> encode_png(const Image& image) { return encode(image, ".png", {}); }
+std::vector<std::uint8_t> encode_png(const Image& image) {
+  check_encodable(image);
+  png_image png{};
+  png.version = PNG_IMAGE_VERSION;
+  png.width = static_cast<png_uint_32>(image.width);
+  png.height = static_cast<png_uint_32>(image.height);
+  png.format = PNG_FORMAT_RGB;
+  png_alloc_size_t size = 0;
+  if (!png_image_write_to_memory(&png, nullptr, &size, 0, image.rgb.data(), 0, nullptr))
+    throw std::runtime_error(std::string("PNG encoding failed: ") + png.message);
+  std::vector<std::uint8_t> out(size);
+  if (!png_image_write_to_memory(&png, out.data(), &size, 0, image.rgb.data(), 0, nullptr))
+    throw std::runtime_error(std::string("PNG encoding failed: ") + png.message);
+  out.resize(size);
+  return out;
+}
 
 std::vector<std::uint8_t> encode_jpeg(const Image& image, int quality) {
-  return encode(image, ".jpg", {cv::IMWRITE_JPEG_QUALITY, quality});
+  check_encodable(image);
+  JpegError err;
+  install(err);
+  unsigned char* buffer = nullptr;
+  unsigned long size = 0;
+  const bool ok = compress(image, std::clamp(quality, 1, 100), &buffer, &size, err);
+  std::vector<std::uint8_t> out;
+  if (ok) out.assign(buffer, buffer + size);
+  std::free(buffer);  // jpeg_mem_dest allocates with malloc
+  if (!ok) throw std::runtime_error(std::string("JPEG encoding failed: ") + err.message);
+  return out;
+}
+
+Image decode_png(const std::vector<std::uint8_t>& bytes) {
+  png_image png{};
+  png.version = PNG_IMAGE_VERSION;
+  if (!png_image_begin_read_from_memory(&png, bytes.data(), bytes.size()))
+    throw std::runtime_error(std::string("not a readable PNG: ") + png.message);
+  if (png.width == 0 || png.height == 0 || png.width > kMaxImageSide ||
+      png.height > kMaxImageSide) {
+    png_image_free(&png);
+    check_side(png.width, png.height, "PNG");
+  }
+  png.format = PNG_FORMAT_RGB;  // grey, palette and alpha (over black) come out as RGB
+  Image image;
+  image.width = static_cast<int>(png.width);
+  image.height = static_cast<int>(png.height);
+  image.rgb.resize(PNG_IMAGE_SIZE(png));
+  if (!png_image_finish_read(&png, nullptr, image.rgb.data(), 0, nullptr))
+    throw std::runtime_error(std::string("not a readable PNG: ") + png.message);
+  return image;
+}
+
+Image decode_jpeg(const std::vector<std::uint8_t>& bytes) {
+  if (bytes.size() < 4) throw std::runtime_error("not a readable JPEG: too short");
+  JpegError err;
+  install(err);
+  Image image;
+  switch (decompress(bytes, image, err)) {
+    case Decoded::ok:
+      return image;
+    case Decoded::bad_size:
+      check_side(image.width, image.height, "JPEG");
+      break;
+    case Decoded::warnings:
+      throw std::runtime_error("not a readable JPEG: corrupt or truncated data");
+    case Decoded::error:
+      break;
+  }
+  throw std::runtime_error(std::string("not a readable JPEG: ") + err.message);
+}
+
+ImageSize jpeg_size(const std::vector<std::uint8_t>& bytes) {
+  if (bytes.size() < 4) throw std::runtime_error("not a readable JPEG: too short");
+  JpegError err;
+  install(err);
+  ImageSize size;
+  if (!read_header(bytes, size, err))
+    throw std::runtime_error(std::string("not a readable JPEG: ") + err.message);
+  check_side(size.width, size.height, "JPEG");
+  return size;
 }
 
 void write_png(const Image& image, const std::filesystem::path& path) {
   if (image.empty()) throw std::runtime_error("cannot write an empty image to " + path.string());
-  if (!cv::imwrite(path.string(), to_bgr(image)))
-    throw std::runtime_error("cannot write " + path.string());
+  const auto bytes = encode_png(image);
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(reinterpret_cast<const char*>(bytes.data()),
+            static_cast<std::streamsize>(bytes.size()));
+  out.close();
+  if (!out) throw std::runtime_error("cannot write " + path.string());
 }
 
 Image read_image(const std::filesystem::path& path) {
-  const cv::Mat bgr = cv::imread(path.string(), cv::IMREAD_COLOR);
-  if (bgr.empty()) throw std::runtime_error(path.string() + " is missing or not an image");
-  cv::Mat rgb;
-  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-  Image out;
-  out.width = rgb.cols;
-  out.height = rgb.rows;
-  out.rgb.assign(rgb.data, rgb.data + rgb.total() * 3);
-  return out;
+  const auto bytes = read_all(path);
+  try {
+    if (bytes.size() >= 8 && bytes[0] == 0x89 && bytes[1] == 'P' && bytes[2] == 'N' &&
+        bytes[3] == 'G')
+      return decode_png(bytes);
+    if (bytes.size() >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF)
+      return decode_jpeg(bytes);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(path.string() + ": " + e.what());
+  }
+  throw std::runtime_error(path.string() + " is missing or not an image (neither PNG nor JPEG)");
 }
 
 }  // namespace gptpolicy::perception

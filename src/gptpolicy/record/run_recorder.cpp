@@ -1,14 +1,12 @@
 #include "gptpolicy/record/run_recorder.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cstdio>
 #include <fstream>
 #include <regex>
 #include <sstream>
 #include <stdexcept>
-
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/videoio.hpp>
 
 namespace gptpolicy::record {
 namespace {
@@ -103,6 +101,29 @@ void RunRecorder::video_frame(const std::string& camera, const std::vector<std::
   out.write(reinterpret_cast<const char*>(jpeg.data()), static_cast<std::streamsize>(jpeg.size()));
 }
 
+void RunRecorder::reference_text(const std::string& text) {
+  references_.push_back({{"text", text}});
+  write_atomic(dir_ / "references.json", references_.dump(2) + "\n");
+}
+
+void RunRecorder::reference_image(const std::string& label, const std::string& source,
+                                  const std::string& camera,
+                                  const std::vector<std::uint8_t>& jpeg) {
+  std::string safe = label;
+  for (char& c : safe)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '-') c = '_';
+  const std::string file = zero_pad(static_cast<int>(references_.size()), 2) + "-" + safe + ".jpg";
+  fs::create_directories(dir_ / "references");
+  {
+    std::ofstream out(dir_ / "references" / file, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(jpeg.data()),
+              static_cast<std::streamsize>(jpeg.size()));
+    if (!out) throw std::runtime_error("cannot write " + (dir_ / "references" / file).string());
+  }
+  references_.push_back({{"label", label}, {"source", source}, {"camera", camera}, {"file", file}});
+  write_atomic(dir_ / "references.json", references_.dump(2) + "\n");
+}
+
 void RunRecorder::usage(const json& call) {
   calls_.push_back(call);
   add_numbers(totals_, call);
@@ -121,44 +142,15 @@ void RunRecorder::finish(const json& final_status, double video_fps) {
   json s = final_status;
   s["state"] = "finished";
   status(s);
-  if (video_fps > 0.0) encode_videos(dir_, video_fps);
+  if (video_fps > 0.0) {
+    json videos = json::array();
+    for (const auto& v : encode_videos(dir_, video_fps)) videos.push_back(v.to_json());
+    if (!videos.empty()) status({{"videos", videos}});
+  }
   write_viewer(dir_);
 }
 
 std::string frame_prefix(int step) { return "step-" + zero_pad(step, 5) + "-"; }
-
-std::vector<std::string> encode_videos(const fs::path& run, double fps) {
-  std::vector<std::string> done;
-  const fs::path parts = run / "video" / ".parts";
-  if (!fs::exists(parts)) return done;
-  for (const auto& cam : fs::directory_iterator(parts)) {
-    std::vector<fs::path> files;
-    for (const auto& f : fs::directory_iterator(cam.path()))
-      if (f.path().extension() == ".jpg") files.push_back(f.path());
-    std::sort(files.begin(), files.end());
-    if (files.empty()) continue;
-    cv::VideoWriter writer;
-    cv::Mat first;
-    for (const auto& f : files) {
-      first = cv::imread(f.string());
-      if (!first.empty()) break;  // a part cut short by a crash is skipped
-    }
-    if (first.empty()) continue;
-    const fs::path out = run / "video" / (cam.path().filename().string() + ".mp4");
-    writer.open(out.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, first.size());
-    if (!writer.isOpened()) throw std::runtime_error("cannot open a video writer for " + out.string());
-    for (const auto& f : files) {
-      const cv::Mat img = cv::imread(f.string());
-      if (!img.empty() && img.size() == first.size()) writer.write(img);
-    }
-    writer.release();
-    fs::remove_all(cam.path());
-    done.push_back(cam.path().filename().string());
-  }
-  std::error_code ec;
-  fs::remove(parts, ec);  // only when empty
-  return done;
-}
 
 std::vector<json> read_events(const fs::path& run) {
   std::vector<json> out;
@@ -171,12 +163,34 @@ std::vector<json> read_events(const fs::path& run) {
   return out;
 }
 
-json recover(const fs::path& run, double fps) {
+std::optional<double> recorded_video_fps(const fs::path& run) {
+  std::ifstream in(run / "config.json");
+  const json config = json::parse(in, nullptr, false);
+  if (!config.is_object() || !config.contains("video_fps") || !config["video_fps"].is_number())
+    return std::nullopt;
+  const double fps = config["video_fps"].get<double>();
+  if (!(fps > 0.0) || fps > 1000.0) return std::nullopt;
+  return fps;
+}
+
+json recover(const fs::path& run, std::optional<double> fps) {
   if (!fs::exists(run / "status.json")) throw std::runtime_error(run.string() + " is not a run directory");
   std::ifstream in(run / "status.json");
   json status = json::parse(in, nullptr, false);
-  if (status.is_discarded()) status = json::object();
-  encode_videos(run, fps);
+  if (!status.is_object()) status = json::object();
+  if (!fps) fps = recorded_video_fps(run);
+  // Without a recorded rate the parts stay for a later `view --recover` that is given one.
+  json errors = json::array();
+  if (fps) {
+    for (const auto& v : encode_videos(run, *fps))
+      if (!v.ok) errors.push_back(v.to_json());
+  } else if (fs::exists(run / "video" / ".parts")) {
+    errors.push_back({{"error", "config.json records no valid video_fps; video parts kept"}});
+  }
+  if (!errors.empty() || status.contains("video_errors")) {
+    status["video_errors"] = errors;
+    write_atomic(run / "status.json", status.dump(2) + "\n");
+  }
   if (status.value("state", "") == "running") {
     status["state"] = "crashed";
     status["model_outcome"] = status.value("model_outcome", json(nullptr)).is_null()

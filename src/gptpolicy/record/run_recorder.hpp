@@ -8,10 +8,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "gptpolicy/record/video_encoder.hpp"
 
 namespace gptpolicy::record {
 
@@ -32,11 +35,16 @@ class RunRecorder {
   void frame(int step, const std::string& camera, const std::vector<std::uint8_t>& jpeg);
   //! One video frame per camera, kept as JPEG parts until finish() encodes video/<camera>.mp4.
   void video_frame(const std::string& camera, const std::vector<std::uint8_t>& jpeg);
+  //! What the model is given before the first observation, kept for the viewer: references.json
+  //! lists texts and images in order; an image goes to references/NN-<label>.jpg.
+  void reference_text(const std::string& text);
+  void reference_image(const std::string& label, const std::string& source,
+                       const std::string& camera, const std::vector<std::uint8_t>& jpeg);
   //! One provider call; usage.json is rewritten with calls and totals.
   void usage(const nlohmann::json& call);
   //! Merges fields into status.json (written atomically).
   void status(const nlohmann::json& fields);
-  //! Final status, videos at fps, viewer.html.
+  //! Final status, videos at fps (their results under "videos"), viewer.html.
   void finish(const nlohmann::json& final_status, double video_fps);
   double elapsed_s() const;
   const nlohmann::json& usage_totals() const { return totals_; }
@@ -52,21 +60,22 @@ class RunRecorder {
   nlohmann::json calls_ = nlohmann::json::array();
   nlohmann::json totals_ = nlohmann::json::object();
   std::map<std::string, int> video_count_;
+  nlohmann::json references_ = nlohmann::json::array();
 };
 
 //! "step-NNNNN-": the start of every frame file of a step.
 std::string frame_prefix(int step);
 
-//! Encodes video/.parts/<camera>/ into video/<camera>.mp4 and removes the parts. Returns the
-//! cameras encoded.
-std::vector<std::string> encode_videos(const std::filesystem::path& run, double fps);
-
 //! Writes run/viewer.html from events.jsonl and frames/ (self-contained: images inline).
 void write_viewer(const std::filesystem::path& run);
 
-//! After a crash: encodes leftover video parts, marks a "running" status as "crashed", writes
-//! the viewer. Returns the resulting status.
-nlohmann::json recover(const std::filesystem::path& run, double fps = 10.0);
+//! The frame rate the run recorded its video at (config.json "video_fps"), if it is valid.
+std::optional<double> recorded_video_fps(const std::filesystem::path& run);
+
+//! After a crash: encodes leftover video parts at fps (default: the run's own), keeping the parts
+//! of any video that fails its check and listing them under "video_errors"; marks a "running"
+//! status as "crashed" and writes the viewer. Returns the resulting status.
+nlohmann::json recover(const std::filesystem::path& run, std::optional<double> fps = std::nullopt);
 
 //! Reads events.jsonl, skipping a truncated last line.
 std::vector<nlohmann::json> read_events(const std::filesystem::path& run);
