@@ -9,7 +9,7 @@ FUZZ_RUNS ?= 1000000
 # Debian 12 packages the build and tests need (ARCHITECTURE.md, "Dependencies").
 DEB_PACKAGES := build-essential cmake pkg-config \
   libeigen3-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev \
-  liburdfdom-dev liborocos-kdl-dev libkdl-parser-dev libtinyxml-dev libtinyxml2-dev \
+  liburdfdom-dev liborocos-kdl-dev libtinyxml-dev libtinyxml2-dev \
   libmujoco-dev libqhull-dev libosmesa6-dev \
   libjpeg62-turbo-dev libpng-dev ffmpeg \
   libcurl4-openssl-dev libcpp-httplib-dev libssl-dev zlib1g-dev libbrotli-dev \

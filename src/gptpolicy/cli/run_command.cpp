@@ -193,6 +193,11 @@ int run_episode(const RunOptions& o) {
                          {"instruction", instruction},
                          {"references", o.context}};
   record::RunRecorder recorder(dir, config, protocol);
+  for (const auto& b : references)  // kept for the viewer
+    if (b.kind == context::Block::Kind::image)
+      recorder.reference_image(b.label, b.source, b.camera, b.jpeg);
+    else
+      recorder.reference_text(b.text);
   RecorderObserver observer(recorder, ::isatty(STDERR_FILENO));
   if (o.video_fps > 0.0)
     robot.set_observer(1.0 / o.video_fps, [&recorder](sim::SimRobot& r) {
@@ -374,6 +379,9 @@ void add_run_commands(CLI::App& app) {
     if (*recover) {
       const auto status = record::recover(*view_dir);
       std::cout << "state: " << status.value("state", "?") << "\n";
+      if (status.contains("video_errors") && status["video_errors"].is_array())
+        for (const auto& v : status["video_errors"])  // the parts of these videos were kept
+          std::cout << "video not recovered: " << v.dump() << "\n";
     } else {
       record::write_viewer(*view_dir);
     }

@@ -4,8 +4,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include <kdl/tree.hpp>
-#include <kdl_parser/kdl_parser.hpp>
+#include <kdl/chain.hpp>
 #include <urdf_parser/urdf_parser.h>
 
 namespace gptpolicy::kinematics {
@@ -18,6 +17,41 @@ Eigen::Isometry3d to_eigen(const KDL::Frame& f) {
     t.translation()(r) = f.p(r);
   }
   return t;
+}
+
+KDL::Joint to_kdl(const urdf::Joint& j, const KDL::Frame& origin) {
+  const KDL::Vector axis = origin.M * KDL::Vector(j.axis.x, j.axis.y, j.axis.z);
+  switch (j.type) {
+    case urdf::Joint::REVOLUTE:
+    case urdf::Joint::CONTINUOUS:
+      return KDL::Joint(j.name, origin.p, axis, KDL::Joint::RotAxis);
+    case urdf::Joint::PRISMATIC:
+      return KDL::Joint(j.name, origin.p, axis, KDL::Joint::TransAxis);
+    default:
+      return KDL::Joint(j.name, KDL::Joint::None);  // fixed; floating and planar as kdl_parser
+  }
+}
+
+// The segments from base to tip as kdl_parser builds them, read from the URDF model directly:
+// kdl_parser would load ROS's logging, Boost and Python at every start-up of the binary.
+bool chain_from_urdf(const urdf::ModelInterface& model, const std::string& base,
+                     const std::string& tip, KDL::Chain& chain) {
+  std::vector<urdf::JointConstSharedPtr> joints;  // tip first
+  urdf::LinkConstSharedPtr link = model.getLink(tip);
+  while (link && link->name != base) {
+    if (!link->parent_joint) return false;
+    joints.push_back(link->parent_joint);
+    link = model.getLink(link->parent_joint->parent_link_name);
+  }
+  if (!link) return false;
+  for (auto it = joints.rbegin(); it != joints.rend(); ++it) {
+    const urdf::Pose& o = (*it)->parent_to_joint_origin_transform;
+    const KDL::Frame origin(
+        KDL::Rotation::Quaternion(o.rotation.x, o.rotation.y, o.rotation.z, o.rotation.w),
+        KDL::Vector(o.position.x, o.position.y, o.position.z));
+    chain.addSegment(KDL::Segment((*it)->child_link_name, to_kdl(**it, origin), origin));
+  }
+  return true;
 }
 
 }  // namespace
@@ -35,11 +69,8 @@ ArmModel ArmModel::from_urdf_string(const std::string& xml, const std::string& b
                                     const std::string& tip_link, const std::string& origin) {
   const auto urdf = urdf::parseURDF(xml);
   if (!urdf) throw std::runtime_error("robot model: " + origin + " is not valid URDF");
-  KDL::Tree tree;
-  if (!kdl_parser::treeFromUrdfModel(*urdf, tree))
-    throw std::runtime_error("robot model: " + origin + " could not be converted to KDL");
   ArmModel m;
-  if (!tree.getChain(base_link, tip_link, m.chain_))
+  if (!chain_from_urdf(*urdf, base_link, tip_link, m.chain_))
     throw std::runtime_error("robot model: " + origin + " has no chain from \"" + base_link +
                              "\" to \"" + tip_link + "\"");
   std::vector<double> lo, hi, vel, eff;

@@ -22,8 +22,8 @@ struct JointLimits {
   Eigen::VectorXd effort;    //!< N m, from the URDF
 };
 
-//! Kinematic chain from base_link to tip_link (the calibrated TCP), loaded through urdfdom and
-//! kdl_parser. Immutable after loading: one model serves many threads.
+//! Kinematic chain from base_link to tip_link (the calibrated TCP), read from the URDF through
+//! urdfdom into a KDL chain. Immutable after loading: one model serves many threads.
 class ArmModel {
  public:
   //! Throws std::runtime_error naming the file and what is wrong (parse error, missing link).

@@ -1,12 +1,49 @@
 #include "gptpolicy/sim/renderer.hpp"
 
 #include <GL/osmesa.h>
+#include <dlfcn.h>
 
 #include <cmath>
+#include <mutex>
 #include <stdexcept>
 #include <vector>
 
 namespace gptpolicy::sim {
+namespace {
+
+// OSMesa (and the libLLVM it pulls in) is loaded on the first render, so that the commands that
+// never render start without it. RTLD_GLOBAL lets MuJoCo's GL loader find the GL functions.
+struct OsMesa {
+  decltype(&::OSMesaCreateContextExt) create_context_ext = nullptr;
+  decltype(&::OSMesaMakeCurrent) make_current = nullptr;
+  decltype(&::OSMesaDestroyContext) destroy_context = nullptr;
+  std::string error;
+};
+
+const OsMesa& osmesa() {
+  static OsMesa api;
+  static std::once_flag once;
+  std::call_once(once, [] {
+    void* lib = ::dlopen("libOSMesa.so.8", RTLD_NOW | RTLD_GLOBAL);
+    if (!lib) {
+      const char* why = ::dlerror();
+      api.error = std::string("renderer: cannot load OSMesa (libosmesa6): ") + (why ? why : "");
+      return;
+    }
+    api.create_context_ext =
+        reinterpret_cast<decltype(api.create_context_ext)>(::dlsym(lib, "OSMesaCreateContextExt"));
+    api.make_current =
+        reinterpret_cast<decltype(api.make_current)>(::dlsym(lib, "OSMesaMakeCurrent"));
+    api.destroy_context =
+        reinterpret_cast<decltype(api.destroy_context)>(::dlsym(lib, "OSMesaDestroyContext"));
+    if (!api.create_context_ext || !api.make_current || !api.destroy_context)
+      api.error = "renderer: libOSMesa.so.8 lacks the OSMesa context functions";
+  });
+  if (!api.error.empty()) throw std::runtime_error(api.error);
+  return api;
+}
+
+}  // namespace
 
 struct Renderer::Gl {
   OSMesaContext context = nullptr;
@@ -23,11 +60,12 @@ Renderer::Renderer(const mjModel* model, int width, int height)
   if (width > model->vis.global.offwidth || height > model->vis.global.offheight)
     throw std::runtime_error("renderer: " + std::to_string(width) + "x" + std::to_string(height) +
                              " exceeds the model's offscreen buffer");
-  gl_->context = OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, nullptr);
+  const OsMesa& gl = osmesa();
+  gl_->context = gl.create_context_ext(OSMESA_RGBA, 24, 8, 0, nullptr);
   if (!gl_->context) throw std::runtime_error("renderer: OSMesa could not create a context");
   gl_->framebuffer.resize(static_cast<size_t>(width) * height * 4);
-  if (!OSMesaMakeCurrent(gl_->context, gl_->framebuffer.data(), GL_UNSIGNED_BYTE, width, height)) {
-    OSMesaDestroyContext(gl_->context);
+  if (!gl.make_current(gl_->context, gl_->framebuffer.data(), GL_UNSIGNED_BYTE, width, height)) {
+    gl.destroy_context(gl_->context);
     throw std::runtime_error("renderer: OSMesa could not make its context current");
   }
   mjv_defaultScene(&gl_->scene);
@@ -41,16 +79,17 @@ Renderer::Renderer(const mjModel* model, int width, int height)
 }
 
 Renderer::~Renderer() {
-  OSMesaMakeCurrent(gl_->context, gl_->framebuffer.data(), GL_UNSIGNED_BYTE, width_, height_);
+  const OsMesa& gl = osmesa();
+  gl.make_current(gl_->context, gl_->framebuffer.data(), GL_UNSIGNED_BYTE, width_, height_);
   mjr_freeContext(&gl_->render);
   mjv_freeScene(&gl_->scene);
-  OSMesaDestroyContext(gl_->context);
+  gl.destroy_context(gl_->context);
 }
 
 perception::Image Renderer::render(const mjData* data, int camera_id) {
   if (camera_id < 0 || camera_id >= model_->ncam)
     throw std::out_of_range("renderer: no camera " + std::to_string(camera_id));
-  OSMesaMakeCurrent(gl_->context, gl_->framebuffer.data(), GL_UNSIGNED_BYTE, width_, height_);
+  osmesa().make_current(gl_->context, gl_->framebuffer.data(), GL_UNSIGNED_BYTE, width_, height_);
   gl_->camera.type = mjCAMERA_FIXED;
   gl_->camera.fixedcamid = camera_id;
   mjv_updateScene(model_, const_cast<mjData*>(data), &gl_->option, nullptr, &gl_->camera,
