@@ -3,6 +3,7 @@
 #include <benchmark/benchmark.h>
 #include <fcntl.h>
 #include <spawn.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -18,8 +19,9 @@ namespace {
 
 const std::string kBinary = GPTPOLICY_BINARY;
 
-// Runs the binary with args, stdin from input (or /dev/null), output discarded.
-void run_once(const std::vector<std::string>& args, const char* input) {
+// Runs the binary with args, stdin from input (or /dev/null), output discarded; returns the
+// child's CPU time (user + system, ms), which a busy machine inflates less than wall time.
+double run_once(const std::vector<std::string>& args, const char* input) {
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, 0, input ? input : "/dev/null", O_RDONLY, 0);
@@ -29,9 +31,12 @@ void run_once(const std::vector<std::string>& args, const char* input) {
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
   pid_t pid = -1;
+  rusage usage{};
   if (posix_spawn(&pid, kBinary.c_str(), &actions, nullptr, argv.data(), environ) == 0)
-    ::waitpid(pid, nullptr, 0);
+    ::wait4(pid, nullptr, 0, &usage);
   posix_spawn_file_actions_destroy(&actions);
+  const auto ms = [](const timeval& t) { return t.tv_sec * 1e3 + t.tv_usec / 1e3; };
+  return ms(usage.ru_utime) + ms(usage.ru_stime);
 }
 
 double library_count() {
@@ -45,7 +50,9 @@ double library_count() {
 }
 
 void startup(benchmark::State& state, std::vector<std::string> args, const char* input) {
-  for (auto _ : state) run_once(args, input);
+  double cpu_ms = 0;
+  for (auto _ : state) cpu_ms += run_once(args, input);
+  state.counters["child_cpu_ms"] = cpu_ms / static_cast<double>(state.iterations());
   state.counters["libraries"] = library_count();
 }
 

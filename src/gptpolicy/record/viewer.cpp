@@ -2,6 +2,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <utility>
 
 #include "gptpolicy/base64.hpp"
 #include "gptpolicy/record/run_recorder.hpp"
@@ -104,7 +105,9 @@ json videos(const fs::path& run) {
   for (const auto& f : fs::directory_iterator(run / "video", ec))
     if (f.is_regular_file() && f.path().extension() == ".mp4")
       cameras.push_back(f.path().stem().string());
-  std::sort(cameras.begin(), cameras.end());
+  std::sort(cameras.begin(), cameras.end(), [](const std::string& a, const std::string& b) {
+    return std::make_pair(a != "top", a) < std::make_pair(b != "top", b);  // the overview first
+  });
   for (const auto& c : cameras) out.push_back({{"camera", c}, {"src", "video/" + c + ".mp4"}});
   return out;
 }
