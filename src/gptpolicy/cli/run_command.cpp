@@ -66,6 +66,11 @@ int run_episode(const EpisodeConfig& config) {
   // Everything is checked and built before the run directory exists.
   agent::EpisodeSetup setup(agent::validate(config), STDIN_FILENO, std::cerr);
   record::RunRecorder recorder(setup.run_dir(), setup.config_json(), setup.protocol_json());
+  for (const auto& b : setup.options().references)  // kept for the viewer
+    if (b.kind == context::Block::Kind::image)
+      recorder.reference_image(b.label, b.source, b.camera, b.jpeg);
+    else
+      recorder.reference_text(b.text);
   RecorderObserver observer(recorder, ::isatty(STDERR_FILENO));
   record_video(setup, recorder, config.video_fps);
 
@@ -249,6 +254,9 @@ void add_run_commands(CLI::App& app) {
     if (*recover) {
       const auto status = record::recover(*view_dir);
       std::cout << "state: " << status.value("state", "?") << "\n";
+      if (status.contains("video_errors") && status["video_errors"].is_array())
+        for (const auto& v : status["video_errors"])  // the parts of these videos were kept
+          std::cout << "video not recovered: " << v.dump() << "\n";
     } else {
       record::write_viewer(*view_dir);
     }

@@ -1,12 +1,49 @@
 #include "gptpolicy/sim/renderer.hpp"
 
 #include <GL/osmesa.h>
+#include <dlfcn.h>
 
 #include <cmath>
+#include <mutex>
 #include <stdexcept>
 #include <vector>
 
 namespace gptpolicy::sim {
+namespace {
+
+// OSMesa (and the libLLVM it pulls in) is loaded on the first render, so that the commands that
+// never render start without it. RTLD_GLOBAL lets MuJoCo's GL loader find the GL functions.
+struct OsMesa {
+  decltype(&::OSMesaCreateContextExt) create_context_ext = nullptr;
+  decltype(&::OSMesaMakeCurrent) make_current = nullptr;
+  decltype(&::OSMesaDestroyContext) destroy_context = nullptr;
+  std::string error;
+};
+
+const OsMesa& osmesa() {
+  static OsMesa api;
+  static std::once_flag once;
+  std::call_once(once, [] {
+    void* lib = ::dlopen("libOSMesa.so.8", RTLD_NOW | RTLD_GLOBAL);
+    if (!lib) {
+      const char* why = ::dlerror();
+      api.error = std::string("renderer: cannot load OSMesa (libosmesa6): ") + (why ? why : "");
+      return;
+    }
+    api.create_context_ext =
+        reinterpret_cast<decltype(api.create_context_ext)>(::dlsym(lib, "OSMesaCreateContextExt"));
+    api.make_current =
+        reinterpret_cast<decltype(api.make_current)>(::dlsym(lib, "OSMesaMakeCurrent"));
+    api.destroy_context =
+        reinterpret_cast<decltype(api.destroy_context)>(::dlsym(lib, "OSMesaDestroyContext"));
+    if (!api.create_context_ext || !api.make_current || !api.destroy_context)
+      api.error = "renderer: libOSMesa.so.8 lacks the OSMesa context functions";
+  });
+  if (!api.error.empty()) throw std::runtime_error(api.error);
+  return api;
+}
+
+}  // namespace
 
 // Frees what it made, in reverse order, also when the constructor throws half-way.
 struct Renderer::Gl {
@@ -28,10 +65,11 @@ struct Renderer::Gl {
   ~Gl() {
     // Both free functions accept a default or half-made struct (MuJoCo's make functions call
     // them first); mjr_freeContext deletes GL objects, so it needs the context current.
-    if (context && OSMesaMakeCurrent(context, framebuffer.data(), GL_UNSIGNED_BYTE, width, height))
+    // A context exists only after osmesa() loaded the library, so it cannot throw here.
+    if (context && osmesa().make_current(context, framebuffer.data(), GL_UNSIGNED_BYTE, width, height))
       mjr_freeContext(&render);
     mjv_freeScene(&scene);
-    if (context) OSMesaDestroyContext(context);
+    if (context) osmesa().destroy_context(context);
   }
   Gl(const Gl&) = delete;
   Gl& operator=(const Gl&) = delete;
@@ -45,10 +83,10 @@ Renderer::Renderer(const mjModel* model, int width, int height)
                              " is empty or exceeds the model's offscreen buffer");
   gl_->width = width;
   gl_->height = height;
-  gl_->context = OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, nullptr);
+  gl_->context = osmesa().create_context_ext(OSMESA_RGBA, 24, 8, 0, nullptr);
   if (!gl_->context) throw std::runtime_error("renderer: OSMesa could not create a context");
   gl_->framebuffer.resize(static_cast<size_t>(width) * height * 4);
-  if (!OSMesaMakeCurrent(gl_->context, gl_->framebuffer.data(), GL_UNSIGNED_BYTE, width, height))
+  if (!osmesa().make_current(gl_->context, gl_->framebuffer.data(), GL_UNSIGNED_BYTE, width, height))
     throw std::runtime_error("renderer: OSMesa could not make its context current");
   // Either may raise a MuJoCo error (a SimulatorError); ~Gl frees what was made.
   mjv_makeScene(model, &gl_->scene, 2000);
@@ -62,7 +100,7 @@ Renderer::~Renderer() = default;
 perception::Image Renderer::render(const mjData* data, int camera_id) {
   if (camera_id < 0 || camera_id >= model_->ncam)
     throw std::out_of_range("renderer: no camera " + std::to_string(camera_id));
-  OSMesaMakeCurrent(gl_->context, gl_->framebuffer.data(), GL_UNSIGNED_BYTE, width_, height_);
+  osmesa().make_current(gl_->context, gl_->framebuffer.data(), GL_UNSIGNED_BYTE, width_, height_);
   gl_->camera.type = mjCAMERA_FIXED;
   gl_->camera.fixedcamid = camera_id;
   mjv_updateScene(model_, const_cast<mjData*>(data), &gl_->option, nullptr, &gl_->camera, mjCAT_ALL,
