@@ -343,6 +343,9 @@ robot::Fault SimRobot::halt_on_interrupt() {
     for (const auto& a : arms_) speed = std::max(speed, velocities(a).cwiseAbs().maxCoeff());
     if (speed < 0.01) break;
   }
+  // Hold where they came to rest, not where the brake began (no creep back afterwards).
+  stop();
+  step(5 * per_tick);
   return fault("interrupted", "the operator interrupted the motion; the arms hold where they are");
 }
 
