@@ -44,7 +44,7 @@ TEST(ArmExecution, JsonResidualsAndErrorsAreRecomputedFromRequestedAndMeasured) 
   e.measured_tcp.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitZ()));
   e.max_tracking_error_rad = 0.05;
   e.settle.settled = true;
-  e.settle.method = "span";
+  e.settle.method = motion::SettleMethod::span;
   const auto j = e.to_json();
   EXPECT_EQ(j["arm"], "left");
   EXPECT_TRUE(j["moved"].get<bool>());

@@ -106,6 +106,30 @@ TEST(StreamCheck, NonFiniteReferencesAreRefused) {
   EXPECT_TRUE(check_stream(s, kTick, limits()));
 }
 
+TEST(StreamCheck, AKnotOfWidelySpacedSamplesMayTurnTheVelocityWithinItsAllowance) {
+  // Samples 0.16 s apart (16 ticks), linear between them: the velocity changes by dv at the
+  // knot at 0.16 s, seen by one second difference as dv / T. The planner's sample-level rule
+  // allows dv up to a_max x 0.16 s, i.e. 16 x a_max on the stream, and no more.
+  motion::ArmPlan plan;
+  plan.times = {0.0, 0.16, 0.32};
+  auto run = [&](double dv) {
+    plan.joints = {Eigen::Vector2d(0.0, 0.0), Eigen::Vector2d(0.0, 0.0),
+                   Eigen::Vector2d(dv * 0.16, 0.0)};
+    return check_stream(reference_stream(plan, kTick, 0.32), kTick, limits(), {}, plan.times);
+  };
+  // Within the allowance (also the end's stop, whose knot has the same spacing): accepted;
+  // without the knots the same stream is refused.
+  EXPECT_FALSE(run(2.0 * 0.16 * 0.9));
+  plan.joints = {Eigen::Vector2d(0.0, 0.0), Eigen::Vector2d(0.0, 0.0),
+                 Eigen::Vector2d(2.0 * 0.16 * 0.9 * 0.16, 0.0)};
+  EXPECT_TRUE(check_stream(reference_stream(plan, kTick, 0.32), kTick, limits()));
+  // Over it: refused, and the limit named is the allowed one.
+  const auto v = run(2.0 * 0.16 * 1.2);
+  ASSERT_TRUE(v);
+  EXPECT_EQ(v->quantity, "acceleration");
+  EXPECT_NEAR(v->limit, 2.0 * 16.0, 1e-6);
+}
+
 TEST(ReferenceStream, SamplesThePlanAtEveryTickAndHoldsItsEnd) {
   motion::ArmPlan p;
   p.arm = "right";

@@ -317,7 +317,7 @@ std::optional<robot::Fault> SimRobot::check_plan(
     }
     // The references exactly as they will be sent (ARX's interpolator checked at the same tick).
     streams[i] = reference_stream(p, tick, plan.duration_s + plan.final_hold_s);
-    if (auto v = check_stream(streams[i], tick, profile_.motion.joint_limits))
+    if (auto v = check_stream(streams[i], tick, profile_.motion.joint_limits, {}, p.times))
       return fault("invalid_trajectory", v->message(), p.arm);
   }
   return std::nullopt;

@@ -15,7 +15,8 @@ namespace gptpolicy::sim {
 
 //! Relative slack over the profile's limits. Velocities of the stream never exceed the plan's
 //! (averages of its slopes); accelerations are second differences of a piecewise-linear
-//! reference, which the planner times on its own samples, so they get 5 %.
+//! reference, which the planner times on its own samples, so they get 5 % over the knot
+//! allowance of check_stream.
 struct StreamTolerance {
   double velocity = 1e-6;
   double acceleration = 0.05;
@@ -31,12 +32,17 @@ struct StreamViolation {
   std::string message() const;
 };
 
-//! Checks references sent every period_s, the arm at rest on the first sample before the
-//! stream and on the last after it: v_k = (q[k+1] - q[k]) / T and
-//! a_k = (q[k+1] - 2 q[k] + q[k-1]) / T^2 against limit * (1 + tolerance).
+//! Checks references sent every period_s (tick k at k * period_s), the arm at rest on the first
+//! sample before the stream and on the last after it: v_k = (q[k+1] - q[k]) / T against
+//! v_max (1 + tol) and a_k = (q[k+1] - 2 q[k] + q[k-1]) / T^2 against a_max A_k (1 + tol).
+//! knots are the plan's sample times: a linear reference changes its velocity at a knot by at
+//! most a_max times the mean spacing of the samples around it (the planner's sample-level rule),
+//! and a second difference sees that whole change within one tick, so A_k is the sum over the
+//! knots inside (t_k-1, t_k+1) of their mean spacing in ticks, at least 1. Without knots A_k = 1.
 std::optional<StreamViolation> check_stream(const std::vector<Eigen::VectorXd>& stream,
                                             double period_s, const motion::JointRateLimits& limits,
-                                            StreamTolerance tolerance = {});
+                                            StreamTolerance tolerance = {},
+                                            const std::vector<double>& knots = {});
 
 //! The references of one arm at every tick of period_s from 0 to end_s (the plan's samples
 //! interpolated by motion::joints_at, held at the end): what execute() sends.
