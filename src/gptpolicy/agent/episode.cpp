@@ -246,48 +246,40 @@ void EpisodeRunner::feed_back(Loop& loop, int step, const protocol::ToolResult& 
                       {"sim_time_s", robot_.now() - loop.sim_start}});
 }
 
-void EpisodeRunner::step(Loop& loop, int step) {
+void EpisodeRunner::end_on_provider_error(Loop& loop, int step, const providers::ProviderError& e) {
+  observer_.event(
+      {{"type", "provider_error"}, {"step", step}, {"code", e.code}, {"message", e.message}});
   if (stop_if_interrupted(loop)) return;
-  if (loop.result.decisions >= options_.max_decisions) {
-    end(loop, ModelOutcome::budget,
-        "the decision budget of " + std::to_string(options_.max_decisions) + " is spent");
-    return;
-  }
-  // Observation: state, images, envelope (F1).
-  const auto host_start = Clock::now();
-  observe(step, loop.previous_result, loop.conversation, FrameSource::observation);
-  double host = seconds_since(host_start);
+  if (e.code == "replay_exhausted")
+    end(loop, ModelOutcome::replay_exhausted, e.message);
+  else if (e.code == "interrupted")
+    end(loop, ModelOutcome::interrupted, e.message);
+  else
+    end(loop, ModelOutcome::fault, "provider " + provider_.name() + ": " + e.message);
+}
 
-  Decision d = ask(loop, step);
-  if (!d.reply) {
-    const auto& e = d.reply.error();
-    observer_.event(
-        {{"type", "provider_error"}, {"step", step}, {"code", e.code}, {"message", e.message}});
-    if (stop_if_interrupted(loop)) return;
-    if (e.code == "replay_exhausted")
-      end(loop, ModelOutcome::replay_exhausted, e.message);
-    else if (e.code == "interrupted")
-      end(loop, ModelOutcome::interrupted, e.message);
-    else
-      end(loop, ModelOutcome::fault, "provider " + provider_.name() + ": " + e.message);
-    return;
-  }
-  const providers::Reply& reply = *d.reply;
+void EpisodeRunner::record_usage(Loop& loop, int step, const Decision& d) {
   ++loop.result.decisions;
-  json usage = reply.usage;
+  json usage = d.reply->usage;
   usage["step"] = step;
   usage["latency_s"] = d.latency_s;
   usage["retries"] = d.retries;
   observer_.usage(usage);
-  // A reply that arrives after Ctrl+C is recorded but never executed.
-  if (stop_if_interrupted(loop)) return;
+}
 
-  const auto parse_start = Clock::now();
-  const auto call = validate(reply);
+Expected<protocol::ToolCall, protocol::Rejection> EpisodeRunner::take_reply(Loop& loop, int step,
+                                                                            const Decision& d) {
+  const providers::Reply& reply = *d.reply;
+  auto call = validate(reply);
   json decision = {
       {"type", "decision"}, {"step", step}, {"raw", reply.text}, {"latency_s", d.latency_s}};
   if (reply.tool_name)
     decision["native_call"] = {{"name", *reply.tool_name}, {"arguments", reply.tool_arguments}};
+  if (call)
+    decision["request"] = call->to_json();
+  else
+    decision["rejection"] = protocol::to_json(call.error());
+  observer_.event(decision);
   context::Turn answer;
   answer.role = context::Turn::Role::assistant;
   answer.blocks.push_back(context::Block::make_text(reply.text));
@@ -297,25 +289,49 @@ void EpisodeRunner::step(Loop& loop, int step) {
     answer.tool_arguments = reply.tool_arguments;
   }
   loop.conversation.turns.push_back(std::move(answer));
+  loop.consecutive_errors = call ? 0 : loop.consecutive_errors + 1;
+  loop.last_tool = call ? call->name : "(rejected)";
+  return call;
+}
 
+void EpisodeRunner::judge(Loop& loop, const Action& action) {
+  // An interrupt during the motion stops it; the stop is the operator's, not a fault.
+  if (stop_if_interrupted(loop)) return;
+  if (action.fault)
+    return end(loop, ModelOutcome::fault, action.fault->code + ": " + action.fault->message);
+  if (action.ends && action.outcome) return end(loop, *action.outcome, action.message);
+  if (loop.consecutive_errors >= options_.max_consecutive_protocol_errors)
+    end(loop, ModelOutcome::protocol_error,
+        std::to_string(loop.consecutive_errors) + " consecutive replies were refused");
+}
+
+void EpisodeRunner::step(Loop& loop, int step) {
+  if (stop_if_interrupted(loop)) return;
+  if (loop.result.decisions >= options_.max_decisions)
+    return end(loop, ModelOutcome::budget,
+               "the decision budget of " + std::to_string(options_.max_decisions) + " is spent");
+  // Observation: state, images, envelope (F1).
+  const auto host_start = Clock::now();
+  observe(step, loop.previous_result, loop.conversation, FrameSource::observation);
+  double host = seconds_since(host_start);
+
+  const Decision d = ask(loop, step);
+  if (!d.reply) return end_on_provider_error(loop, step, d.reply.error());
+  record_usage(loop, step, d);
+  // A reply that arrives after Ctrl+C is recorded but never executed.
+  if (stop_if_interrupted(loop)) return;
+
+  const auto parse_start = Clock::now();
+  const auto call = take_reply(loop, step, d);
+  host += seconds_since(parse_start);
   Action action;
-  if (!call) {
-    decision["rejection"] = protocol::to_json(call.error());
-    observer_.event(decision);
-    action.result = protocol::rejected("", call.error());
-    host += seconds_since(parse_start);
-    ++loop.consecutive_errors;
-    loop.last_tool = "(rejected)";
-  } else {
-    loop.consecutive_errors = 0;
-    decision["request"] = call->to_json();
-    observer_.event(decision);
-    loop.last_tool = call->name;
-    host += seconds_since(parse_start);
+  if (call) {
     const auto exec_start = Clock::now();
     action = act(*call, step);
     // Planning counts as host time; executing the motion on the robot does not.
     host += seconds_since(exec_start) - action.motion_s;
+  } else {
+    action.result = protocol::rejected("", call.error());
   }
   const auto record_start = Clock::now();
   feed_back(loop, step, action.result);
@@ -326,15 +342,7 @@ void EpisodeRunner::step(Loop& loop, int step) {
                    {"host_s", host},
                    {"model_s", d.latency_s},
                    {"motion_wall_s", action.motion_s}});
-
-  // An interrupt during the motion stops it; the stop is the operator's, not a fault.
-  if (stop_if_interrupted(loop)) return;
-  if (action.fault)
-    return end(loop, ModelOutcome::fault, action.fault->code + ": " + action.fault->message);
-  if (action.ends && action.outcome) return end(loop, *action.outcome, action.message);
-  if (loop.consecutive_errors >= options_.max_consecutive_protocol_errors)
-    end(loop, ModelOutcome::protocol_error,
-        std::to_string(loop.consecutive_errors) + " consecutive replies were refused");
+  judge(loop, action);
 }
 
 void EpisodeRunner::close(Loop& loop) {

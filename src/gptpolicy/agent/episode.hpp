@@ -114,6 +114,15 @@ class EpisodeRunner {
   //! Stops the arms and ends the episode as interrupted when the operator asked; true then.
   bool stop_if_interrupted(Loop& loop);
   Decision ask(Loop& loop, int step);
+  //! Records a provider failure and ends the episode by its code.
+  void end_on_provider_error(Loop& loop, int step, const providers::ProviderError& e);
+  //! Counts the decision and records its usage.
+  void record_usage(Loop& loop, int step, const Decision& d);
+  //! Validates the reply, records the decision and appends the assistant turn.
+  Expected<protocol::ToolCall, protocol::Rejection> take_reply(Loop& loop, int step,
+                                                               const Decision& d);
+  //! Ends the episode after a step when it should end (interrupt, fault, done, errors).
+  void judge(Loop& loop, const Action& action);
   //! The reply as a validated tool call, or why it was refused.
   Expected<protocol::ToolCall, protocol::Rejection> validate(const providers::Reply& reply) const;
   Action act(const protocol::ToolCall& call, int step);
