@@ -15,7 +15,7 @@ using nlohmann::json;
 
 struct Fixture {
   std::unique_ptr<sim::Task> task = sim::make_task("arrange_t_shape");
-  sim::SimRobot robot{motion::load_robot_profile("yam"),
+  sim::SimRobot robot{robot::load_robot_profile("yam"),
                       task->objects_xml(),
                       {.image_width = 160, .image_height = 120}};
   Executor executor{robot};

@@ -155,7 +155,7 @@ ValidatedConfig validate(const EpisodeConfig& c) {
         "task file " + (asset_dir() / "tasks" / (c.task + ".json")).string() + ": " + e.what());
   }
   try {
-    v.profile = motion::load_robot_profile(c.robot);
+    v.profile = robot::load_robot_profile(c.robot);
   } catch (const std::exception& e) {
     throw ConfigError("--robot", e.what());
   }

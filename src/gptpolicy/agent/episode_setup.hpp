@@ -75,7 +75,7 @@ enum class LabelMode { simulator, human };
 struct ValidatedConfig {
   EpisodeConfig plain;
   std::unique_ptr<sim::Task> task;
-  motion::RobotProfile profile;
+  robot::RobotProfile profile;
   std::string instruction;
   context::HistoryPolicy history;
   LabelMode label = LabelMode::simulator;

@@ -194,7 +194,7 @@ void add_run_commands(CLI::App& app) {
   check->add_option("--timeout", c->timeout_s, "Request timeout (s)")->capture_default_str();
   check->add_flag("--ping", *ping, "Make one minimal request to the provider");
   check->callback([c, ping] {
-    const auto profile = motion::load_robot_profile(c->robot);
+    const auto profile = robot::load_robot_profile(c->robot);
     std::cout << "robot profile: " << profile.name << " (" << profile.model.dof()
               << " joints per arm)\n";
     std::cout << "tool catalog: "
