@@ -113,7 +113,7 @@ class BlockingProvider : public providers::Provider {
       return r;
     }
     return unexpected(
-        providers::ProviderError{"interrupted", "the transfer was interrupted", false});
+        providers::ProviderError{providers::ProviderErrorCode::interrupted, "the transfer was interrupted", false});
   }
   std::atomic<bool> entered{false};
 
@@ -173,7 +173,7 @@ class RateLimitedProvider : public providers::Provider {
   Expected<providers::Reply, providers::ProviderError> decide(
       const context::Conversation&) override {
     ++calls;
-    return unexpected(providers::ProviderError{"rate_limited", "slow down", true, 60.0, 429});
+    return unexpected(providers::ProviderError{providers::ProviderErrorCode::rate_limited, "slow down", true, 60.0, 429});
   }
   std::atomic<int> calls{0};
 };
@@ -288,7 +288,7 @@ class ListProvider : public providers::Provider {
   Expected<providers::Reply, providers::ProviderError> decide(
       const context::Conversation&) override {
     if (next_ >= replies_.size())
-      return unexpected(providers::ProviderError{"replay_exhausted", "end", false});
+      return unexpected(providers::ProviderError{providers::ProviderErrorCode::replay_exhausted, "end", false});
     providers::Reply r;
     r.text = replies_[next_++];
     return r;

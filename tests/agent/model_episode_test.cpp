@@ -169,7 +169,7 @@ TEST_P(ModelEpisode, BodiesOfTheWrongTypesAreRetriedThenEndAsAFault) {
   eo.retry.max_retries = 2;
   eo.retry.initial_delay_s = 0.01;
   const auto result = EpisodeRunner(robot, *provider, rec, eo).run();
-  EXPECT_EQ(result.model_outcome, "fault");
+  EXPECT_EQ(to_string(result.model_outcome), "fault");
   EXPECT_EQ(result.decisions, 0);
   EXPECT_EQ(rec.count("provider_retry"), 2);
   EXPECT_EQ(server.requests().size(), 3u);
@@ -204,7 +204,7 @@ TEST(ModelEpisodeResponses, ReasoningBeforeACallGoesBackOnTheNextRequest) {
   auto provider = providers::make_model_provider(o);
   Recorder rec;
   const auto result = EpisodeRunner(robot, *provider, rec, {.instruction = "x"}).run();
-  EXPECT_EQ(result.model_outcome, "done") << result.message;
+  EXPECT_EQ(to_string(result.model_outcome), "done") << result.message;
   const auto req = server.requests();
   ASSERT_EQ(req.size(), 2u);
   const json& input = req[1].body["input"];

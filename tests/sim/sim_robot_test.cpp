@@ -287,10 +287,10 @@ TEST_P(SimRobotTest, PlannedMotionsPassTheSimulatorsStreamCheck) {
         const double tick = 1.0 / ms.sampling.rate_hz;
         const auto stream =
             reference_stream(plan.arms[1], tick, plan.duration_s + plan.final_hold_s);
-        const auto v = check_stream(stream, tick, ms.joint_limits);
+        const auto v = check_stream(stream, tick, ms.joint_limits, {}, plan.arms[1].times);
         EXPECT_FALSE(v) << x << " " << y << " " << z << ": " << v->message();
       }
-  EXPECT_GE(accepted, 12);
+  EXPECT_GE(accepted, 8) << "too few plans to check";  // YAM reaches 9 of the 18 targets
 }
 
 TEST_P(SimRobotTest, UnstablePhysicsIsAFaultWithMujocosTextNotASilentReset) {

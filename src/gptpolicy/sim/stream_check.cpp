@@ -28,7 +28,8 @@ std::optional<StreamViolation> check_stream(const std::vector<Eigen::VectorXd>& 
     spread[m] = 0.5 * (before + after) / period_s;
   }
   auto allowance = [&](int k) {
-    const double from = (k - 1) * period_s - 1e-12, to = (k + 1) * period_s + 1e-12;
+    // Knots strictly inside the stencil: one on t_k-1 or t_k+1 turns no second difference here.
+    const double from = (k - 1) * period_s + 1e-9, to = (k + 1) * period_s - 1e-9;
     double sum = 0.0;
     for (auto it = std::upper_bound(knots.begin(), knots.end(), from);
          it != knots.end() && *it < to; ++it)

@@ -38,7 +38,7 @@ struct StreamViolation {
 //! knots are the plan's sample times: a linear reference changes its velocity at a knot by at
 //! most a_max times the mean spacing of the samples around it (the planner's sample-level rule),
 //! and a second difference sees that whole change within one tick, so A_k is the sum over the
-//! knots inside (t_k-1, t_k+1) of their mean spacing in ticks, at least 1. Without knots A_k = 1.
+//! knots strictly inside (t_k-1, t_k+1) of their mean spacing in ticks, at least 1. Without knots A_k = 1.
 std::optional<StreamViolation> check_stream(const std::vector<Eigen::VectorXd>& stream,
                                             double period_s, const motion::JointRateLimits& limits,
                                             StreamTolerance tolerance = {},
