@@ -101,6 +101,22 @@ TEST(RunRecorderFailure, AStatusWriteToAFullDiskThrowsAndKeepsThePreviousStatus)
   fs::remove_all(dir);
 }
 
+TEST(RunRecorderFailure, AVideoPartWriteToAFullDiskThrowsAndIsRemembered) {
+  const auto dir = fresh("video_part");
+  RunRecorder rec(dir, {{"task", "t"}}, {{"tools", json::array()}});
+  const std::vector<std::uint8_t> jpeg(20000, 0xab);
+  rec.video_frame("top", jpeg);  // part 0 makes the folder
+  fs::create_symlink("/dev/full", dir / "video" / ".parts" / "top" / "0000001.jpg");
+  try {
+    rec.video_frame("top", jpeg);
+    FAIL() << "a video part write to /dev/full succeeded";
+  } catch (const WriteError& e) {
+    EXPECT_NE(std::string(e.what()).find("0000001.jpg"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(rec.write_error().empty());
+  fs::remove_all(dir);
+}
+
 TEST(RunRecorderFailure, AFrameWriteToAFullDiskThrows) {
   const auto dir = fresh("frame");
   RunRecorder rec(dir, {{"task", "t"}}, {{"tools", json::array()}});

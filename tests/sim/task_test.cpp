@@ -16,6 +16,39 @@ TEST(Task, TabletopIsListedAndUnknownTasksNameTheKnownOnes) {
   }
 }
 
+// The constructor is protected: a test task built straight from a spec.
+struct SpecTask : Task {
+  explicit SpecTask(const nlohmann::json& spec) : Task(spec) {}
+};
+
+TEST(Task, ABrokenSpecNamesTheFieldThatIsWrong) {
+  const nlohmann::json good = {
+      {"id", "t"}, {"instruction", "x"}, {"placement", nlohmann::json::object()},
+      {"blocks", {{{"name", "a"}, {"half_size", {0.02, 0.02, 0.02}}, {"rgba", {1, 0, 0, 1}}}}}};
+  EXPECT_NO_THROW(SpecTask{good});
+  auto message = [](const nlohmann::json& spec) {
+    try {
+      SpecTask t(spec);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  auto bad = good;
+  bad["blocks"][0]["half_size"] = "big";
+  EXPECT_NE(message(bad).find("blocks[0].half_size"), std::string::npos) << message(bad);
+  bad = good;
+  bad["blocks"][0].erase("rgba");
+  EXPECT_NE(message(bad).find("blocks[0].rgba\": is missing"), std::string::npos) << message(bad);
+  bad = good;
+  bad["success"] = {{"yaw_tolerance_rad", "wide"}};
+  EXPECT_NE(message(bad).find("success.yaw_tolerance_rad"), std::string::npos) << message(bad);
+  bad = good;
+  bad["blocks"] = 3;
+  EXPECT_NE(message(bad).find("\"blocks\": is not an array"), std::string::npos) << message(bad);
+  EXPECT_NE(message(nlohmann::json::array()).find("is not an object"), std::string::npos);
+}
+
 TEST(Task, SameSeedSameSceneAndBlocksRestOnTheTable) {
   const auto task = make_task("tabletop");
   ASSERT_EQ(task->blocks().size(), 5u);

@@ -139,9 +139,15 @@ void RunRecorder::frame(int step, const std::string& camera, const std::vector<s
 void RunRecorder::video_frame(const std::string& camera, const std::vector<std::uint8_t>& jpeg) {
   const fs::path parts = dir_ / "video" / ".parts" / camera;
   int& n = video_count_[camera];
-  if (n == 0) fs::create_directories(parts);
-  std::ofstream out(parts / (zero_pad(n++, 7) + ".jpg"), std::ios::binary);
-  out.write(reinterpret_cast<const char*>(jpeg.data()), static_cast<std::streamsize>(jpeg.size()));
+  // A lost video part is a lost record too: it ends the run as a fault like any other write.
+  try {
+    std::error_code ec;
+    if (n == 0 && !fs::create_directories(parts, ec) && ec)
+      throw WriteError("cannot create " + parts.string() + ": " + ec.message());
+    write_file(parts / (zero_pad(n++, 7) + ".jpg"), jpeg);
+  } catch (const WriteError& e) {
+    fail(e.what());
+  }
 }
 
 void RunRecorder::reference_text(const std::string& text) {

@@ -34,32 +34,49 @@ Eigen::VectorXd to_vec(const json& j) {
 }  // namespace
 
 Task::Task(const json& spec) {
+  std::string field;  // the field being read, named in the error
+  auto at = [&](const json& obj, const std::string& path, const char* key) -> const json& {
+    field = path + key;
+    if (!obj.is_object() || !obj.contains(key)) throw std::runtime_error("is missing");
+    return obj[key];
+  };
   try {
-    id_ = spec.at("id").get<std::string>();
+    if (!spec.is_object()) throw std::runtime_error("is not an object");
+    id_ = at(spec, "", "id").get<std::string>();
+    field = "title";
     title_ = spec.value("title", id_);
-    instruction_ = spec.at("instruction").get<std::string>();
-    for (const auto& b : spec.at("blocks")) {
+    instruction_ = at(spec, "", "instruction").get<std::string>();
+    const json& blocks = at(spec, "", "blocks");
+    if (!blocks.is_array()) throw std::runtime_error("is not an array");
+    for (size_t i = 0; i < blocks.size(); ++i) {
+      const json& b = blocks[i];
+      const std::string where = "blocks[" + std::to_string(i) + "].";
       BlockSpec s;
-      s.name = b.at("name").get<std::string>();
-      s.half_size = to_vec(b.at("half_size"));
-      s.rgba = to_vec(b.at("rgba"));
+      s.name = at(b, where, "name").get<std::string>();
+      s.half_size = to_vec(at(b, where, "half_size"));
+      s.rgba = to_vec(at(b, where, "rgba"));
+      field = where + "mass";
       s.mass = b.value("mass", 0.05);
-      if (b.contains("target")) s.target = to_vec(b["target"]);
+      if (b.contains("target")) s.target = to_vec(at(b, where, "target"));
+      field = where + "start";
       s.start = b.value("start", json());
       blocks_.push_back(s);
     }
-    placement_ = spec.at("placement");
+    placement_ = at(spec, "", "placement");
     if (spec.contains("success")) {
-      const json& r = spec["success"];
+      const json& r = at(spec, "", "success");
       SuccessRule rule;
-      rule.position_tolerance_m = r.value("position_tolerance_m", rule.position_tolerance_m);
-      rule.yaw_tolerance_rad = r.value("yaw_tolerance_rad", rule.yaw_tolerance_rad);
-      rule.rest_height_tolerance_m = r.value("rest_height_tolerance_m", rule.rest_height_tolerance_m);
-      rule.gripper_open_min = r.value("gripper_open_min", rule.gripper_open_min);
+      for (auto [key, value] : {std::pair{"position_tolerance_m", &rule.position_tolerance_m},
+                                {"yaw_tolerance_rad", &rule.yaw_tolerance_rad},
+                                {"rest_height_tolerance_m", &rule.rest_height_tolerance_m},
+                                {"gripper_open_min", &rule.gripper_open_min}}) {
+        field = std::string("success.") + key;
+        *value = r.value(key, *value);
+      }
       success_ = rule;
     }
-  } catch (const json::exception& e) {
-    throw std::runtime_error("task: " + std::string(e.what()));
+  } catch (const std::exception& e) {
+    throw std::runtime_error("task: field \"" + field + "\": " + e.what());
   }
 }
 
@@ -174,7 +191,11 @@ std::unique_ptr<Task> make_task(const std::string& id) {
   }
   const json spec = json::parse(in, nullptr, false);
   if (spec.is_discarded()) throw std::runtime_error("task: " + path.string() + " is not JSON");
-  return std::make_unique<TabletopTask>(spec);
+  try {
+    return std::make_unique<TabletopTask>(spec);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(path.string() + ": " + e.what());
+  }
 }
 
 std::vector<std::string> task_ids() {
