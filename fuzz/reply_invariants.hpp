@@ -1,6 +1,10 @@
 // Invariants every parsed Reply keeps, shared by the response fuzzers.
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
+#include <string_view>
+
 #include <nlohmann/json.hpp>
 
 #include "gptpolicy/providers/provider.hpp"
@@ -20,4 +24,21 @@ inline void fuzz_check_reply(const gptpolicy::providers::Reply& r) {
       __builtin_trap();
   }
   if (!r.api_items.is_array()) __builtin_trap();
+}
+
+//! One fuzz input as a response body for parse: a Reply that keeps its invariants, or
+//! bad_response; any other error code traps.
+template <class Parse>
+int fuzz_response_body(const uint8_t* data, size_t size, Parse parse) {
+  const std::string_view text(reinterpret_cast<const char*>(data), size);
+  const nlohmann::json body = nlohmann::json::parse(text, nullptr, false);
+  if (body.is_discarded()) return 0;
+  const auto reply = parse(body);
+  if (!reply) {
+    if (reply.error().code != gptpolicy::providers::ProviderErrorCode::bad_response)
+      __builtin_trap();
+    return 0;
+  }
+  fuzz_check_reply(*reply);
+  return 0;
 }

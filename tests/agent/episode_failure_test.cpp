@@ -18,6 +18,7 @@
 #include "gptpolicy/record/run_recorder.hpp"
 #include "gptpolicy/sim/task.hpp"
 #include "support/fake_api_server.hpp"
+#include "support/file_size_limit.hpp"
 
 namespace gptpolicy::agent {
 namespace {
@@ -261,25 +262,7 @@ TEST(EpisodeGuard, AnExceptionFromTheObserverEndsTheEpisodeAsAFault) {
   EXPECT_FALSE(never_called.entered);
 }
 
-// RLIMIT_FSIZE makes every write past the limit fail (EFBIG), like a full disk, in this process.
-class FileSizeLimit {
- public:
-  explicit FileSizeLimit(rlim_t bytes) {
-    ::getrlimit(RLIMIT_FSIZE, &saved_);
-    previous_ = std::signal(SIGXFSZ, SIG_IGN);
-    rlimit r = saved_;
-    r.rlim_cur = bytes;
-    ::setrlimit(RLIMIT_FSIZE, &r);
-  }
-  ~FileSizeLimit() {
-    ::setrlimit(RLIMIT_FSIZE, &saved_);
-    std::signal(SIGXFSZ, previous_);
-  }
-
- private:
-  rlimit saved_{};
-  void (*previous_)(int) = nullptr;
-};
+using test::FileSizeLimit;
 
 class ListProvider : public providers::Provider {
  public:

@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "gptpolicy/record/run_recorder.hpp"
+#include "support/file_size_limit.hpp"
 
 namespace gptpolicy::record {
 namespace {
@@ -28,25 +29,7 @@ json read_json(const fs::path& p) {
   return json::parse(in, nullptr, false);
 }
 
-// Every write past bytes fails with EFBIG in this process, as on a full disk.
-class FileSizeLimit {
- public:
-  explicit FileSizeLimit(rlim_t bytes) {
-    ::getrlimit(RLIMIT_FSIZE, &saved_);
-    previous_ = std::signal(SIGXFSZ, SIG_IGN);
-    rlimit r = saved_;
-    r.rlim_cur = bytes;
-    ::setrlimit(RLIMIT_FSIZE, &r);
-  }
-  ~FileSizeLimit() {
-    ::setrlimit(RLIMIT_FSIZE, &saved_);
-    std::signal(SIGXFSZ, previous_);
-  }
-
- private:
-  rlimit saved_{};
-  void (*previous_)(int) = nullptr;
-};
+using test::FileSizeLimit;
 
 TEST(RunRecorderFailure, AnEventThatCannotBeWrittenThrowsAndLaterEventsAreRefused) {
   const auto dir = fresh("events");
