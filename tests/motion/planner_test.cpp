@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <numeric>
 #include <random>
@@ -29,41 +30,69 @@ const int kRandomPlans = [] {
   return env ? std::max(1, std::atoi(env)) : 2000;
 }();
 
-// Discretization allowances for the 100 Hz stream (see stream_peaks and docs/motion.md).
-constexpr double kVelocityTolerance = 1e-9;
-constexpr double kAccelerationTolerance = 100.0;
-constexpr double kJerkTolerance = 100000.0;
-
 Planner planner_for(const RobotProfile& p) { return Planner(p.model, p.motion); }
 
-// Largest |derivative| / limit over every joint of the reference stream, by finite differences.
+// Largest |derivative| / (limit x allowance) over every joint and tick of the reference stream.
 struct StreamPeaks {
   double velocity = 0.0, acceleration = 0.0, jerk = 0.0;
 };
 
 //! The 100 Hz reference exactly as a streaming robot receives it: the arm at rest at its start
-//! for a few ticks (the start delay), joints_at() at every tick of the motion (what the
-//! simulator sends), then the final hold. Derivatives by plain finite differences at that rate,
-//! computed here without any planner helper.
+//! for three ticks, joints_at() at every tick of the motion (what the simulator sends), then
+//! the final hold; derivatives by plain finite differences at that rate.
+//!
+//! Discretization allowance: the reference is linear between the plan's timed samples, so its
+//! velocity jumps at each sample (knot) m. The paper's rule bounds that jump by a_max times the
+//! mean spacing of the samples around m, (D_m- + D_m+) / 2 (D mirrored at the two ends, where
+//! the arm rests). A 100 Hz second difference sees the whole jump within one tick, so the
+//! acceleration bound on the stream is a_max x sum over knots in the stencil of
+//! (D_m- + D_m+) / (2 tick), at least 1; the jerk bound is (A_k + A_k+1) a_max / tick, at
+//! least j_max. Velocity has no allowance: an average of the plan's velocities never exceeds
+//! them. The spacings come from the plan's sample times, never from its derivative ratios.
 StreamPeaks stream_peaks(const ArmPlan& arm, const JointRateLimits& lim, double rate_hz,
                          double duration_s) {
   const double tick = 1.0 / rate_hz;
-  std::vector<Eigen::VectorXd> q;
-  for (int i = 0; i < 3; ++i) q.push_back(arm.joints.front());
+  const int pad = 3;
   const int n = static_cast<int>(std::ceil(duration_s * rate_hz - 1e-9));
-  for (int i = 0; i <= n; ++i) q.push_back(joints_at(arm, std::min(i * tick, duration_s)));
-  for (int i = 0; i < 3; ++i) q.push_back(arm.joints.back());
+  std::vector<Eigen::VectorXd> q;
+  std::vector<double> t;
+  for (int i = -pad; i <= n + pad; ++i) {
+    const double ti = i < 0 ? i * tick : i <= n ? std::min(i * tick, duration_s)
+                                                : duration_s + (i - n) * tick;
+    t.push_back(ti);
+    q.push_back(joints_at(arm, ti));
+  }
+  const auto& k = arm.times;
+  // Mean sample spacing around each knot, in ticks.
+  std::vector<double> spread(k.size());
+  for (size_t m = 0; m < k.size(); ++m) {
+    const double before = m > 0 ? k[m] - k[m - 1] : k[1] - k[0];
+    const double after = m + 1 < k.size() ? k[m + 1] - k[m] : before;
+    spread[m] = 0.5 * (before + after) / tick;
+  }
+  auto allowance = [&](double from, double to) {  // knots inside (from, to)
+    double sum = 0.0;
+    for (auto it = std::upper_bound(k.begin(), k.end(), from); it != k.end() && *it < to; ++it)
+      sum += spread[static_cast<size_t>(it - k.begin())];
+    return std::max(1.0, sum);
+  };
+  const double slack = 1.0 + 1e-6;  // rounding of times and joints
   StreamPeaks out;
-  for (size_t k = 0; k + 3 < q.size(); ++k) {
-    const Eigen::VectorXd v0 = (q[k + 1] - q[k]) / tick, v1 = (q[k + 2] - q[k + 1]) / tick,
-                          v2 = (q[k + 3] - q[k + 2]) / tick;
+  for (size_t i = 0; i + 3 < q.size(); ++i) {
+    const Eigen::VectorXd v0 = (q[i + 1] - q[i]) / tick, v1 = (q[i + 2] - q[i + 1]) / tick,
+                          v2 = (q[i + 3] - q[i + 2]) / tick;
     const Eigen::VectorXd a0 = (v1 - v0) / tick, a1 = (v2 - v1) / tick;
     const Eigen::VectorXd j0 = (a1 - a0) / tick;
-    out.velocity =
-        std::max(out.velocity, (v0.cwiseAbs().array() / lim.velocity.array()).maxCoeff());
-    out.acceleration =
-        std::max(out.acceleration, (a0.cwiseAbs().array() / lim.acceleration.array()).maxCoeff());
-    out.jerk = std::max(out.jerk, (j0.cwiseAbs().array() / lim.jerk.array()).maxCoeff());
+    const double acc0 = allowance(t[i] - 1e-12, t[i + 2] + 1e-12);
+    const double acc1 = allowance(t[i + 1] - 1e-12, t[i + 3] + 1e-12);
+    out.velocity = std::max(out.velocity,
+                            (v0.cwiseAbs().array() / lim.velocity.array()).maxCoeff() / slack);
+    out.acceleration = std::max(
+        out.acceleration,
+        (a0.cwiseAbs().array() / (acc0 * lim.acceleration.array())).maxCoeff() / slack);
+    const Eigen::ArrayXd jerk_bound =
+        ((acc0 + acc1) * lim.acceleration.array() / tick).max(lim.jerk.array());
+    out.jerk = std::max(out.jerk, (j0.cwiseAbs().array() / jerk_bound).maxCoeff() / slack);
   }
   return out;
 }
@@ -131,9 +160,9 @@ TEST_P(PlannerTest, RandomPlansRespectLimitsKeepWaypointsAndNeverPartiallyFail) 
       // Limits on the stream the robot receives, recomputed here (not the planner's ratios).
       const StreamPeaks peaks = stream_peaks(arm, prof.motion.joint_limits,
                                              prof.motion.sampling.rate_hz, plan.duration_s);
-      ASSERT_LE(peaks.velocity, 1.0 + kVelocityTolerance) << "plan " << i;
-      ASSERT_LE(peaks.acceleration, 1.0 + kAccelerationTolerance) << "plan " << i;
-      ASSERT_LE(peaks.jerk, 1.0 + kJerkTolerance) << "plan " << i;
+      ASSERT_LE(peaks.velocity, 1.0) << "plan " << i;
+      ASSERT_LE(peaks.acceleration, 1.0) << "plan " << i;
+      ASSERT_LE(peaks.jerk, 1.0) << "plan " << i;
       worst.velocity = std::max(worst.velocity, peaks.velocity);
       worst.acceleration = std::max(worst.acceleration, peaks.acceleration);
       worst.jerk = std::max(worst.jerk, peaks.jerk);
