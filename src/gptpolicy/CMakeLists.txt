@@ -9,13 +9,14 @@ target_link_libraries(gptpolicy_common INTERFACE OpenSSL::Crypto)
 
 add_subdirectory(geometry)
 add_subdirectory(protocol)
-# The fuzz build has the response parsers too (providers builds its curl part only outside it).
+# The fuzz build has the response parsers too (providers builds its curl part only outside it),
+# and what context needs for its goal-image reference.
+add_subdirectory(perception)
 add_subdirectory(context)
 add_subdirectory(providers)
 if(NOT GPTPOLICY_FUZZ)
   add_subdirectory(kinematics)
   add_subdirectory(motion)
-  add_subdirectory(perception)
   add_subdirectory(robot)
   add_subdirectory(sim)
   add_subdirectory(agent)

@@ -100,6 +100,25 @@ TEST(RunRecorderFailure, AVideoPartWriteToAFullDiskThrowsAndIsRemembered) {
   fs::remove_all(dir);
 }
 
+TEST(RunRecorderFailure, TamperedEventsAndInvalidUtf8NeverStopTheRecord) {
+  const auto dir = fresh("tampered");
+  {
+    RunRecorder rec(dir, {{"task", "t"}}, {{"tools", json::array()}});
+    rec.event({{"type", "decision"}, {"step", 0}, {"raw", "{}"}});
+    // A model's message cut inside a multi-byte character: the status is still written.
+    rec.finish({{"outcome", "failure"}, {"error", std::string("caf\xc3")}}, 0.0);
+  }
+  EXPECT_EQ(read_json(dir / "status.json")["state"], "finished");
+  // Lines a crashed or edited run may hold: not objects, wrong types, a result missing.
+  std::ofstream(dir / "events.jsonl", std::ios::app)
+      << "5\n[]\n{\"type\":5}\n{\"type\":\"decision\",\"step\":\"x\"}\n"
+      << "{\"type\":\"decision\",\"step\":1e300}\n{\"type\":\"tool_result\",\"step\":0}\n";
+  for (const auto& e : read_events(dir)) EXPECT_TRUE(e.is_object());
+  EXPECT_NO_THROW(write_viewer(dir));
+  EXPECT_TRUE(fs::exists(dir / "viewer.html"));
+  fs::remove_all(dir);
+}
+
 TEST(RunRecorderFailure, AFrameWriteToAFullDiskThrows) {
   const auto dir = fresh("frame");
   RunRecorder rec(dir, {{"task", "t"}}, {{"tools", json::array()}});

@@ -23,7 +23,9 @@ struct SpecTask : Task {
 
 TEST(Task, ABrokenSpecNamesTheFieldThatIsWrong) {
   const nlohmann::json good = {
-      {"id", "t"}, {"instruction", "x"}, {"placement", nlohmann::json::object()},
+      {"id", "t"},
+      {"instruction", "x"},
+      {"placement", {{"x", {0.2, 0.4}}, {"y", {-0.2, 0.2}}, {"yaw", {-0.5, 0.5}}}},
       {"blocks", {{{"name", "a"}, {"half_size", {0.02, 0.02, 0.02}}, {"rgba", {1, 0, 0, 1}}}}}};
   EXPECT_NO_THROW(SpecTask{good});
   auto message = [](const nlohmann::json& spec) {
@@ -47,6 +49,19 @@ TEST(Task, ABrokenSpecNamesTheFieldThatIsWrong) {
   bad["blocks"] = 3;
   EXPECT_NE(message(bad).find("\"blocks\": is not an array"), std::string::npos) << message(bad);
   EXPECT_NE(message(nlohmann::json::array()).find("is not an object"), std::string::npos);
+  bad = good;
+  bad["blocks"][0]["half_size"] = {0.02, 0.02};  // two numbers for a 3-vector
+  EXPECT_NE(message(bad).find("blocks[0].half_size\": needs 3 numbers"), std::string::npos)
+      << message(bad);
+  bad = good;
+  bad["placement"]["y"] = {0.2, -0.2};
+  EXPECT_NE(message(bad).find("placement.y"), std::string::npos) << message(bad);
+  bad = good;
+  bad["placement"].erase("yaw");
+  EXPECT_NE(message(bad).find("placement.yaw"), std::string::npos) << message(bad);
+  bad = good;
+  bad["success"] = nlohmann::json::object();  // a success rule, but block a has no target
+  EXPECT_NE(message(bad).find("blocks[0].target"), std::string::npos) << message(bad);
 }
 
 TEST(Task, SameSeedSameSceneAndBlocksRestOnTheTable) {

@@ -66,11 +66,6 @@ int run_episode(const EpisodeConfig& config) {
   // Everything is checked and built before the run directory exists.
   agent::EpisodeSetup setup(agent::validate(config), STDIN_FILENO, std::cerr);
   record::RunRecorder recorder(setup.run_dir(), setup.config_json(), setup.protocol_json());
-  for (const auto& b : setup.options().references)  // kept for the viewer
-    if (b.kind == context::Block::Kind::image)
-      recorder.reference_image(b.label, b.source, b.camera, b.jpeg);
-    else
-      recorder.reference_text(b.text);
   RecorderObserver observer(recorder, ::isatty(STDERR_FILENO));
   record_video(setup, recorder, config.video_fps);
 
@@ -82,17 +77,30 @@ int run_episode(const EpisodeConfig& config) {
   action.sa_handler = on_sigint;
   sigemptyset(&action.sa_mask);
   ::sigaction(SIGINT, &action, &previous);
-  const auto result = runner.run();
-  ::sigaction(SIGINT, &previous, nullptr);
+  agent::EpisodeResult result;
+  try {
+    for (const auto& b : setup.options().references)  // kept for the viewer
+      if (b.kind == context::Block::Kind::image)
+        recorder.reference_image(b.label, b.source, b.camera, b.jpeg);
+      else
+        recorder.reference_text(b.text);
+    result = runner.run();
+  } catch (const record::WriteError& e) {
+    // The references could not be kept: the episode does not start, and the record says why.
+    result.model_outcome = agent::ModelOutcome::fault;
+    result.message = e.what();
+  }
   observer.end_line();
   setup.robot().set_observer(0.0, nullptr);
 
+  // The handler stays through the label prompt: Ctrl+C there leaves the run unlabeled, finished.
   std::optional<std::string> answer;
-  if (setup.config().label == agent::LabelMode::human) {
+  if (setup.config().label == agent::LabelMode::human && !interrupt::requested()) {
     std::cerr << "Did the episode succeed? [y/n] " << std::flush;
     std::string line;
-    if (std::getline(std::cin, line)) answer = line;
+    if (interrupt::wait_readable(STDIN_FILENO, -1) && std::getline(std::cin, line)) answer = line;
   }
+  ::sigaction(SIGINT, &previous, nullptr);
   json final_status = setup.final_status(result, answer);
   if (!recorder.write_error().empty()) final_status["record_error"] = recorder.write_error();
   try {

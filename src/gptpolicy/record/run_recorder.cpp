@@ -19,6 +19,12 @@ namespace fs = std::filesystem;
 // The error text of errno, for a failed write.
 std::string errno_text(int err) { return err ? std::strerror(err) : "short write"; }
 
+// Strings from outside (a model's message, an API error) may hold invalid UTF-8, which a strict
+// dump() refuses: the record replaces it rather than losing the file.
+std::string pretty(const json& j) {
+  return j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
+}
+
 // Writes path.tmp in full, flushes it and renames it over path; throws WriteError naming path.
 void write_atomic(const fs::path& path, const std::string& text) {
   const fs::path tmp = path.string() + ".tmp";
@@ -90,13 +96,13 @@ RunRecorder::RunRecorder(const fs::path& dir, const json& config, const json& pr
     throw std::runtime_error("run directory " + dir_.string() + " exists and is not empty");
   fs::create_directories(dir_ / "frames");
   fs::create_directories(dir_ / "video");
-  write_atomic(dir_ / "config.json", redact(config).dump(2) + "\n");
-  write_atomic(dir_ / "protocol.json", protocol.dump(2) + "\n");
+  write_atomic(dir_ / "config.json", pretty(redact(config)));
+  write_atomic(dir_ / "protocol.json", pretty(protocol));
   events_ = std::fopen((dir_ / "events.jsonl").c_str(), "ab");
   if (!events_) throw std::runtime_error("cannot open " + (dir_ / "events.jsonl").string());
   status({{"state", "running"}, {"outcome", "unlabeled"}, {"outcome_source", "none"},
           {"model_outcome", nullptr}, {"decisions", 0}, {"step", 0}});
-  write_atomic(dir_ / "usage.json", json{{"calls", calls_}, {"totals", totals_}}.dump(2) + "\n");
+  write_atomic(dir_ / "usage.json", pretty(json{{"calls", calls_}, {"totals", totals_}}));
 }
 
 RunRecorder::~RunRecorder() {
@@ -152,7 +158,11 @@ void RunRecorder::video_frame(const std::string& camera, const std::vector<std::
 
 void RunRecorder::reference_text(const std::string& text) {
   references_.push_back({{"text", text}});
-  write_atomic(dir_ / "references.json", references_.dump(2) + "\n");
+  try {
+    write_atomic(dir_ / "references.json", pretty(references_));
+  } catch (const WriteError& e) {
+    fail(e.what());
+  }
 }
 
 void RunRecorder::reference_image(const std::string& label, const std::string& source,
@@ -162,15 +172,17 @@ void RunRecorder::reference_image(const std::string& label, const std::string& s
   for (char& c : safe)
     if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '-') c = '_';
   const std::string file = zero_pad(static_cast<int>(references_.size()), 2) + "-" + safe + ".jpg";
-  fs::create_directories(dir_ / "references");
-  {
-    std::ofstream out(dir_ / "references" / file, std::ios::binary);
-    out.write(reinterpret_cast<const char*>(jpeg.data()),
-              static_cast<std::streamsize>(jpeg.size()));
-    if (!out) throw std::runtime_error("cannot write " + (dir_ / "references" / file).string());
+  try {
+    std::error_code ec;
+    if (!fs::create_directories(dir_ / "references", ec) && ec)
+      throw WriteError("cannot create " + (dir_ / "references").string() + ": " + ec.message());
+    write_file(dir_ / "references" / file, jpeg);
+    references_.push_back(
+        {{"label", label}, {"source", source}, {"camera", camera}, {"file", file}});
+    write_atomic(dir_ / "references.json", pretty(references_));
+  } catch (const WriteError& e) {
+    fail(e.what());
   }
-  references_.push_back({{"label", label}, {"source", source}, {"camera", camera}, {"file", file}});
-  write_atomic(dir_ / "references.json", references_.dump(2) + "\n");
 }
 
 void RunRecorder::usage(const json& call) {
@@ -178,7 +190,7 @@ void RunRecorder::usage(const json& call) {
   add_numbers(totals_, call);
   totals_["calls"] = static_cast<int>(calls_.size());
   try {
-    write_atomic(dir_ / "usage.json", json{{"calls", calls_}, {"totals", totals_}}.dump(2) + "\n");
+    write_atomic(dir_ / "usage.json", pretty(json{{"calls", calls_}, {"totals", totals_}}));
   } catch (const WriteError& e) {
     fail(e.what());
   }
@@ -189,7 +201,7 @@ void RunRecorder::status(const json& fields) {
   status_["elapsed_s"] = elapsed_s();
   status_["usage"] = totals_;
   try {
-    write_atomic(dir_ / "status.json", status_.dump(2) + "\n");
+    write_atomic(dir_ / "status.json", pretty(status_));
   } catch (const WriteError& e) {
     fail(e.what());
   }
@@ -203,13 +215,13 @@ void RunRecorder::finish(const json& final_status, double video_fps) {
   for (const auto& [k, v] : s.items()) status_[k] = v;
   status_["elapsed_s"] = elapsed_s();
   status_["usage"] = totals_;
-  write_atomic(dir_ / "status.json", status_.dump(2) + "\n");
+  write_atomic(dir_ / "status.json", pretty(status_));
   if (video_fps > 0.0) {
     json videos = json::array();
     for (const auto& v : encode_videos(dir_, video_fps)) videos.push_back(v.to_json());
     if (!videos.empty()) {
       status_["videos"] = videos;
-      write_atomic(dir_ / "status.json", status_.dump(2) + "\n");
+      write_atomic(dir_ / "status.json", pretty(status_));
     }
   }
   write_viewer(dir_);
@@ -222,8 +234,9 @@ std::vector<json> read_events(const fs::path& run) {
   std::ifstream in(run / "events.jsonl");
   std::string line;
   while (std::getline(in, line)) {
-    const json j = json::parse(line, nullptr, false);
-    if (!j.is_discarded()) out.push_back(j);
+    json j = json::parse(line, nullptr, false);
+    // Only objects are events: a truncated, foreign or tampered line is skipped.
+    if (j.is_object()) out.push_back(std::move(j));
   }
   return out;
 }
@@ -254,7 +267,7 @@ json recover(const fs::path& run, std::optional<double> fps) {
   }
   if (!errors.empty() || status.contains("video_errors")) {
     status["video_errors"] = errors;
-    write_atomic(run / "status.json", status.dump(2) + "\n");
+    write_atomic(run / "status.json", pretty(status));
   }
   if (const auto state = status.find("state"); state != status.end() && *state == "running") {
     status["state"] = "crashed";
@@ -262,7 +275,7 @@ json recover(const fs::path& run, std::optional<double> fps) {
     const auto it = status.find("model_outcome");
     if (it == status.end() || !it->is_string()) status["model_outcome"] = "crashed";
     status["recovered"] = true;
-    write_atomic(run / "status.json", status.dump(2) + "\n");
+    write_atomic(run / "status.json", pretty(status));
   }
   write_viewer(run);
   return status;

@@ -102,7 +102,8 @@ std::optional<double> recorded_video_fps(const std::filesystem::path& run);
 //! the viewer. Returns the resulting status.
 nlohmann::json recover(const std::filesystem::path& run, std::optional<double> fps = std::nullopt);
 
-//! Reads events.jsonl, skipping a truncated last line.
+//! Reads events.jsonl: its JSON objects, skipping a truncated last line and any line that is not
+//! an object.
 std::vector<nlohmann::json> read_events(const std::filesystem::path& run);
 
 }  // namespace gptpolicy::record

@@ -139,18 +139,27 @@ void write_viewer(const fs::path& run) {
   const auto events = read_events(run);
   std::map<int, json> steps;
   std::string instruction;
+  // Events are read back from disk: a field of the wrong type is treated as absent.
+  auto text = [](const json& e, const char* key) {
+    const auto it = e.find(key);
+    return it != e.end() && it->is_string() ? it->get<std::string>() : std::string();
+  };
   for (const auto& e : events) {
-    const std::string type = e.value("type", "");
-    const int step = e.value("step", 0);
-    if (type == "episode_start") instruction = e.value("instruction", "");
+    const std::string type = text(e, "type");
+    const auto step_it = e.find("step");
+    if (step_it == e.end() || !step_it->is_number_integer() ||
+        step_it->get<long long>() < 0 || step_it->get<long long>() > 10'000'000)
+      continue;
+    const int step = static_cast<int>(step_it->get<long long>());
+    if (type == "episode_start") instruction = text(e, "instruction");
     if (type == "decision") {
       json& s = steps[step];
       s["step"] = step;
-      s["raw"] = e.value("raw", "");
+      s["raw"] = text(e, "raw");
       if (e.contains("request")) s["request"] = e["request"];
       if (e.contains("rejection")) s["rejection"] = e["rejection"];
     } else if (type == "tool_result" && steps.count(step)) {
-      steps[step]["result"] = e["result"];
+      if (e.contains("result")) steps[step]["result"] = e["result"];
       if (e.contains("sim_time_s") && e["sim_time_s"].is_number())
         steps[step]["sim_time_s"] = e["sim_time_s"];
     } else if (type == "timing" && steps.count(step)) {

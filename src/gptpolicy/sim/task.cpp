@@ -26,9 +26,20 @@ std::string vec(const Eigen::VectorXd& v) {
   return ss.str();
 }
 
-Eigen::VectorXd to_vec(const json& j) {
+// n finite numbers: the fixed-size vectors of a block spec.
+Eigen::VectorXd to_vec(const json& j, size_t n) {
   const auto v = j.get<std::vector<double>>();
+  if (v.size() != n) throw std::runtime_error("needs " + std::to_string(n) + " numbers");
+  for (double x : v)
+    if (!std::isfinite(x)) throw std::runtime_error("holds a number that is not finite");
   return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+}
+
+// A placement range [low, high], low <= high, both finite.
+void check_range(const json& j) {
+  const auto r = j.get<std::vector<double>>();
+  if (r.size() != 2 || !std::isfinite(r[0]) || !std::isfinite(r[1]) || r[0] > r[1])
+    throw std::runtime_error("must be [low, high] with low <= high");
 }
 
 }  // namespace
@@ -53,16 +64,33 @@ Task::Task(const json& spec) {
       const std::string where = "blocks[" + std::to_string(i) + "].";
       BlockSpec s;
       s.name = at(b, where, "name").get<std::string>();
-      s.half_size = to_vec(at(b, where, "half_size"));
-      s.rgba = to_vec(at(b, where, "rgba"));
+      s.half_size = to_vec(at(b, where, "half_size"), 3);
+      s.rgba = to_vec(at(b, where, "rgba"), 4);
       field = where + "mass";
       s.mass = b.value("mass", 0.05);
-      if (b.contains("target")) s.target = to_vec(at(b, where, "target"));
+      if (b.contains("target")) s.target = to_vec(at(b, where, "target"), 3);
       field = where + "start";
       s.start = b.value("start", json());
+      if (!s.start.is_null() && !s.start.is_object()) throw std::runtime_error("is not an object");
+      for (const char* key : {"x", "y"})
+        if (s.start.contains(key)) check_range(at(s.start, where + "start.", key));
       blocks_.push_back(s);
     }
     placement_ = at(spec, "", "placement");
+    if (!placement_.is_object()) throw std::runtime_error("is not an object");
+    for (const char* key : {"x", "y", "yaw"})
+      if (placement_.contains(key)) check_range(at(placement_, "placement.", key));
+    field = "placement.min_separation_m";
+    if (placement_.contains("min_separation_m") && !placement_["min_separation_m"].is_number())
+      throw std::runtime_error("is not a number");
+    // reset() draws from these: each block needs x and y (its own or the placement's), and yaw.
+    for (size_t i = 0; i < blocks_.size(); ++i)
+      for (const char* key : {"x", "y"})
+        if (!blocks_[i].start.contains(key) && !placement_.contains(key)) {
+          field = "blocks[" + std::to_string(i) + "].start." + key;
+          throw std::runtime_error("is missing (and placement has none)");
+        }
+    at(placement_, "placement.", "yaw");
     if (spec.contains("success")) {
       const json& r = at(spec, "", "success");
       SuccessRule rule;
@@ -74,6 +102,11 @@ Task::Task(const json& spec) {
         *value = r.value(key, *value);
       }
       success_ = rule;
+      for (size_t i = 0; i < blocks_.size(); ++i)
+        if (!blocks_[i].target) {
+          field = "blocks[" + std::to_string(i) + "].target";
+          throw std::runtime_error("is missing (a task with a success rule needs every target)");
+        }
     }
   } catch (const std::exception& e) {
     throw std::runtime_error("task: field \"" + field + "\": " + e.what());
