@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "gptpolicy/agent/episode.hpp"
+#include "support/temp_dir.hpp"
 #include "gptpolicy/interrupt.hpp"
 #include "gptpolicy/providers/model_api.hpp"
 #include "gptpolicy/record/run_recorder.hpp"
@@ -78,12 +79,7 @@ struct MemoryObserver : EpisodeObserver {
   }
 };
 
-fs::path fresh(const std::string& name) {
-  const auto d =
-      fs::temp_directory_path() / ("gptpolicy_agent_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  return d;
-}
+fs::path fresh(const std::string& name) { return test::fresh_temp_dir("agent_" + name); }
 
 json read_json(const fs::path& p) {
   std::ifstream in(p);

@@ -1,6 +1,7 @@
 // Episode set-up: every option is checked before anything is written, and the labels keep
 // the simulator's check beside the operator's.
 #include "gptpolicy/agent/episode_setup.hpp"
+#include "support/temp_dir.hpp"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -15,12 +16,7 @@ namespace {
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-fs::path fresh(const std::string& name) {
-  const auto d =
-      fs::temp_directory_path() / ("gptpolicy_setup_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  return d;
-}
+fs::path fresh(const std::string& name) { return test::fresh_temp_dir("setup_" + name); }
 
 EpisodeConfig noop_config(const fs::path& out) {
   EpisodeConfig c;

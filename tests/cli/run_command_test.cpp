@@ -16,17 +16,14 @@
 #include <utility>
 #include <vector>
 
+#include "support/temp_dir.hpp"
+
 namespace {
 
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-fs::path fresh(const std::string& name) {
-  const auto d =
-      fs::temp_directory_path() / ("gptpolicy_run_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  return d;
-}
+fs::path fresh(const std::string& name) { return gptpolicy::test::fresh_temp_dir("run_" + name); }
 
 int sh(const std::string& cmd) { return WEXITSTATUS(std::system(cmd.c_str())); }
 

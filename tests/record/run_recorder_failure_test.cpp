@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "gptpolicy/record/run_recorder.hpp"
+#include "support/temp_dir.hpp"
 #include "support/file_size_limit.hpp"
 
 namespace gptpolicy::record {
@@ -17,12 +18,7 @@ namespace {
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-fs::path fresh(const std::string& name) {
-  const auto d =
-      fs::temp_directory_path() / ("gptpolicy_recfail_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  return d;
-}
+fs::path fresh(const std::string& name) { return test::fresh_temp_dir("recfail_" + name); }
 
 json read_json(const fs::path& p) {
   std::ifstream in(p);

@@ -10,17 +10,15 @@
 
 #include "gptpolicy/perception/image.hpp"
 
+#include "support/temp_dir.hpp"
+
 namespace gptpolicy::record {
 namespace {
 
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-fs::path fresh(const std::string& name) {
-  const auto d = fs::temp_directory_path() / ("gptpolicy_rec_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  return d;
-}
+fs::path fresh(const std::string& name) { return test::fresh_temp_dir("rec_" + name); }
 
 json read_json(const fs::path& p) {
   std::ifstream in(p);

@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "gptpolicy/perception/image.hpp"
+#include "support/temp_dir.hpp"
 #include "gptpolicy/record/run_recorder.hpp"
 
 namespace gptpolicy::record {
@@ -25,12 +26,7 @@ namespace {
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-fs::path fresh(const std::string& name) {
-  const auto d =
-      fs::temp_directory_path() / ("gptpolicy_viewer_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  return d;
-}
+fs::path fresh(const std::string& name) { return test::fresh_temp_dir("viewer_" + name); }
 
 std::vector<std::uint8_t> frame_jpeg(int i, int width, int height) {
   perception::Image im;
