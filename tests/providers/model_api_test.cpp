@@ -277,20 +277,6 @@ TEST(ModelApi, KeysComeFromTheEnvironmentOrAPrivateKeyFile) {
   EXPECT_EQ(options("anthropic", "x").to_json().dump().find(kKey), std::string::npos);
 }
 
-// The assistant turn the episode runner makes of a reply.
-context::Turn answer_of(const Reply& r) {
-  context::Turn a;
-  a.role = context::Turn::Role::assistant;
-  a.blocks.push_back(context::Block::make_text(r.text));
-  a.call_id = r.call_id;
-  if (r.tool_name) {
-    a.tool_name = *r.tool_name;
-    a.tool_arguments = r.tool_arguments;
-    a.api_items = r.api_items;
-  }
-  return a;
-}
-
 context::Turn result_of(const std::string& call_id) {
   context::Turn t;
   t.role = context::Turn::Role::tool;
@@ -312,7 +298,7 @@ TEST(ModelApiWire, ResponsesAssistantTextGoesBackAsAnEasyInputMessage) {
   auto c = sample_conversation(false);
   const auto first = p->decide(c);
   ASSERT_TRUE(first) << first.error().message;
-  c.turns.push_back(answer_of(*first));
+  c.turns.push_back(assistant_turn(*first));
   c.turns.push_back(result_of(""));
   ASSERT_TRUE(p->decide(c));
   const json sent = server.requests()[1].body;
@@ -344,7 +330,7 @@ TEST(ModelApiWire, ResponsesReasoningBeforeACallIsPassedBackWithEncryptedContent
   auto c = sample_conversation(false);
   const auto r = p->decide(c);
   ASSERT_TRUE(r) << r.error().message;
-  c.turns.push_back(answer_of(*r));
+  c.turns.push_back(assistant_turn(*r));
   c.turns.push_back(result_of(r->call_id));
   ASSERT_TRUE(p->decide(c));
   const auto req = server.requests();
@@ -422,7 +408,7 @@ TEST(ModelApiWire, AnthropicAsksForOneToolUseAndPassesThinkingBack) {
   // Cost recomputed from the published rates: input 3, cache read 0.30, output 15 per million.
   EXPECT_NEAR(r->usage["estimated_cost_usd"].get<double>(),
               (12 * 3.0 + 4800 * 0.30 + 415 * 15.0) / 1e6, 1e-9);
-  c.turns.push_back(answer_of(*r));
+  c.turns.push_back(assistant_turn(*r));
   c.turns.push_back(result_of(r->call_id));
   ASSERT_TRUE(p->decide(c));
   const auto req = server.requests();

@@ -281,16 +281,7 @@ Expected<protocol::ToolCall, protocol::Rejection> EpisodeRunner::take_reply(Loop
   else
     decision["rejection"] = protocol::to_json(call.error());
   observer_.event(decision);
-  context::Turn answer;
-  answer.role = context::Turn::Role::assistant;
-  answer.blocks.push_back(context::Block::make_text(reply.text));
-  answer.call_id = reply.call_id;
-  if (reply.tool_name) {
-    answer.tool_name = *reply.tool_name;
-    answer.tool_arguments = reply.tool_arguments;
-    answer.api_items = reply.api_items;
-  }
-  loop.conversation.turns.push_back(std::move(answer));
+  loop.conversation.turns.push_back(providers::assistant_turn(reply));
   loop.consecutive_errors = call ? 0 : loop.consecutive_errors + 1;
   loop.last_tool = call ? call->name : "(rejected)";
   return call;

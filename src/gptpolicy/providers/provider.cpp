@@ -2,6 +2,19 @@
 
 namespace gptpolicy::providers {
 
+context::Turn assistant_turn(const Reply& reply) {
+  context::Turn answer;
+  answer.role = context::Turn::Role::assistant;
+  answer.blocks.push_back(context::Block::make_text(reply.text));
+  answer.call_id = reply.call_id;
+  if (reply.tool_name) {
+    answer.tool_name = *reply.tool_name;
+    answer.tool_arguments = reply.tool_arguments;
+    answer.api_items = reply.api_items;
+  }
+  return answer;
+}
+
 std::string to_string(ProviderErrorCode code) {
   using C = ProviderErrorCode;
   switch (code) {

@@ -40,6 +40,10 @@ enum class ProviderErrorCode {
 
 std::string to_string(ProviderErrorCode code);
 
+//! The assistant turn of a reply, as the next request carries it back: its text, and for a
+//! native call the call's id, name, arguments and the API's own items (reasoning, thinking).
+context::Turn assistant_turn(const Reply& reply);
+
 struct ProviderError {
   ProviderErrorCode code = ProviderErrorCode::unavailable;
   std::string message;
