@@ -86,6 +86,14 @@ void EpisodeRunner::observe(int step, const std::optional<json>& previous_result
                                                 f.image.width, f.image.height));
   }
   const json envelope = protocol::build_envelope(obs);
+  // F5: live messages come before the observation they arrived with, each its own block; a
+  // retried step shows them again.
+  if (source == FrameSource::observation)
+    for (const auto& m : pending_messages_) {
+      auto block = context::Block::make_text("Operator message (" + m.source + "): " + m.text);
+      block.source = m.source;
+      turn.blocks.push_back(std::move(block));
+    }
   turn.blocks.push_back(context::Block::make_text(envelope.dump()));
   for (auto& b : images) turn.blocks.push_back(std::move(b));
   conversation.turns.push_back(std::move(turn));
@@ -151,6 +159,7 @@ void EpisodeRunner::begin(Loop& loop) {
     refs.blocks = options_.references;
     loop.conversation.turns.push_back(std::move(refs));
   }
+  for (const auto& t : options_.prior_turns) loop.conversation.turns.push_back(t);
   loop.sim_start = robot_.now();
   observer_.event({{"type", "episode_start"},
                    {"step", 0},
@@ -303,8 +312,16 @@ void EpisodeRunner::step(Loop& loop, int step) {
   if (loop.result.decisions >= options_.max_decisions)
     return end(loop, ModelOutcome::budget,
                "the decision budget of " + std::to_string(options_.max_decisions) + " is spent");
-  // Observation: state, images, envelope (F1).
+  // Observation: live messages, state, images, envelope (F1).
   const auto host_start = Clock::now();
+  pending_messages_.clear();
+  if (options_.operator_channel) pending_messages_ = options_.operator_channel->poll();
+  for (const auto& m : pending_messages_)
+    observer_.event({{"type", "operator_message"},
+                     {"step", step},
+                     {"source", m.source},
+                     {"text", m.text},
+                     {"arrived_s", m.t_s}});
   observe(step, loop.previous_result, loop.conversation, FrameSource::observation);
   double host = seconds_since(host_start);
 

@@ -14,6 +14,7 @@
 #include "gptpolicy/agent/outcome.hpp"
 #include "gptpolicy/context/conversation.hpp"
 #include "gptpolicy/context/history.hpp"
+#include "gptpolicy/context/operator_channel.hpp"
 #include "gptpolicy/providers/provider.hpp"
 #include "gptpolicy/providers/retry.hpp"
 #include "gptpolicy/robot/robot.hpp"
@@ -31,6 +32,10 @@ struct EpisodeOptions {
   double video_fps = 0.0;  //!< 0: no video frames are passed to the observer
   //! Reference inputs shown before the live observation (goal image, demonstrations).
   std::vector<context::Block> references{};
+  //! Retained turns of an earlier run, shown after the references (--history-from).
+  std::vector<context::Turn> prior_turns{};
+  //! Live operator messages and human cues, polled before every observation (hri).
+  context::OperatorChannel* operator_channel = nullptr;
   providers::RetryPolicy retry{};           //!< retries of retryable provider failures
   context::HistoryPolicy history{};         //!< what of the interaction each request carries
   providers::Provider* reviewer = nullptr;  //!< completion review of done (paper), optional
@@ -107,6 +112,7 @@ class EpisodeRunner {
   Executor executor_;
   std::mt19937 rng_{12345};  //!< retry jitter
   int reviews_ = 0;
+  std::vector<context::OperatorMessage> pending_messages_;  //!< arrived for this step
 
   void begin(Loop& loop);
   //! One decision: observe, ask, validate, execute, feed back, and decide whether it ended.

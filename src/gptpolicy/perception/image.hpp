@@ -30,6 +30,10 @@ struct ImageSize {
 //! Mean absolute difference per channel value (0..255) between two images of the same size.
 double mean_abs_difference(const Image& a, const Image& b);
 
+//! The image scaled to fit within max_side x max_side with its aspect kept (area averaging);
+//! an image that already fits is returned unchanged, never upscaled.
+Image resize_to_fit(const Image& image, int max_side);
+
 //! Throw std::runtime_error on an empty or inconsistent image (rgb.size() != 3 * width * height).
 std::vector<std::uint8_t> encode_png(const Image& image);
 //! quality 1..100 (clamped); baseline JPEG, 4:2:0 chroma.
