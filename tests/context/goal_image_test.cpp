@@ -29,5 +29,28 @@ TEST(GoalImage, IsAPinnedCaptionAndAPinnedJpegOfTheGoal) {
   EXPECT_EQ(blocks[1].jpeg.back(), 0xD9);
 }
 
+TEST(GoalImage, ReferencesWithAGoalStartWithThePinnedInstruction) {
+  perception::Image goal;
+  goal.width = 8;
+  goal.height = 6;
+  goal.rgb.assign(static_cast<size_t>(goal.width * goal.height * 3), 90);
+  const auto blocks = reference_blocks("arrange the blocks", goal_image_reference(goal));
+  ASSERT_EQ(blocks.size(), 3u);
+  EXPECT_EQ(blocks[0].kind, Block::Kind::text);
+  EXPECT_EQ(blocks[0].text, "instruction:\narrange the blocks");
+  EXPECT_TRUE(blocks[0].pinned);
+  EXPECT_EQ(blocks[2].label, "goal_top");
+  EXPECT_TRUE(has_goal_image(blocks));
+}
+
+TEST(GoalImage, OtherReferencesAreLeftAsTheyAre) {
+  std::vector<Block> demo = {Block::make_text("HISTORICAL DEMONSTRATION.", true),
+                             Block::make_image({1}, "image_1", "demonstration", "top", true)};
+  EXPECT_FALSE(has_goal_image(demo));
+  const auto blocks = reference_blocks("pick the towel", demo);
+  ASSERT_EQ(blocks.size(), 2u);
+  EXPECT_EQ(blocks[0].text, "HISTORICAL DEMONSTRATION.");
+}
+
 }  // namespace
 }  // namespace gptpolicy::context
