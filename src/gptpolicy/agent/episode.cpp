@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "gptpolicy/context/goal_image.hpp"
 #include "gptpolicy/data_paths.hpp"
 #include "gptpolicy/interrupt.hpp"
 #include "gptpolicy/perception/image.hpp"
@@ -39,6 +40,15 @@ protocol::ArmState to_state(const robot::ArmMeasurement& m) {
 int camera_rank(const std::string& c) { return c == "left_wrist" ? 0 : c == "right_wrist" ? 1 : 2; }
 
 const char* const kInterrupted = "the operator interrupted the episode";
+
+// What the tool turn answers a call with: the status, and where the full feedback is.
+json result_pointer(const json& feedback) {
+  json pointer = {{"status", feedback.contains("status") ? feedback["status"] : json("?")},
+                  {"feedback", "previous_result of the next observation"}};
+  if (feedback.contains("tool")) pointer["tool"] = feedback["tool"];
+  if (feedback.contains("reason")) pointer["reason"] = feedback["reason"];
+  return pointer;
+}
 
 }  // namespace
 
@@ -156,7 +166,8 @@ void EpisodeRunner::begin(Loop& loop) {
   loop.conversation.tools = catalog.to_json();
   if (!options_.references.empty()) {
     context::Turn refs;
-    refs.blocks = options_.references;
+    // F4: with a goal image the instruction comes first, then the goal, then the live F1.
+    refs.blocks = context::reference_blocks(options_.instruction, options_.references);
     loop.conversation.turns.push_back(std::move(refs));
   }
   for (const auto& t : options_.prior_turns) loop.conversation.turns.push_back(t);
@@ -169,9 +180,32 @@ void EpisodeRunner::begin(Loop& loop) {
                    {"max_decisions", options_.max_decisions}});
 }
 
+context::Conversation EpisodeRunner::request(const context::Conversation& conversation, int step) {
+  context::HistoryReport report;
+  auto sent = context::apply_history(conversation, options_.history, &report);
+  if (report.images_capped > 0 || report.over_budget) {
+    std::string message;
+    if (report.images_capped > 0)
+      message = std::to_string(report.images_capped) + " older images left out: at most " +
+                std::to_string(options_.history.max_images) + " images per request";
+    if (report.over_budget)
+      message += std::string(message.empty() ? "" : "; ") + "the references and the current " +
+                 "observation alone exceed the token budget of " +
+                 std::to_string(options_.history.token_budget);
+    observer_.event({{"type", "history_warning"},
+                     {"step", step},
+                     {"policy", context::to_string(options_.history)},
+                     {"images", report.images},
+                     {"images_dropped", report.images_capped},
+                     {"estimated_tokens", report.estimated_tokens},
+                     {"message", message}});
+  }
+  return sent;
+}
+
 EpisodeRunner::Decision EpisodeRunner::ask(Loop& loop, int step) {
   const auto call_start = Clock::now();
-  Decision d{provider_.decide(context::apply_history(loop.conversation, options_.history))};
+  Decision d{provider_.decide(request(loop.conversation, step))};
   while (!d.reply && d.reply.error().retryable && !interrupt::requested() &&
          d.retries < options_.retry.max_retries) {
     const auto& e = d.reply.error();
@@ -189,7 +223,7 @@ EpisodeRunner::Decision EpisodeRunner::ask(Loop& loop, int step) {
     loop.conversation.turns.pop_back();
     observe(step, loop.previous_result, loop.conversation, FrameSource::observation);
     ++d.retries;
-    d.reply = provider_.decide(context::apply_history(loop.conversation, options_.history));
+    d.reply = provider_.decide(request(loop.conversation, step));
   }
   d.latency_s = seconds_since(call_start);
   return d;
@@ -247,7 +281,9 @@ void EpisodeRunner::feed_back(Loop& loop, int step, const protocol::ToolResult& 
   tool_turn.role = context::Turn::Role::tool;
   tool_turn.call_id = loop.conversation.turns.back().call_id;
   tool_turn.is_error = result.status == protocol::ResultStatus::rejected;
-  tool_turn.blocks.push_back(context::Block::make_text(feedback.dump()));
+  // The full feedback reaches the model once, as previous_result of the next observation (F1,
+  // F7); the tool turn answers the call with its status only.
+  tool_turn.blocks.push_back(context::Block::make_text(result_pointer(feedback).dump()));
   loop.conversation.turns.push_back(std::move(tool_turn));
   observer_.progress({{"state", "running"},
                       {"step", step},
@@ -257,8 +293,10 @@ void EpisodeRunner::feed_back(Loop& loop, int step, const protocol::ToolResult& 
 }
 
 void EpisodeRunner::end_on_provider_error(Loop& loop, int step, const providers::ProviderError& e) {
-  observer_.event(
-      {{"type", "provider_error"}, {"step", step}, {"code", providers::to_string(e.code)}, {"message", e.message}});
+  observer_.event({{"type", "provider_error"},
+                   {"step", step},
+                   {"code", providers::to_string(e.code)},
+                   {"message", e.message}});
   if (stop_if_interrupted(loop)) return;
   if (e.code == providers::ProviderErrorCode::replay_exhausted)
     end(loop, ModelOutcome::replay_exhausted, e.message);

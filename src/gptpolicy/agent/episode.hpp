@@ -36,8 +36,9 @@ struct EpisodeOptions {
   std::vector<context::Turn> prior_turns{};
   //! Live operator messages and human cues, polled before every observation (hri).
   context::OperatorChannel* operator_channel = nullptr;
-  providers::RetryPolicy retry{};           //!< retries of retryable provider failures
-  context::HistoryPolicy history{};         //!< what of the interaction each request carries
+  providers::RetryPolicy retry{};  //!< retries of retryable provider failures
+  //! What of the interaction each request carries.
+  context::HistoryPolicy history = context::default_history_policy();
   providers::Provider* reviewer = nullptr;  //!< completion review of done (paper), optional
   int max_reviews = 2;                      //!< reviews per episode; later done requests stand
 };
@@ -120,6 +121,9 @@ class EpisodeRunner {
   //! Stops the arms and ends the episode as interrupted when the operator asked; true then.
   bool stop_if_interrupted(Loop& loop);
   Decision ask(Loop& loop, int step);
+  //! The conversation as the history policy sends it; records a history_warning event when
+  //! images were left out by the per-request cap or the budget cannot be met.
+  context::Conversation request(const context::Conversation& conversation, int step);
   //! Records a provider failure and ends the episode by its code.
   void end_on_provider_error(Loop& loop, int step, const providers::ProviderError& e);
   //! Counts the decision and records its usage.

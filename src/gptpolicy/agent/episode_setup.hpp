@@ -37,7 +37,7 @@ struct EpisodeConfig {
   double video_fps = 10.0;
   bool return_home = false;
   std::string tool_mode = "native";
-  std::string history = "full";
+  std::string history = "bounded 8";
   std::string key_file;
   double timeout_s = 600.0;
   int retries = 2;

@@ -163,7 +163,7 @@ void add_run_commands(CLI::App& app) {
                   "native tool calls, or json (one JSON object in text)")
       ->check(CLI::IsMember({"native", "json"}))
       ->capture_default_str();
-  run->add_option("--history", o->history, "full, \"live-window K\", \"summarize N\" or stateless")
+  run->add_option("--history", o->history, "bounded K [TOKENS] (default: pinned references, K recent exchanges, older ones summarized, within a token budget), full, \"live-window K\", \"summarize N\" or stateless")
       ->capture_default_str();
   run->add_option("--key-file", o->key_file, "API key file (mode 0600) instead of the environment");
   run->add_option("--timeout", o->timeout_s, "Request timeout (s)")->capture_default_str();
