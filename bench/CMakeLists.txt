@@ -9,3 +9,6 @@ add_executable(bench_startup startup_bench.cpp)
 target_link_libraries(bench_startup PRIVATE benchmark::benchmark_main)
 target_compile_definitions(bench_startup PRIVATE GPTPOLICY_BINARY="$<TARGET_FILE:gptpolicy>")
 add_dependencies(bench_startup gptpolicy)
+# Request sizes per context and history policy (issue 10), then the default policy's host time.
+add_executable(bench_context context_bench.cpp)
+target_link_libraries(bench_context PRIVATE gptpolicy_agent benchmark::benchmark)
