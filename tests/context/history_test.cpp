@@ -125,8 +125,8 @@ TEST(History, TheDefaultIsBoundedWithTheTokenBudgetAndRoundTrips) {
 Conversation sized_episode(int steps, int pinned_images) {
   Conversation c = episode(steps);
   for (int i = 1; i < pinned_images; ++i)
-    c.turns[0].blocks.push_back(
-        Block::make_image({1}, "image_" + std::to_string(i), "demonstration", "top", true, 640, 480));
+    c.turns[0].blocks.push_back(Block::make_image({1}, "image_" + std::to_string(i),
+                                                  "demonstration", "top", true, 640, 480));
   for (auto& t : c.turns)
     for (auto& b : t.blocks) {
       if (b.kind == Block::Kind::image) b.width = 640, b.height = 480;
@@ -155,8 +155,8 @@ TEST(History, BoundedDropsRecentImagesUntilTheRequestFitsItsBudget) {
   const auto c = sized_episode(30, 1);
   const int budget = 4000;
   HistoryReport report;
-  const auto b = apply_history(c, parse_history_policy("bounded 8 " + std::to_string(budget)),
-                               &report);
+  const auto b =
+      apply_history(c, parse_history_policy("bounded 8 " + std::to_string(budget)), &report);
   // Recomputed here: 410 + 425 tokens per 640 x 480 image is at most 425; text bytes / 4.
   long text = 0;
   int image_count = 0;
@@ -182,7 +182,10 @@ TEST(History, BoundedSaysWhenTheReferencesAloneExceedTheBudget) {
 
 TEST(History, TheSummaryStaysBoundedHoweverLongTheEpisode) {
   const auto at = [](int steps) {
-    return apply_history(episode(steps), parse_history_policy("summarize 2")).turns[1].blocks[0].text;
+    return apply_history(episode(steps), parse_history_policy("summarize 2"))
+        .turns[1]
+        .blocks[0]
+        .text;
   };
   const std::string s100 = at(100), s400 = at(400);
   // Four times the steps: a few more digits, not more lines.
@@ -203,8 +206,9 @@ TEST(History, TheSummaryCarriesEachStepsNote) {
   EXPECT_NE(summary.find("step 0: move_to -> executed; note: approach the red block from above"),
             std::string::npos)
       << summary;
-  EXPECT_NE(summary.find("step 1: check_path -> rejected (motion_not_executed); note: test a lower"),
-            std::string::npos)
+  EXPECT_NE(
+      summary.find("step 1: check_path -> rejected (motion_not_executed); note: test a lower"),
+      std::string::npos)
       << summary;
 }
 

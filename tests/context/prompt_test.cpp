@@ -108,8 +108,8 @@ TEST_F(SystemPrompt, StatesTheRecoveryAndTerminationRules) {
 }
 
 TEST(ReviewPrompt, JudgesFromFreshEvidenceAndAsksForTheVerdictObject) {
-  const std::string review =
-      normalized(load_system_prompt(std::string(GPTPOLICY_SOURCE_DIR) + "/assets/prompts/review.md"));
+  const std::string review = normalized(
+      load_system_prompt(std::string(GPTPOLICY_SOURCE_DIR) + "/assets/prompts/review.md"));
   EXPECT_NE(review.find("the robot's summary is a claim, not evidence"), std::string::npos);
   EXPECT_NE(review.find("without being seated"), std::string::npos);
   EXPECT_NE(review.find("{\"verdict\": \"accept\" or \"reject\""), std::string::npos);

@@ -58,7 +58,8 @@ std::vector<StepLine> step_lines(const std::vector<Turn>& turns, size_t end) {
         if (const auto a = j.is_object() ? j.find("arguments") : j.end(); a != j.end())
           arguments = *a;
       }
-      if (arguments.is_string()) arguments = json::parse(arguments.get<std::string>(), nullptr, false);
+      if (arguments.is_string())
+        arguments = json::parse(arguments.get<std::string>(), nullptr, false);
       line.note = string_field(arguments, "note");
       if (line.note.size() > kNoteChars) line.note = line.note.substr(0, kNoteChars) + "...";
       lines.push_back(std::move(line));
@@ -162,8 +163,7 @@ int cap_images(Conversation& c, int max_images) {
 }
 
 // The policy proper, before the image cap.
-Conversation shape(const Conversation& c, const HistoryPolicy& p, int keep_images,
-                   int keep_turns) {
+Conversation shape(const Conversation& c, const HistoryPolicy& p, int keep_images, int keep_turns) {
   Conversation out;
   out.system = c.system;
   out.tools = c.tools;
@@ -262,8 +262,7 @@ std::string to_string(const HistoryPolicy& p) {
       return "summarize " + std::to_string(p.recent_turns);
     case HistoryPolicy::Kind::bounded:
       return "bounded " + std::to_string(p.live_images) +
-             (p.token_budget == kDefaultTokenBudget ? ""
-                                                    : " " + std::to_string(p.token_budget));
+             (p.token_budget == kDefaultTokenBudget ? "" : " " + std::to_string(p.token_budget));
   }
   return "full";
 }
@@ -318,8 +317,9 @@ int estimate_image_tokens(int width, int height) {
 }
 
 int estimate_input_tokens(const Conversation& c) {
-  size_t bytes = c.system.size() +
-                 (c.tools.is_null() ? 0 : c.tools.dump(-1, ' ', false, json::error_handler_t::replace).size());
+  size_t bytes =
+      c.system.size() +
+      (c.tools.is_null() ? 0 : c.tools.dump(-1, ' ', false, json::error_handler_t::replace).size());
   long images = 0;
   for (const auto& t : c.turns) {
     bytes += t.tool_name.size() + t.call_id.size();

@@ -17,9 +17,9 @@ inline constexpr int kDefaultTokenBudget = 22000;
 struct HistoryPolicy {
   enum class Kind { full, live_window, summarize, stateless, bounded };
   Kind kind = Kind::full;
-  int live_images = 8;     //!< live_window, bounded: observations whose images are kept
-  int recent_turns = 20;   //!< summarize, bounded: exchanges kept verbatim after the summary
-  int token_budget = 0;    //!< bounded: estimated input tokens a request stays under (0: none)
+  int live_images = 8;    //!< live_window, bounded: observations whose images are kept
+  int recent_turns = 20;  //!< summarize, bounded: exchanges kept verbatim after the summary
+  int token_budget = 0;   //!< bounded: estimated input tokens a request stays under (0: none)
   int max_images = kMaxImagesPerRequest;  //!< every policy: images per request at most
 };
 
@@ -35,10 +35,10 @@ std::string to_string(const HistoryPolicy& p);
 
 //! What a policy did to one request (the runner records it).
 struct HistoryReport {
-  int images = 0;             //!< image blocks sent
-  int images_capped = 0;      //!< image blocks dropped by the max_images cap
-  int estimated_tokens = 0;   //!< estimate_input_tokens of the request
-  bool over_budget = false;   //!< bounded: the budget is exceeded by what is never dropped
+  int images = 0;            //!< image blocks sent
+  int images_capped = 0;     //!< image blocks dropped by the max_images cap
+  int estimated_tokens = 0;  //!< estimate_input_tokens of the request
+  bool over_budget = false;  //!< bounded: the budget is exceeded by what is never dropped
 };
 
 //! The conversation as the policy sends it:
