@@ -139,6 +139,29 @@ std::vector<std::uint8_t> read_all(const std::filesystem::path& path) {
   return std::vector<std::uint8_t>(std::istreambuf_iterator<char>(in), {});
 }
 
+// For each output sample along one axis, the source samples it covers and their share of it:
+// the area average of a box of src / dst samples (dst <= src).
+struct Tap {
+  int first = 0;
+  std::vector<float> weights;
+};
+
+std::vector<Tap> area_taps(int src, int dst) {
+  std::vector<Tap> taps(static_cast<size_t>(dst));
+  const double scale = static_cast<double>(src) / dst;
+  for (int o = 0; o < dst; ++o) {
+    const double lo = o * scale, hi = (o + 1) * scale;
+    Tap& t = taps[static_cast<size_t>(o)];
+    t.first = static_cast<int>(std::floor(lo));
+    const int last = std::min(src - 1, static_cast<int>(std::ceil(hi)) - 1);
+    for (int i = t.first; i <= last; ++i) {
+      const double overlap = std::min(hi, i + 1.0) - std::max(lo, static_cast<double>(i));
+      t.weights.push_back(static_cast<float>(std::max(0.0, overlap) / scale));
+    }
+  }
+  return taps;
+}
+
 }  // namespace
 
 double Image::contrast() const {
@@ -158,6 +181,59 @@ double mean_abs_difference(const Image& a, const Image& b) {
   double sum = 0.0;
   for (size_t i = 0; i < a.rgb.size(); ++i) sum += std::abs(int(a.rgb[i]) - int(b.rgb[i]));
   return a.rgb.empty() ? 0.0 : sum / static_cast<double>(a.rgb.size());
+}
+
+ImageSize fit_within(ImageSize size, int max_side) {
+  if (max_side <= 0) throw std::invalid_argument("max_side must be positive");
+  const int longest = std::max(size.width, size.height);
+  if (longest <= max_side || size.width <= 0 || size.height <= 0) return size;
+  const double scale = static_cast<double>(max_side) / longest;
+  auto side = [&](int v) {
+    return v == longest ? max_side : std::max(1, static_cast<int>(std::lround(v * scale)));
+  };
+  return {side(size.width), side(size.height)};
+}
+
+Image resize_to_fit(const Image& image, int max_side) {
+  const ImageSize to = fit_within({image.width, image.height}, max_side);
+  if (image.empty() || (to.width == image.width && to.height == image.height)) return image;
+  if (image.rgb.size() != static_cast<size_t>(image.width) * image.height * 3)
+    throw std::runtime_error("cannot resize an image of " + std::to_string(image.width) + "x" +
+                             std::to_string(image.height) + " with " +
+                             std::to_string(image.rgb.size()) + " bytes");
+  const auto cols = area_taps(image.width, to.width);
+  const auto rows = area_taps(image.height, to.height);
+  // Horizontal pass into floats, then vertical: separable box averaging.
+  std::vector<float> wide(static_cast<size_t>(image.height) * to.width * 3, 0.0f);
+  for (int y = 0; y < image.height; ++y) {
+    const std::uint8_t* src = &image.rgb[static_cast<size_t>(y) * image.width * 3];
+    float* dst = &wide[static_cast<size_t>(y) * to.width * 3];
+    for (int x = 0; x < to.width; ++x) {
+      const Tap& t = cols[static_cast<size_t>(x)];
+      float acc[3] = {0, 0, 0};
+      for (size_t k = 0; k < t.weights.size(); ++k) {
+        const std::uint8_t* p = src + (static_cast<size_t>(t.first) + k) * 3;
+        for (int c = 0; c < 3; ++c) acc[c] += t.weights[k] * p[c];
+      }
+      for (int c = 0; c < 3; ++c) dst[x * 3 + c] = acc[c];
+    }
+  }
+  Image out;
+  out.width = to.width;
+  out.height = to.height;
+  out.rgb.resize(static_cast<size_t>(to.width) * to.height * 3);
+  const size_t stride = static_cast<size_t>(to.width) * 3;
+  for (int y = 0; y < to.height; ++y) {
+    const Tap& t = rows[static_cast<size_t>(y)];
+    std::uint8_t* dst = &out.rgb[static_cast<size_t>(y) * stride];
+    for (size_t i = 0; i < stride; ++i) {
+      float acc = 0.0f;
+      for (size_t k = 0; k < t.weights.size(); ++k)
+        acc += t.weights[k] * wide[(static_cast<size_t>(t.first) + k) * stride + i];
+      dst[i] = static_cast<std::uint8_t>(std::clamp(std::lround(acc), 0L, 255L));
+    }
+  }
+  return out;
 }
 
 std::vector<std::uint8_t> encode_png(const Image& image) {

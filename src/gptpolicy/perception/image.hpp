@@ -30,6 +30,10 @@ struct ImageSize {
 //! Mean absolute difference per channel value (0..255) between two images of the same size.
 double mean_abs_difference(const Image& a, const Image& b);
 
+//! The size that fits within max_side x max_side with the aspect kept (the long side becomes
+//! max_side, the other rounded, at least 1); a size that already fits is kept.
+ImageSize fit_within(ImageSize size, int max_side);
+
 //! The image scaled to fit within max_side x max_side with its aspect kept (area averaging);
 //! an image that already fits is returned unchanged, never upscaled.
 Image resize_to_fit(const Image& image, int max_side);

@@ -18,6 +18,7 @@ namespace gptpolicy::perception {
 struct VideoLimits {
   double max_duration_s = 1800.0;
   std::uintmax_t max_bytes = std::uintmax_t{2} << 30;
+  double timeout_s = 1200.0;  //!< longest one decoder run may take before it is killed
 };
 
 //! A video that cannot be used: names the file and the problem.
@@ -45,6 +46,10 @@ struct VideoIndex {
   //! A partly corrupt file: the frames that decoded are indexed and the decoder's complaints
   //! are kept here (empty for a clean file).
   std::vector<std::string> warnings;
+  //! For each indexed frame, its number among the frames the decoder produced (frames without a
+  //! usable time are not indexed); empty means the identity.
+  std::vector<int> decoder_frames;
+  double decode_timeout_s = 1200.0;  //!< VideoLimits::timeout_s, for decode_video_frames
 };
 
 //! Indexes every decodable frame. Throws VideoError for a missing, unreadable, empty, over-limit
