@@ -236,6 +236,12 @@ geometry::Pose SimRobot::tcp_in_base(const Arm& a) const {
   return a.base_in_world.inverse() * site_pose(model_->get(), data_.get(), a.tcp_site);
 }
 
+Eigen::VectorXd SimRobot::joint_target(int arm) const {
+  if (arm < 0 || arm >= static_cast<int>(arms_.size()))
+    throw std::out_of_range("no arm " + std::to_string(arm));
+  return arms_[static_cast<size_t>(arm)].target;
+}
+
 std::vector<robot::ArmMeasurement> SimRobot::measure() {
   std::vector<robot::ArmMeasurement> out;
   const double travel = profile_.gripper_travel_m;

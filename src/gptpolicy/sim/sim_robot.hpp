@@ -75,6 +75,9 @@ class SimRobot : public robot::Robot {
   //! period_s <= 0 removes it.
   void set_observer(double period_s, std::function<void(SimRobot&)> observer);
   std::uint64_t steps_taken() const { return steps_; }
+  //! The joint reference the arm's servo follows now (the streamed or held target), for
+  //! recordings of demonstrations; read-only.
+  Eigen::VectorXd joint_target(int arm) const;
 
  private:
   struct Arm {
