@@ -116,6 +116,18 @@ TEST_F(VideoTest, DecodesTheChosenFramesSortedOnceEach) {
   EXPECT_TRUE(decode_video_frames(v, {}, 768).empty());
 }
 
+TEST_F(VideoTest, DecodesTheRightFramesOfAStreamWithBFrames) {
+  // Frames stored out of presentation order (camera and phone encoders do this).
+  const auto p =
+      make("bframes.mp4", with_options(spec(30, 30.0), {"-preset", "medium", "-bf", "3"}));
+  const VideoIndex v = index_video(p);
+  ASSERT_EQ(v.frame_times_s.size(), 30u);
+  for (int k = 0; k < 30; ++k) EXPECT_NEAR(v.frame_times_s[k], k / 30.0, 1e-6) << k;
+  const auto frames = decode_video_frames(v, {29, 0, 13, 7}, 768);
+  ASSERT_EQ(frames.size(), 4u);
+  for (const auto& f : frames) EXPECT_EQ(test::read_counter(f.image, 30), f.index);
+}
+
 TEST_F(VideoTest, DecodesEveryFrameOfAClipInOrder) {
   const auto p = make("all.mp4", spec(15, 5.0, 160, 96));
   const VideoIndex v = index_video(p);
