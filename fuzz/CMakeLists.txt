@@ -9,3 +9,8 @@ foreach(api openai_responses openai_chat anthropic)
   target_link_libraries(fuzz_${api} PRIVATE gptpolicy_providers_wire)
   target_link_options(fuzz_${api} PRIVATE -fsanitize=fuzzer,address,undefined)
 endforeach()
+
+# The keyframe selector's model replies.
+add_executable(fuzz_keyframe_reply keyframe_reply_fuzzer.cpp)
+target_link_libraries(fuzz_keyframe_reply PRIVATE gptpolicy_context)
+target_link_options(fuzz_keyframe_reply PRIVATE -fsanitize=fuzzer,address,undefined)

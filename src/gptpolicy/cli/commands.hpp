@@ -17,4 +17,10 @@ void add_sim_commands(CLI::App& app);
 //! `run`, `tasks`, `view`
 void add_run_commands(CLI::App& app);
 
+//! `demo prepare` (and `demo record` through add_demo_record_command)
+void add_demo_commands(CLI::App& app);
+
+//! `demo record`, registered under `demo` by add_demo_commands
+void add_demo_record_command(CLI::App& demo);
+
 }  // namespace gptpolicy::cli

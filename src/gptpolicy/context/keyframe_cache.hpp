@@ -16,7 +16,7 @@ namespace gptpolicy::context {
 //! $XDG_CACHE_HOME/gptpolicy/keyframes, else ~/.cache/gptpolicy/keyframes (empty without HOME).
 std::filesystem::path default_keyframe_cache_dir();
 
-//! A 128-bit content hash of a file as 32 hex digits (not cryptographic; a cache key only).
+//! The SHA-256 of a file's content as 64 hex digits.
 //! Throws std::runtime_error naming the file when it cannot be read.
 std::string file_content_hash(const std::filesystem::path& file);
 //! The same hash of bytes.

@@ -39,6 +39,7 @@ struct SelectionSettings {
   int heuristic_target = 14;       //!< frames the heuristic aims at (P0b: usually 12-16)
   double scene_change_min = 3.0;   //!< mean absolute difference (0..255) that counts as change
   int retries = 2;                 //!< new requests after an invalid reply, per window and review
+  int image_side = 768;            //!< candidate images sent to the model fit within this
   int max_review_images = 96;      //!< P0b request image cap (the APIs accept about 100)
   std::string p0a_path, p0b_path;  //!< prompt files (empty: assets/prompts/p0a.md, p0b.md)
 
