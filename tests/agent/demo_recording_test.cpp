@@ -66,41 +66,20 @@ TEST(DemoRecording, RefusesBadFlagsBeforeWritingAnything) {
   fs::remove_all(out);
 }
 
-class ShortRecording : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    dir_ = new fs::path(test::fresh_temp_dir("demo_recording"));
-    const auto c = short_config(*dir_);
-    recording_ = new DemoRecording(record_demonstration(validate_demo_recording(c), c));
-    videos_ = new std::vector<record::VideoResult>(record::encode_videos(*dir_, c.video_fps));
-  }
-  static void TearDownTestSuite() {
-    fs::remove_all(*dir_);
-    delete videos_;
-    delete recording_;
-    delete dir_;
-  }
-  static fs::path* dir_;
-  static DemoRecording* recording_;
-  static std::vector<record::VideoResult>* videos_;
-};
-fs::path* ShortRecording::dir_ = nullptr;
-DemoRecording* ShortRecording::recording_ = nullptr;
-std::vector<record::VideoResult>* ShortRecording::videos_ = nullptr;
-
 json read_json(const fs::path& p) {
   std::ifstream in(p);
   return json::parse(in, nullptr, false);
 }
 
-TEST_F(ShortRecording, RanTheScriptedEpisode) {
-  EXPECT_EQ(recording_->result.decisions, 8);
-  EXPECT_EQ(recording_->result.model_outcome, ModelOutcome::budget);
-  EXPECT_GT(recording_->result.sim_time_s, 5.0);
+void check_episode(const DemoRecording& recording) {
+  EXPECT_EQ(recording.result.decisions, 8);
+  EXPECT_EQ(recording.result.model_outcome, ModelOutcome::budget);
+  EXPECT_GT(recording.result.sim_time_s, 5.0);
 }
 
-TEST_F(ShortRecording, WritesOneH264VideoPerCameraAtTheRequestedRate) {
-  const auto& r = *recording_;
+void check_videos(const fs::path& dir, const DemoRecording& recording,
+                  const std::vector<record::VideoResult>& videos) {
+  const auto& r = recording;
   ASSERT_FALSE(r.cameras.empty());
   EXPECT_EQ(r.cameras.front(), "top");
   // Frames at 2 per simulated second from the first: the count follows from the clock alone.
@@ -108,9 +87,9 @@ TEST_F(ShortRecording, WritesOneH264VideoPerCameraAtTheRequestedRate) {
   EXPECT_NEAR(static_cast<double>(r.frame_times_s.size()), std::floor(span * 2.0) + 1.0, 1.0);
   for (std::size_t k = 1; k < r.frame_times_s.size(); ++k)
     EXPECT_NEAR(r.frame_times_s[k] - r.frame_times_s[0], k / 2.0, 0.01) << k;
-  EXPECT_EQ(videos_->size(), r.cameras.size());
+  EXPECT_EQ(videos.size(), r.cameras.size());
   for (const auto& camera : r.cameras) {
-    const fs::path mp4 = *dir_ / "video" / (camera + ".mp4");
+    const fs::path mp4 = dir / "video" / (camera + ".mp4");
     ASSERT_TRUE(fs::exists(mp4)) << mp4;
     const auto probe = perception::run_program(
         {"ffprobe", "-v", "error", "-count_frames", "-select_streams", "v:0", "-show_entries",
@@ -118,9 +97,9 @@ TEST_F(ShortRecording, WritesOneH264VideoPerCameraAtTheRequestedRate) {
         4096, 60.0);
     EXPECT_EQ(probe.out.bytes, "h264," + std::to_string(r.frame_times_s.size()) + "\n") << camera;
   }
-  EXPECT_FALSE(fs::exists(*dir_ / "video" / ".parts"));
+  EXPECT_FALSE(fs::exists(dir / "video" / ".parts"));
   // The top view shows the scene, not a blank frame, and indexes at the recorded rate.
-  const auto top = perception::index_video(*dir_ / "video" / "top.mp4");
+  const auto top = perception::index_video(dir / "video" / "top.mp4");
   ASSERT_EQ(top.frame_times_s.size(), r.frame_times_s.size());
   EXPECT_NEAR(top.frame_times_s.back(), (r.frame_times_s.size() - 1) / 2.0, 1e-6);
   const auto frames = perception::decode_video_frames(top, {0}, 640);
@@ -128,10 +107,10 @@ TEST_F(ShortRecording, WritesOneH264VideoPerCameraAtTheRequestedRate) {
   EXPECT_GT(frames[0].image.contrast(), 10.0);
 }
 
-TEST_F(ShortRecording, LogsStrictlyIncreasingRowsAtTheControlRate) {
-  const auto log = context::load_action_log(*dir_ / "actions.jsonl");
+void check_action_log(const fs::path& dir, const DemoRecording& recording) {
+  const auto log = context::load_action_log(dir / "actions.jsonl");
   ASSERT_GT(log.rows.size(), 10u);
-  EXPECT_EQ(static_cast<int>(log.rows.size()), recording_->action_rows);
+  EXPECT_EQ(static_cast<int>(log.rows.size()), recording.action_rows);
   for (std::size_t i = 1; i < log.rows.size(); ++i) {
     EXPECT_GT(log.rows[i].t_s, log.rows[i - 1].t_s) << i;
     // Never more than one control period (plus a physics step) between rows.
@@ -149,8 +128,8 @@ TEST_F(ShortRecording, LogsStrictlyIncreasingRowsAtTheControlRate) {
     }
 }
 
-TEST_F(ShortRecording, GripperChangesInTheLogFollowTheSetGripperNotes) {
-  const json stages = read_json(*dir_ / "stages.json");
+void check_gripper_changes(const fs::path& dir, const DemoRecording& recording) {
+  const json stages = read_json(dir / "stages.json");
   ASSERT_TRUE(stages.is_array());
   ASSERT_EQ(stages.size(), 8u);
   std::vector<double> gripper_times;
@@ -163,9 +142,9 @@ TEST_F(ShortRecording, GripperChangesInTheLogFollowTheSetGripperNotes) {
     if (s["tool"] == "set_gripper") gripper_times.push_back(s["t_s"].get<double>());
   }
   ASSERT_GE(gripper_times.size(), 2u);  // open and close around the first grasp
-  const auto log = context::load_action_log(*dir_ / "actions.jsonl");
-  // Stage times are video times; the log's clock at video frame 0 is in recording.json too.
-  const double video_start = recording_->video_start_s;
+  const auto log = context::load_action_log(dir / "actions.jsonl");
+  // Stage times are video times: video frame 0 is at video_start_s in the log's clock.
+  const double video_start = recording.video_start_s;
   int changes = 0;
   std::set<double> explained;
   for (std::size_t i = 1; i < log.rows.size(); ++i)
@@ -188,14 +167,43 @@ TEST_F(ShortRecording, GripperChangesInTheLogFollowTheSetGripperNotes) {
   EXPECT_LE(explained.size(), gripper_times.size());
 }
 
-TEST_F(ShortRecording, WritesTheManifest) {
-  const json m = recording_manifest(*recording_, json::array(), json(nullptr));
+void check_manifest(const DemoRecording& recording) {
+  const json m = recording_manifest(recording, json::array(), json(nullptr));
   EXPECT_EQ(m["task"], "arrange_t_shape");
   EXPECT_EQ(m["seed"], 1);
   EXPECT_EQ(m["fps"], 2.0);
-  EXPECT_EQ(m["cameras"].size(), recording_->cameras.size());
-  EXPECT_EQ(m["video_start_s"], recording_->frame_times_s.front());
+  EXPECT_EQ(m["cameras"].size(), recording.cameras.size());
+  EXPECT_EQ(m["video_start_s"], recording.frame_times_s.front());
   EXPECT_TRUE(m["outcome"] == "success" || m["outcome"] == "failure");
+}
+
+// One recording (about 20 s of work) for all the checks: ctest runs each test in a process.
+TEST(DemoRecording, RecordsAShortEpisodeCheckedIndependently) {
+  const fs::path dir = test::fresh_temp_dir("demo_recording");
+  const auto c = short_config(dir);
+  const DemoRecording recording = record_demonstration(validate_demo_recording(c), c);
+  const auto videos = record::encode_videos(dir, c.video_fps);
+  {
+    SCOPED_TRACE("episode");
+    check_episode(recording);
+  }
+  {
+    SCOPED_TRACE("videos");
+    check_videos(dir, recording, videos);
+  }
+  {
+    SCOPED_TRACE("action_log");
+    check_action_log(dir, recording);
+  }
+  {
+    SCOPED_TRACE("gripper_changes");
+    check_gripper_changes(dir, recording);
+  }
+  {
+    SCOPED_TRACE("manifest");
+    check_manifest(recording);
+  }
+  fs::remove_all(dir);
 }
 
 }  // namespace
