@@ -4,6 +4,7 @@
 // reversed or duplicate timestamps and bad values are errors naming the file and line.
 #pragma once
 
+#include <cstddef>
 #include <filesystem>
 #include <map>
 #include <string>
@@ -25,8 +26,18 @@ struct ActionLog {
   std::vector<std::string> warnings;  //!< tolerated oddities (channel drop-outs)
 };
 
+//! Largest action log read (bytes) and the longest time between consecutive rows: a longer gap
+//! is an error (the log lost data; about one sample per second could not be kept).
+inline constexpr std::size_t kMaxActionLogBytes = 128u << 20;
+inline constexpr double kMaxActionLogGapS = 1.0;
+
 //! .jsonl or .csv by extension. Throws DemoError (field "line N: <column>").
 ActionLog load_action_log(const std::filesystem::path& file);
+//! The same with another size limit (bytes).
+ActionLog load_action_log(const std::filesystem::path& file, std::size_t max_bytes);
+//! The same from text already read (file only names errors).
+ActionLog parse_action_log_jsonl(const std::string& text, const std::filesystem::path& file);
+ActionLog parse_action_log_csv(const std::string& text, const std::filesystem::path& file);
 //! Writes JSONL atomically (temporary file renamed).
 void save_action_log(const ActionLog& log, const std::filesystem::path& file);
 
@@ -36,9 +47,10 @@ std::vector<double> action_event_times(const ActionLog& log);
 
 //! How keyframes are matched to the log (paper, "State-Action Alignment and Sampling").
 struct AlignmentOptions {
-  double tolerance_s = 0.1;         //!< nearest state within this, else the state stays null
-  double sample_period_s = 1.0;     //!< about one action sample per second in a segment
+  double tolerance_s = 0.1;              //!< nearest state within this, else the state stays null
+  double sample_period_s = 1.0;          //!< about one action sample per second in a segment
   double log_time_at_video_start = 0.0;  //!< recording time of video t = 0
+  double video_fps = 0.0;  //!< frame rate for video_frame_index and capture offsets (0: unknown)
 };
 
 //! Gives each keyframe its nearest measured state and the action segment to the next keyframe

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -38,8 +39,8 @@ struct ArmRecord {
 struct ActionSample {
   long control_sample_index = 0;
   std::optional<long> video_frame_index;
-  double t_s = 0.0;                     //!< demonstration video time
-  std::optional<double> recording_t_s;  //!< time in the action log
+  double t_s = 0.0;                       //!< demonstration video time
+  std::optional<double> recording_t_s;    //!< time in the action log
   std::map<std::string, ArmRecord> arms;  //!< "left", "right"
 };
 
@@ -75,8 +76,8 @@ struct Demonstration {
   std::string title;
   std::string source;  //!< "human" or "robot"
   std::string demonstrator, coverage, summary, outcome;
-  std::string coordinate_frame;  //!< base frames, TCP reference, quaternion order (header text)
-  std::string source_robot;      //!< embodiment of a robot demonstration ("yam", ...)
+  std::string coordinate_frame;      //!< base frames, TCP reference, quaternion order (header text)
+  std::string source_robot;          //!< embodiment of a robot demonstration ("yam", ...)
   std::vector<std::string> cameras;  //!< views in order, top first
   std::vector<Keyframe> keyframes;
   std::filesystem::path dir;  //!< where images are resolved (set by load)
@@ -94,6 +95,20 @@ class DemoError : public std::runtime_error {
  private:
   std::string field_;
 };
+
+//! Largest demo.json read (bytes); a larger file is refused before it is parsed.
+inline constexpr std::size_t kMaxDemoJsonBytes = 16u << 20;
+//! Most joints an arm record may carry.
+inline constexpr std::size_t kMaxArmJoints = 16;
+
+//! One arm record from JSON (keys as in to_json; a missing key or null stays missing). Throws
+//! DemoError naming field.key for a wrong type, a non-finite value or a wrong arity.
+ArmRecord parse_arm_record(const nlohmann::json& j, const std::filesystem::path& file,
+                           const std::string& field);
+nlohmann::json to_json(const ArmRecord& arm);
+//! Writes text to path through a temporary file beside it renamed over it; throws
+//! std::runtime_error naming path when it cannot.
+void write_file_atomic(const std::filesystem::path& path, const std::string& text);
 
 //! Parses and validates demo.json text (untrusted: every shape handled); file names errors.
 Demonstration parse_demonstration(const std::string& text, const std::filesystem::path& file);
