@@ -9,3 +9,10 @@ foreach(api openai_responses openai_chat anthropic)
   target_link_libraries(fuzz_${api} PRIVATE gptpolicy_providers_wire)
   target_link_options(fuzz_${api} PRIVATE -fsanitize=fuzzer,address,undefined)
 endforeach()
+
+# demo.json (with F3b sample rows) and the two action-log formats.
+foreach(target demo_json action_log_jsonl action_log_csv)
+  add_executable(fuzz_${target} ${target}_fuzzer.cpp)
+  target_link_libraries(fuzz_${target} PRIVATE gptpolicy_context)
+  target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer,address,undefined)
+endforeach()

@@ -143,8 +143,8 @@ TEST(DemoBlocks, VideoPlusActionIsF3aAndF3b) {
   expect_golden("f3a_keyframe0.txt", blocks[1].text + "\n");
   const std::string& record = blocks[1].text;
   expect_golden("f3b_segment0.txt", header.substr(header.find("  \"action_sample_encoding\"")) +
-                                         "\n" + record.substr(record.find("  \"action\": {")) +
-                                         "\n");
+                                        "\n" + record.substr(record.find("  \"action\": {")) +
+                                        "\n");
 }
 
 // Every number the state and action of a demonstration hold, as the encodings would print them.
@@ -220,6 +220,13 @@ TEST(DemoBlocks, VideoModeStripsEveryStateAndActionNumber) {
   // Video mode's P2 text is the video one.
   EXPECT_NE(video[0].text.find("Input mode: Video."), std::string::npos);
   EXPECT_NE(with_actions[0].text.find("Input mode: Video + Action."), std::string::npos);
+}
+
+TEST(DemoBlocks, VideoPlusActionNeedsRecordedStateOrActions) {
+  const Demonstration d = load_demonstration(kData / "robot_demo");
+  ASSERT_FALSE(d.has_actions());
+  EXPECT_THROW(robot_demo_blocks(d, DemoMode::video_action), DemoError);
+  EXPECT_NO_THROW(robot_demo_blocks(d, DemoMode::video));
 }
 
 TEST(DemoBlocks, AMissingImageIsAnErrorNamingTheKeyframe) {

@@ -298,6 +298,10 @@ std::vector<Block> human_video_blocks(const Demonstration& demo) {
 }
 
 std::vector<Block> robot_demo_blocks(const Demonstration& demo, DemoMode mode) {
+  // Video + Action without any recorded state or segment would be Video under another name.
+  if (mode == DemoMode::video_action && !demo.has_actions())
+    throw DemoError(demo.dir / "demo.json", "keyframes",
+                    "no keyframe has recorded state or actions, so Video + Action cannot be shown");
   const P2Text p2 = load_p2(mode);
   std::vector<Block> blocks;
   blocks.push_back(Block::make_text("HISTORICAL DEMONSTRATION.\n" + p2.opening +

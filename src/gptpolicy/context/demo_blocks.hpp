@@ -14,7 +14,8 @@ namespace gptpolicy::context {
 std::vector<Block> human_video_blocks(const Demonstration& demo);
 
 //! F2 robot video (mode video: every numeric state and action field removed, whatever the demo
-//! holds) or F2 + F3a/F3b (video_action), framed by P2's text for that mode.
+//! holds) or F2 + F3a/F3b (video_action), framed by P2's text for that mode. Throws DemoError
+//! for an image that cannot be read and for video_action without any recorded state or action.
 std::vector<Block> robot_demo_blocks(const Demonstration& demo, DemoMode mode);
 
 }  // namespace gptpolicy::context
