@@ -1,9 +1,11 @@
-// `gptpolicy demo prepare` end to end: videos made here with ffmpeg, the heuristic selector
+// `gptpolicy demo prepare` end to end: test videos made with ffmpeg, the heuristic selector
 // offline and the model selector against a loopback OpenAI-compatible server.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -12,33 +14,26 @@
 #include "gptpolicy/perception/image.hpp"
 #include "support/fake_api_server.hpp"
 #include "support/run_binary.hpp"
+#include "support/test_video.hpp"
 
 namespace {
 
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-int sh(const std::string& cmd) { return WEXITSTATUS(std::system(cmd.c_str())); }
-
-struct Segment {
-  std::string color;  //!< ffmpeg colour ("0x202020")
-  double seconds;
-};
-
-// A video of solid-colour segments at fps, made from ffmpeg's generated frames.
-fs::path make_video(const fs::path& file, const std::vector<Segment>& segments, int width = 160,
-                    int height = 120, int fps = 10) {
-  std::string cmd = "ffmpeg -v error -nostdin -y";
-  std::string filter;
-  for (std::size_t i = 0; i < segments.size(); ++i) {
-    cmd += " -f lavfi -i color=c=" + segments[i].color + ":s=" + std::to_string(width) + "x" +
-           std::to_string(height) + ":r=" + std::to_string(fps) +
-           ":d=" + std::to_string(segments[i].seconds);
-    filter += "[" + std::to_string(i) + ":v]";
-  }
-  filter += "concat=n=" + std::to_string(segments.size()) + ":v=1:a=0[v]";
-  cmd += " -filter_complex '" + filter + "' -map '[v]' -c:v mpeg4 -q:v 3 " + file.string();
-  EXPECT_EQ(sh(cmd), 0) << cmd;
+// A test video (tests/support/test_video.hpp): frame k shows a bar of length k; with cut_at,
+// every frame from that one on is white, a scene change.
+fs::path make_video(const fs::path& file, int frames, int width = 160, int height = 120,
+                    int cut_at = -1) {
+  gptpolicy::test::TestVideo spec;
+  spec.frames = frames;
+  spec.fps = 10.0;
+  spec.width = width;
+  spec.height = height;
+  if (cut_at >= 0)
+    spec.filters.push_back("drawbox=x=0:y=0:w=iw:h=ih:color=white:t=fill:enable='gte(n," +
+                           std::to_string(cut_at) + ")'");
+  gptpolicy::test::make_test_video(file, spec);
   return file;
 }
 
@@ -53,9 +48,9 @@ class DemoPrepare : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(dir_); }
 
-  // Dark for 2 s, then bright for 2 s: one scene change at t = 2 s.
+  // 4 s at 10 fps, white from t = 2 s: one scene change.
   fs::path cut_video(const std::string& name = "top.mp4") {
-    return make_video(dir_ / name, {{"0x202020", 2.0}, {"0xe0e0e0", 2.0}});
+    return make_video(dir_ / name, 40, 160, 120, 20);
   }
   gptpolicy::testing::CommandResult prepare(const std::string& args) {
     return gptpolicy::testing::run_binary("demo prepare " + args, "", true);
@@ -101,7 +96,7 @@ TEST_F(DemoPrepare, HeuristicWritesADemonstrationThatLoads) {
 }
 
 TEST_F(DemoPrepare, KeyframesFitTwelveHundredEightyPixels) {
-  const auto video = make_video(dir_ / "wide.mp4", {{"0x404040", 1.0}}, 1600, 900, 5);
+  const auto video = make_video(dir_ / "wide.mp4", 5, 1600, 900);
   const auto out = dir_ / "demo";
   const auto r = prepare(video.string() + " --no-cache --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
@@ -115,7 +110,7 @@ TEST_F(DemoPrepare, KeyframesFitTwelveHundredEightyPixels) {
 
 TEST_F(DemoPrepare, ExtraViewsAreNamedAndPaired) {
   const auto top = cut_video();
-  const auto wrist = make_video(dir_ / "cam2.mp4", {{"0x808080", 4.0}});
+  const auto wrist = make_video(dir_ / "cam2.mp4", 40);
   const auto out = dir_ / "demo";
   const auto r = prepare(top.string() + " --camera left_wrist=" + wrist.string() +
                          " --no-cache --out " + out.string());
@@ -264,6 +259,50 @@ TEST_F(DemoPrepare, AnUnreadableVideoIsNamedAndNothingIsWritten) {
   EXPECT_NE(r.out.find("broken.mp4"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(out / "demo.json"));
   expect_no_leftovers();
+}
+
+TEST_F(DemoPrepare, AnActionLogAddsEventFramesAndAlignsStateInVideoPlusAction) {
+  const auto video = make_video(dir_ / "top.mp4", 40);
+  {
+    // The left gripper closes at t = 2.0 s; measured state every 0.1 s.
+    std::ofstream log(dir_ / "actions.jsonl");
+    for (int i = 0; i < 40; ++i) {
+      const double t = 0.1 * i, g = i < 20 ? 1.0 : 0.0;
+      log << json{{"t_s", t},
+                  {"left",
+                   {{"eef_measured_xyz_xyzw", {0.3, 0.1, 0.2 - 0.01 * i, 0, 0, 0, 1}},
+                    {"eef_target_xyz_xyzw", {0.3, 0.1, 0.2 - 0.01 * i, 0, 0, 0, 1}},
+                    {"gripper_command", g},
+                    {"gripper_measured", g}}}}
+                 .dump()
+          << "\n";
+    }
+  }
+  const auto out = dir_ / "demo";
+  const auto r = prepare(video.string() + " --actions " + (dir_ / "actions.jsonl").string() +
+                         " --no-cache --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const auto demo = gptpolicy::context::load_demonstration(out);
+  EXPECT_TRUE(demo.has_actions());
+  const auto t = keyframe_times(demo);
+  EXPECT_TRUE(std::any_of(t.begin(), t.end(), [](double x) { return std::abs(x - 1.7) < 0.06; }))
+      << "0.3 s before the gripper closes";
+  EXPECT_TRUE(std::any_of(t.begin(), t.end(), [](double x) { return std::abs(x - 2.3) < 0.06; }))
+      << "0.3 s after";
+  for (const auto& k : demo.keyframes) {
+    ASSERT_TRUE(k.state) << k.t_s;
+    ASSERT_TRUE(k.state->arms.count("left"));
+    const auto g = k.state->arms.at("left").gripper_measured;
+    ASSERT_TRUE(g);
+    EXPECT_DOUBLE_EQ(*g, k.t_s < 2.0 - 0.05 ? 1.0 : 0.0) << k.t_s;
+  }
+  // --mode video keeps the event frames but no numeric state.
+  const auto plain = prepare(video.string() + " --actions " + (dir_ / "actions.jsonl").string() +
+                             " --mode video --no-cache --out " + (dir_ / "video").string());
+  ASSERT_EQ(plain.exit_code, 0) << plain.out;
+  const auto video_demo = gptpolicy::context::load_demonstration(dir_ / "video");
+  EXPECT_FALSE(video_demo.has_actions());
+  EXPECT_EQ(keyframe_times(video_demo), t);
 }
 
 TEST_F(DemoPrepare, AStagesFileAnnotatesHeuristicKeyframes) {
