@@ -124,6 +124,28 @@ TEST(Human, ALongLineIsBoundedAndTheRestOfItIsDropped) {
   writer.join();
 }
 
+TEST(Human, ASayLineIsAnOperatorMessageAndTheReplyIsTheNextLine) {
+  Pipe pipe;
+  pipe.write("say  the red block is slipping \nsay\nsay \n{\"name\": \"x\"}\nsay later\n");
+  pipe.close_write();
+  std::ostringstream out;
+  HumanProvider p(pipe.fds[0], out);
+  context::Conversation c;
+  c.step = 2;
+  EXPECT_TRUE(p.operator_messages().poll().empty());
+  EXPECT_EQ(p.decide(c)->text, "{\"name\": \"x\"}");
+  const auto messages = p.operator_messages().poll();
+  ASSERT_EQ(messages.size(), 1u);  // a bare "say" is no message
+  EXPECT_EQ(messages[0].source, "terminal");
+  EXPECT_EQ(messages[0].text, "the red block is slipping");
+  EXPECT_NE(out.str().find("say what?"), std::string::npos);
+  EXPECT_NE(out.str().find("kept for the next decision"), std::string::npos);
+  // A message then the end of input: the message is kept, the episode ends.
+  EXPECT_EQ(p.decide(c).error().code, ProviderErrorCode::interrupted);
+  ASSERT_EQ(p.operator_messages().poll().size(), 1u);
+  EXPECT_TRUE(p.operator_messages().poll().empty());
+}
+
 TEST(Human, AnInterruptEndsTheWaitForTheOperator) {
   interrupt::prepare();
   interrupt::clear();

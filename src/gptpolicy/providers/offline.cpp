@@ -86,26 +86,42 @@ HumanProvider::LineEnd HumanProvider::read_line(std::string& line) {
 }
 
 Expected<Reply, ProviderError> HumanProvider::decide(const context::Conversation& conversation) {
-  out_ << "\n--- step " << conversation.step << ": type one tool call as JSON on one line "
-       << "(empty line or end of input stops) ---\n";
+  out_ << "\n--- step " << conversation.step << ": type one tool call as JSON on one line, or "
+       << "\"say TEXT\" for an operator message (empty line or end of input stops) ---\n";
   if (!conversation.turns.empty())
     for (const auto& b : conversation.turns.back().blocks)
       if (b.kind == context::Block::Kind::text) out_ << b.text.substr(0, 2000) << "\n";
-  out_ << "> " << std::flush;
   std::string line;
-  switch (read_line(line)) {
-    case LineEnd::interrupted:
-      return unexpected(ProviderError{ProviderErrorCode::interrupted,
-                                      "interrupted while waiting for the operator", false});
-    case LineEnd::error:
-      return unexpected(ProviderError{
-          ProviderErrorCode::interrupted,
-          std::string("the operator's input failed: ") + std::strerror(errno), false});
-    case LineEnd::end_of_input:
-      return unexpected(
-          ProviderError{ProviderErrorCode::interrupted, "the operator ended the episode", false});
-    case LineEnd::line:
-      break;
+  for (;;) {
+    out_ << "> " << std::flush;
+    switch (read_line(line)) {
+      case LineEnd::interrupted:
+        return unexpected(ProviderError{ProviderErrorCode::interrupted,
+                                        "interrupted while waiting for the operator", false});
+      case LineEnd::error:
+        return unexpected(ProviderError{
+            ProviderErrorCode::interrupted,
+            std::string("the operator's input failed: ") + std::strerror(errno), false});
+      case LineEnd::end_of_input:
+        return unexpected(
+            ProviderError{ProviderErrorCode::interrupted, "the operator ended the episode", false});
+      case LineEnd::line:
+        break;
+    }
+    // A tool call is a JSON object, so "say " never starts a reply.
+    const std::size_t prefix = std::strlen(kSayPrefix);
+    if (line != "say" && line.rfind(kSayPrefix, 0) != 0) break;
+    const std::string text =
+        context::clean_message_text(line.size() > prefix ? line.substr(prefix) : "");
+    if (text.empty()) {
+      out_ << "(say what? \"say TEXT\" sends TEXT as an operator message)\n";
+      continue;
+    }
+    const double t =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    messages_.push({"terminal", text, t});
+    out_ << "(operator message kept for the next decision; now the reply for step "
+         << conversation.step << ")\n";
   }
   if (line.empty())
     return unexpected(

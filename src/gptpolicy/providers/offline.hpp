@@ -2,6 +2,7 @@
 // typing replies in the terminal.
 #pragma once
 
+#include <chrono>
 #include <cstddef>
 #include <functional>
 #include <memory>
@@ -9,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "gptpolicy/context/operator_messages.hpp"
 #include "gptpolicy/providers/provider.hpp"
 
 namespace gptpolicy::providers {
@@ -52,13 +54,18 @@ class ReplayProvider : public Provider {
 
 //! The operator types each reply (one line) after seeing the observation summary. The line is
 //! read from a file descriptor (stdin; a pipe in tests), bounded to reply_limit + 1 bytes, and an
-//! operator interrupt ends the wait.
+//! operator interrupt ends the wait. A line starting with "say " is not a reply but an operator
+//! message (source "terminal") for the next decision's observation; the wait for the reply goes
+//! on after it.
 class HumanProvider : public Provider {
  public:
+  static constexpr const char* kSayPrefix = "say ";
   HumanProvider(int in_fd, std::ostream& out, std::size_t reply_limit = std::size_t{1} << 20)
       : fd_(in_fd), out_(out), limit_(reply_limit) {}
   std::string name() const override { return "human"; }
   Expected<Reply, ProviderError> decide(const context::Conversation& conversation) override;
+  //! The messages typed with "say ": give it to EpisodeOptions::operator_channel.
+  context::OperatorChannel& operator_messages() { return messages_; }
 
  private:
   enum class LineEnd { line, end_of_input, interrupted, error };
@@ -68,6 +75,8 @@ class HumanProvider : public Provider {
   std::ostream& out_;
   std::size_t limit_;
   std::string pending_;  //!< bytes read past the last newline
+  context::QueueOperatorChannel messages_;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 
 }  // namespace gptpolicy::providers
