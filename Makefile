@@ -55,7 +55,7 @@ bench: build
 
 # libFuzzer targets (clang, built only here): the reply parser and the three API response
 # parsers, FUZZ_RUNS executions each, each from its seed corpus in fuzz/corpus/<name>.
-FUZZERS := reply openai_responses openai_chat anthropic
+FUZZERS := reply openai_responses openai_chat anthropic task_input
 fuzz: fuzz-deps deps
 	CC=clang CXX=clang++ cmake -S . -B $(FUZZ_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGPTPOLICY_FUZZ=ON
 	cmake --build $(FUZZ_DIR) -j $(JOBS) --target $(addprefix fuzz_,$(FUZZERS))

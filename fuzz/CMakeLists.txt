@@ -9,3 +9,8 @@ foreach(api openai_responses openai_chat anthropic)
   target_link_libraries(fuzz_${api} PRIVATE gptpolicy_providers_wire)
   target_link_options(fuzz_${api} PRIVATE -fsanitize=fuzzer,address,undefined)
 endforeach()
+
+# The task input file of `gptpolicy run --input`.
+add_executable(fuzz_task_input task_input_fuzzer.cpp)
+target_link_libraries(fuzz_task_input PRIVATE gptpolicy_context)
+target_link_options(fuzz_task_input PRIVATE -fsanitize=fuzzer,address,undefined)
