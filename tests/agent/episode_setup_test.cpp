@@ -1,7 +1,6 @@
 // Episode set-up: every option is checked before anything is written, and the labels keep
 // the simulator's check beside the operator's.
 #include "gptpolicy/agent/episode_setup.hpp"
-#include "support/temp_dir.hpp"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -9,6 +8,9 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+
+#include "gptpolicy/perception/image.hpp"
+#include "support/temp_dir.hpp"
 
 namespace gptpolicy::agent {
 namespace {
@@ -62,7 +64,8 @@ TEST(EpisodeSetup, EveryBadValueIsRefusedNamingItsOption) {
       "--key-file");
   EXPECT_EQ(with([](auto& c) { c.review_policy = "openai-chat"; }), "--review-model");
   EXPECT_EQ(with([](auto& c) { c.review_policy = "noop"; }), "--review-policy");
-  EXPECT_EQ(with([](auto& c) { c.context = "hri"; }), "--context");
+  EXPECT_EQ(with([](auto& c) { c.context = "hri"; }), "(accepted)");
+  EXPECT_EQ(with([](auto& c) { c.context = "self_history"; }), "(accepted)");
   EXPECT_EQ(with([](auto& c) { c.context = "dreams"; }), "--context");
   EXPECT_EQ(with([](auto& c) { c.label = "maybe"; }), "--label");
   EXPECT_EQ(with([](auto& c) { c.tool_mode = "xml"; }), "--tool-mode");
@@ -78,6 +81,92 @@ TEST(EpisodeSetup, EveryBadValueIsRefusedNamingItsOption) {
   EXPECT_EQ(with([](auto& c) { c.instruction = "  \n"; }), "instruction");
   EXPECT_EQ(with([](auto&) {}), "(accepted)");
   EXPECT_FALSE(fs::exists(out)) << "validation wrote the run directory";
+}
+
+TEST(EpisodeSetup, EveryBadReferenceIsRefusedNamingItsOption) {
+  const auto out = fresh("refused_refs");
+  const auto files = fresh("refs_files");
+  fs::create_directories(files);
+  const auto base = noop_config(out);
+  auto with = [&](auto change) {
+    EpisodeConfig c = base;
+    change(c);
+    return refused_option(c);
+  };
+  const std::string missing = (files / "missing").string();
+  for (const char* condition : {"human_video", "robot_video", "robot_video_action"}) {
+    EXPECT_EQ(with([&](auto& c) { c.context = condition; }), "--demo") << condition;
+    EXPECT_EQ(with([&](auto& c) { c.context = condition, c.demo = missing; }), "--demo");
+  }
+  EXPECT_EQ(with([&](auto& c) { c.context = "none", c.demo = missing; }), "--demo");
+  EXPECT_EQ(with([&](auto& c) { c.context = "goal_image", c.demo = missing; }), "--demo");
+  EXPECT_EQ(with([&](auto& c) { c.context = "none", c.history_from = missing; }), "--history-from");
+  EXPECT_EQ(with([&](auto& c) { c.context = "self_history", c.history_from = missing; }),
+            "--history-from");
+  EXPECT_EQ(with([&](auto& c) { c.context = "none", c.operator_messages = files.string(); }),
+            "--operator-messages");
+  EXPECT_EQ(with([&](auto& c) { c.context = "hri", c.operator_messages = missing; }),
+            "--operator-messages");
+  EXPECT_EQ(with([&](auto& c) { c.context = "hri", c.operator_messages = files.string(); }),
+            "--operator-messages");
+  EXPECT_EQ(with([&](auto& c) { c.input = missing; }), "--input");
+  const auto input = [&](const std::string& text) {
+    std::ofstream(files / "task.json", std::ios::trunc) << text;
+    return (files / "task.json").string();
+  };
+  std::ofstream(files / "goal.png") << "not an image";
+  std::ofstream(files / "clip.mp4") << "raw video";
+  EXPECT_EQ(with([&](auto& c) { c.input = input(R"({"goal_images": ["goal.png"]})"); }),
+            "--input");  // --context none shows no goal image
+  EXPECT_EQ(with([&](auto& c) {
+              c.context = "goal_image", c.input = input(R"({"goal_images": ["goal.png"]})");
+            }),
+            "--input");  // not an image
+  EXPECT_EQ(with([&](auto& c) {
+              c.context = "robot_video",
+              c.input = input(R"({"demonstrations": [{"video": "clip.mp4"}]})");
+            }),
+            "--input");  // raw videos are not prepared on the fly
+  EXPECT_EQ(with([&](auto& c) { c.input = input(R"({"text": "extra", "instruction": "go"})"); }),
+            "(accepted)");
+  EXPECT_FALSE(fs::exists(out)) << "validation wrote the run directory";
+  fs::remove_all(files);
+}
+
+TEST(EpisodeSetup, TheInputFilesInstructionTextAndGoalImagesBecomePinnedReferences) {
+  const auto out = fresh("input");
+  const auto files = fresh("input_files");
+  fs::create_directories(files);
+  perception::Image goal;
+  goal.width = 40, goal.height = 30;
+  goal.rgb.assign(40 * 30 * 3, 200);
+  perception::write_png(goal, files / "goal.png");
+  std::ofstream(files / "task.json") << R"({"instruction": "Make the T from the picture.",
+    "text": ["The purple block is hidden.", "Work slowly."],
+    "goal_images": [{"path": "goal.png", "caption": "The finished T:"}]})";
+  auto c = noop_config(out);
+  c.context = "goal_image";
+  c.input = (files / "task.json").string();
+  std::ostringstream operator_out;
+  EpisodeSetup setup(validate(c), -1, operator_out);
+  EXPECT_EQ(setup.config().instruction, "Make the T from the picture.");
+  const auto refs = setup.options().references;
+  ASSERT_EQ(refs.size(), 4u);
+  EXPECT_EQ(refs[0].text, "Additional task information: The purple block is hidden.");
+  EXPECT_EQ(refs[1].text, "Additional task information: Work slowly.");
+  EXPECT_EQ(refs[2].text, "The finished T:");
+  EXPECT_EQ(refs[3].kind, context::Block::Kind::image);
+  EXPECT_EQ(refs[3].label, "goal_top");
+  EXPECT_EQ(perception::decode_jpeg(refs[3].jpeg).width, 40);
+  for (const auto& b : refs) EXPECT_TRUE(b.pinned);
+  const auto protocol = setup.protocol_json()["references"];
+  EXPECT_EQ(protocol["goal_images"][0]["origin"], "goal_images[0]");
+  EXPECT_EQ(protocol["texts"], 2);
+  EXPECT_EQ(protocol["image_count"], 1);
+  // The command line's instruction wins over the file's.
+  c.instruction = "Command line instruction.";
+  EXPECT_EQ(validate(c).instruction, "Command line instruction.");
+  fs::remove_all(files);
 }
 
 TEST(EpisodeSetup, ANonEmptyRunDirectoryIsRefusedBeforeTheEpisode) {
@@ -140,7 +229,8 @@ TEST(EpisodeSetup, TheGoalImageContextPinsTheReferenceBeforeTheLiveObservations)
   EXPECT_EQ(refs[1].kind, context::Block::Kind::image);
   EXPECT_EQ(refs[1].source, "goal");
   EXPECT_TRUE(refs[0].pinned && refs[1].pinned);
-  EXPECT_EQ(setup.protocol_json()["references"], "goal_image");
+  EXPECT_EQ(setup.protocol_json()["references"]["condition"], "goal_image");
+  EXPECT_EQ(setup.protocol_json()["context"], "goal_image");
   EXPECT_EQ(setup.config_json()["robot"], "yam");
 }
 

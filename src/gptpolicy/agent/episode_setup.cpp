@@ -7,6 +7,7 @@
 #include <iomanip>
 #include <sstream>
 
+#include "gptpolicy/context/demo_blocks.hpp"
 #include "gptpolicy/context/goal_image.hpp"
 #include "gptpolicy/data_paths.hpp"
 #include "gptpolicy/providers/offline.hpp"
@@ -58,6 +59,152 @@ EpisodeConfig review_config(const EpisodeConfig& c) {
   r.base_url = c.review_base_url.empty() ? c.base_url : c.review_base_url;
   r.tool_mode = "json";
   return r;
+}
+
+const std::vector<std::string> kDemoContexts = {"human_video", "robot_video", "robot_video_action"};
+
+bool is_demo_context(const std::string& c) {
+  return std::find(kDemoContexts.begin(), kDemoContexts.end(), c) != kDemoContexts.end();
+}
+
+// Conditions that may add references of every kind to the history or interaction they study.
+bool takes_any_reference(const std::string& c) { return c == "self_history" || c == "hri"; }
+
+// Goal images are sent at most this large (the live images are 640 x 480).
+constexpr int kGoalImageSide = 1280;
+
+// The demonstration file an error names.
+std::string demo_file(const context::Demonstration& d) { return (d.dir / "demo.json").string(); }
+
+// How the condition shows a demonstration (entry_mode: what the input entry asks for); throws
+// ConfigError naming the option, the entry and the demonstration's field.
+context::DemoMode demo_mode_for(const std::string& condition, const context::Demonstration& d,
+                                std::optional<context::DemoMode> entry_mode,
+                                const std::string& option, const std::string& entry) {
+  const std::string where = entry.empty() ? "" : entry + ": ";
+  const bool human = d.source == "human";
+  if (condition == "human_video" && !human)
+    throw ConfigError(option, where + demo_file(d) + ": source: \"" + d.source +
+                                  "\": --context human_video needs a human demonstration");
+  if ((condition == "robot_video" || condition == "robot_video_action") && human)
+    throw ConfigError(option, where + demo_file(d) + ": source: \"human\": --context " + condition +
+                                  " needs a robot demonstration (a human one is human_video)");
+  context::DemoMode mode = condition == "robot_video_action" ? context::DemoMode::video_action
+                                                             : context::DemoMode::video;
+  if (entry_mode) {
+    const bool fixed = is_demo_context(condition);
+    if ((fixed && *entry_mode != mode) || (human && *entry_mode != context::DemoMode::video))
+      throw ConfigError(option, entry + ".mode: \"" + context::to_string(*entry_mode) +
+                                    "\" does not fit --context " + condition +
+                                    (human ? " with a human demonstration" : ""));
+    mode = *entry_mode;
+  }
+  if (mode == context::DemoMode::video_action && !d.has_actions())
+    throw ConfigError(option, where + demo_file(d) +
+                                  ": keyframes: no keyframe holds a state or an action segment; "
+                                  "video+action needs a Video + Action demonstration "
+                                  "(robot_video shows it as video)");
+  return mode;
+}
+
+ShownDemonstration load_shown(const std::string& condition, const std::filesystem::path& path,
+                              std::optional<context::DemoMode> entry_mode,
+                              const std::string& option, const std::string& entry) {
+  ShownDemonstration s;
+  try {
+    s.demo = context::load_demonstration(path);
+  } catch (const context::DemoError& e) {
+    throw ConfigError(option, (entry.empty() ? "" : entry + ".path: ") + e.what());
+  } catch (const std::exception& e) {
+    throw ConfigError(option,
+                      (entry.empty() ? "" : entry + ".path: ") + path.string() + ": " + e.what());
+  }
+  s.mode = demo_mode_for(condition, s.demo, entry_mode, option, entry);
+  s.origin = entry.empty() ? option : entry;
+  s.path = path.string();
+  return s;
+}
+
+// The condition's references, read and checked (--demo, --input, --history-from,
+// --operator-messages); nothing written.
+void validate_references(const EpisodeConfig& c, ValidatedConfig& v) {
+  const bool demo_context = is_demo_context(c.context);
+  if (!c.demo.empty() && !demo_context && !takes_any_reference(c.context))
+    throw ConfigError("--demo", "--context " + c.context +
+                                    " shows no demonstration; use human_video, robot_video or "
+                                    "robot_video_action");
+  std::optional<context::TaskInput> input;
+  if (!c.input.empty()) {
+    try {
+      input = context::read_task_input(c.input);
+    } catch (const std::exception& e) {
+      throw ConfigError("--input", e.what());
+    }
+    if (!input->goal_images.empty() && c.context != "goal_image" && !takes_any_reference(c.context))
+      throw ConfigError("--input", "goal_images: --context " + c.context +
+                                       " shows no goal image (use goal_image)");
+    if (!input->demonstrations.empty() && !demo_context && !takes_any_reference(c.context))
+      throw ConfigError("--input",
+                        "demonstrations: --context " + c.context + " shows no demonstration");
+  }
+  if (!c.demo.empty())
+    v.demonstrations.push_back(load_shown(c.context, c.demo, std::nullopt, "--demo", ""));
+  if (input) {
+    v.texts = input->texts;
+    for (std::size_t i = 0; i < input->demonstrations.size(); ++i) {
+      const auto& d = input->demonstrations[i];
+      const std::string entry = "demonstrations[" + std::to_string(i) + "]";
+      if (!d.prepared())
+        throw ConfigError("--input", entry +
+                                         ".video: raw videos are not prepared on the fly in this "
+                                         "build; prepare them with `gptpolicy demo prepare` and "
+                                         "name the prepared directory as \"path\"");
+      v.demonstrations.push_back(load_shown(c.context, d.path, d.mode, "--input", entry));
+    }
+    for (std::size_t i = 0; i < input->goal_images.size(); ++i) {
+      const auto& g = input->goal_images[i];
+      const std::string entry = "goal_images[" + std::to_string(i) + "]";
+      GoalImageFile f;
+      try {
+        f.image = perception::resize_to_fit(perception::read_image(g.path), kGoalImageSide);
+      } catch (const std::exception& e) {
+        throw ConfigError("--input", entry + ".path: " + e.what());
+      }
+      f.caption = g.caption;
+      f.origin = entry;
+      f.path = g.path.string();
+      v.goal_images.push_back(std::move(f));
+    }
+  }
+  if (demo_context && v.demonstrations.empty())
+    throw ConfigError("--demo", "--context " + c.context +
+                                    " needs --demo DIR (a prepared demonstration) or "
+                                    "demonstrations in --input");
+  if (!c.history_from.empty()) {
+    if (!takes_any_reference(c.context))
+      throw ConfigError("--history-from",
+                        "an earlier run's history is context of self_history "
+                        "or hri, not of --context " +
+                            c.context);
+    try {
+      v.prior = context::load_run_history(c.history_from);
+    } catch (const std::exception& e) {
+      throw ConfigError("--history-from", e.what());
+    }
+  }
+  if (!c.operator_messages.empty()) {
+    if (c.context != "hri")
+      throw ConfigError("--operator-messages",
+                        "operator messages are the hri condition's; --context " + c.context +
+                            " does not take them");
+    try {
+      context::FileOperatorChannel::check_path(c.operator_messages);
+    } catch (const std::exception& e) {
+      throw ConfigError("--operator-messages", e.what());
+    }
+  }
+  if (input && !input->instruction.empty() && c.instruction.empty())
+    v.instruction = input->instruction;
 }
 
 }  // namespace
@@ -159,11 +306,8 @@ ValidatedConfig validate(const EpisodeConfig& c) {
   } catch (const std::exception& e) {
     throw ConfigError("--robot", e.what());
   }
-  if (c.context != "none" && c.context != "goal_image")
-    throw ConfigError(
-        "--context",
-        c.context + " is not available in this build yet; available: none, goal_image");
   v.instruction = c.instruction.empty() ? v.task->instruction() : c.instruction;
+  validate_references(c, v);
   if (v.instruction.find_first_not_of(" \t\r\n") == std::string::npos)
     throw ConfigError("instruction", "the instruction is empty");
 
@@ -199,12 +343,10 @@ ValidatedConfig validate(const EpisodeConfig& c) {
   return v;
 }
 
-EpisodeSetup::EpisodeSetup(ValidatedConfig config, int operator_fd,
-                           std::ostream& operator_out)
+EpisodeSetup::EpisodeSetup(ValidatedConfig config, int operator_fd, std::ostream& operator_out)
     : config_(std::move(config)) {
   const auto& c = config_.plain;
-  if (c.context == "goal_image")
-    references_ = context::goal_image_reference(config_.task->render_goal(config_.profile), 85);
+  build_references();
   robot_ = std::make_unique<sim::SimRobot>(config_.profile, config_.task->objects_xml());
   config_.task->reset(*robot_, c.seed);
   if (c.policy == "scripted") {
@@ -216,11 +358,88 @@ EpisodeSetup::EpisodeSetup(ValidatedConfig config, int operator_fd,
   } else if (c.policy == "replay") {
     provider_ = std::make_unique<providers::ReplayProvider>(c.replay);
   } else if (c.policy == "human") {
-    provider_ = std::make_unique<providers::HumanProvider>(operator_fd, operator_out);
+    auto human = std::make_unique<providers::HumanProvider>(operator_fd, operator_out);
+    // "say TEXT" at the terminal reaches the conversation in every condition, never lost.
+    messages_.add(&human->operator_messages());
+    provider_ = std::move(human);
   } else {
     provider_ = providers::make_model_provider(*config_.model);
   }
   if (config_.review) reviewer_ = providers::make_model_provider(*config_.review);
+  if (!c.operator_messages.empty()) {
+    message_file_ = std::make_unique<context::FileOperatorChannel>(c.operator_messages);
+    messages_.add(message_file_.get());
+  }
+}
+
+void EpisodeSetup::build_references() {
+  const auto& c = config_.plain;
+  json refs = {{"condition", c.context}};
+  // Order: extra task text, demonstrations, goal images (F4: the goal image comes right before
+  // the live observation).
+  for (const auto& t : config_.texts)
+    references_.push_back(context::Block::make_text("Additional task information: " + t, true));
+  refs["texts"] = config_.texts.size();
+  json demos = json::array();
+  for (const auto& d : config_.demonstrations) {
+    const bool human = d.demo.source == "human";
+    auto blocks =
+        human ? context::human_video_blocks(d.demo) : context::robot_demo_blocks(d.demo, d.mode);
+    int images = 0;
+    for (auto& b : blocks) {
+      images += b.kind == context::Block::Kind::image;
+      b.pinned = true;
+      references_.push_back(std::move(b));
+    }
+    demos.push_back({{"origin", d.origin},
+                     {"path", d.path},
+                     {"source", d.demo.source},
+                     {"title", d.demo.title},
+                     {"mode", human ? "human_video" : context::to_string(d.mode)},
+                     {"keyframes", d.demo.keyframes.size()},
+                     {"images", images}});
+  }
+  refs["demonstrations"] = demos;
+  json goals = json::array();
+  const auto add_goal = [&](const perception::Image& image, const std::string& caption,
+                            const std::string& label, json info) {
+    auto blocks = context::goal_image_reference(image, 85);
+    for (auto& b : blocks) {
+      if (b.kind == context::Block::Kind::image) b.label = label;
+      if (b.kind == context::Block::Kind::text && !caption.empty()) b.text = caption;
+      references_.push_back(std::move(b));
+    }
+    info["label"] = label;
+    goals.push_back(std::move(info));
+  };
+  if (!config_.goal_images.empty()) {
+    for (std::size_t i = 0; i < config_.goal_images.size(); ++i) {
+      const auto& g = config_.goal_images[i];
+      add_goal(g.image, g.caption,
+               config_.goal_images.size() == 1 ? "goal_top" : "goal_" + std::to_string(i + 1),
+               {{"origin", g.origin}, {"path", g.path}});
+    }
+  } else if (c.context == "goal_image") {
+    add_goal(config_.task->render_goal(config_.profile), "", "goal_top",
+             {{"origin", "task"}, {"path", nullptr}});
+  }
+  refs["goal_images"] = goals;
+  int images = 0;
+  for (const auto& b : references_) images += b.kind == context::Block::Kind::image;
+  if (config_.prior) {
+    refs["history_from"] = {{"run", c.history_from},
+                            {"steps", config_.prior->steps},
+                            {"images", config_.prior->images},
+                            {"warnings", config_.prior->warnings}};
+    images += config_.prior->images;
+  } else {
+    refs["history_from"] = nullptr;
+  }
+  refs["operator_messages"] =
+      c.operator_messages.empty() ? json(nullptr) : json(c.operator_messages);
+  refs["input"] = c.input.empty() ? json(nullptr) : json(c.input);
+  refs["image_count"] = images;
+  references_json_ = std::move(refs);
 }
 
 json EpisodeSetup::config_json() const {
@@ -250,7 +469,12 @@ json EpisodeSetup::config_json() const {
           {"key_file", o.key_file.empty() ? json(nullptr) : json(o.key_file)},
           {"review_policy", o.review_policy},
           {"review_model", o.review_model},
-          {"max_reviews", o.max_reviews}};
+          {"max_reviews", o.max_reviews},
+          {"demo", o.demo.empty() ? json(nullptr) : json(o.demo)},
+          {"input", o.input.empty() ? json(nullptr) : json(o.input)},
+          {"history_from", o.history_from.empty() ? json(nullptr) : json(o.history_from)},
+          {"operator_messages",
+           o.operator_messages.empty() ? json(nullptr) : json(o.operator_messages)}};
 }
 
 json EpisodeSetup::protocol_json() const {
@@ -258,7 +482,8 @@ json EpisodeSetup::protocol_json() const {
   return {{"system", context::load_system_prompt()},
           {"tools", catalog.to_json()},
           {"instruction", config_.instruction},
-          {"references", config_.plain.context}};
+          {"context", config_.plain.context},
+          {"references", references_json_}};
 }
 
 EpisodeOptions EpisodeSetup::options() const {
@@ -269,6 +494,8 @@ EpisodeOptions EpisodeSetup::options() const {
   eo.max_consecutive_protocol_errors = o.max_protocol_errors;
   eo.return_home = o.return_home;
   eo.references = references_;
+  if (config_.prior) eo.prior_turns = config_.prior->turns;
+  eo.operator_channel = messages_.empty() ? nullptr : &messages_;
   eo.history = config_.history;
   eo.retry.max_retries = o.retries;
   eo.retry.total_deadline_s = o.retry_deadline_s;

@@ -1,6 +1,8 @@
 // Episode set-up for `gptpolicy run`: plain option values are checked in full (every option, the
 // task, the robot profile, the policy and its key, the history and review policies, the replay
-// file) before anything is written, then turned into the robot, the providers and the options.
+// file, the context condition's references: demonstrations, goal images, the task input file, an
+// earlier run's history, the operator message source) before anything is written, then turned
+// into the robot, the providers and the options.
 #pragma once
 
 #include <filesystem>
@@ -13,6 +15,11 @@
 #include <vector>
 
 #include "gptpolicy/agent/episode.hpp"
+#include "gptpolicy/context/demonstration.hpp"
+#include "gptpolicy/context/operator_messages.hpp"
+#include "gptpolicy/context/run_history.hpp"
+#include "gptpolicy/context/task_input.hpp"
+#include "gptpolicy/perception/image.hpp"
 #include "gptpolicy/providers/model_api.hpp"
 #include "gptpolicy/sim/oracle.hpp"
 #include "gptpolicy/sim/sim_robot.hpp"
@@ -44,9 +51,13 @@ struct EpisodeConfig {
   double retry_deadline_s = 300.0;
   int max_output_tokens = 4096;
   std::string max_tokens_field = "max_completion_tokens";  //!< openai-chat output limit field
-  std::string review_policy;  //!< empty: no completion review
+  std::string review_policy;                               //!< empty: no completion review
   std::string review_model, review_base_url;
   int max_reviews = 2;
+  std::string demo;               //!< --demo DIR: a prepared demonstration
+  std::string input;              //!< --input TASK.json: instruction and references
+  std::string history_from;       //!< --history-from RUN: an earlier run's retained turns
+  std::string operator_messages;  //!< --operator-messages PATH: a file or FIFO
 };
 
 //! A configuration that cannot run: names the option (e.g. "--history") and why.
@@ -71,6 +82,22 @@ providers::ModelApiOptions model_api_options(const EpisodeConfig& c);
 //! How the episode is labelled after it ended.
 enum class LabelMode { simulator, human };
 
+//! A demonstration as this episode shows it.
+struct ShownDemonstration {
+  context::Demonstration demo;
+  context::DemoMode mode = context::DemoMode::video;
+  std::string origin;  //!< "--demo" or the input entry ("demonstrations[0]")
+  std::string path;    //!< as given (resolved against the input file for entries)
+};
+
+//! A goal image given as a file (the task's own rendered goal needs the simulator).
+struct GoalImageFile {
+  perception::Image image;
+  std::string caption;  //!< "" : the default
+  std::string origin;   //!< the input entry ("goal_images[0]")
+  std::string path;
+};
+
 //! Everything checked and loaded; nothing built that touches the simulator or the disk.
 struct ValidatedConfig {
   EpisodeConfig plain;
@@ -82,6 +109,10 @@ struct ValidatedConfig {
   std::optional<providers::ModelApiOptions> model;   //!< model API policies
   std::optional<providers::ModelApiOptions> review;  //!< with --review-policy
   std::filesystem::path run_dir;
+  std::vector<std::string> texts;  //!< extra task text (--input), pinned first
+  std::vector<ShownDemonstration> demonstrations;
+  std::vector<GoalImageFile> goal_images;    //!< from --input; none: the task's rendered goal
+  std::optional<context::RunHistory> prior;  //!< --history-from
 };
 
 //! Checks every value and loads the task and the robot profile; reads the key and the replay
@@ -101,7 +132,9 @@ class EpisodeSetup {
   //! config.json: the resolved configuration (robot profile included); secrets are the
   //! recorder's to redact.
   nlohmann::json config_json() const;
-  //! protocol.json: system instructions, tool catalog as sent, instruction, context.
+  //! protocol.json: system instructions, tool catalog as sent, instruction, context, and the
+  //! references: condition, demonstrations (path, source, mode, images), goal images, texts,
+  //! earlier history, operator message source, image count.
   nlohmann::json protocol_json() const;
 
   sim::SimRobot& robot() { return *robot_; }
@@ -116,12 +149,19 @@ class EpisodeSetup {
                               const std::optional<std::string>& human_answer);
 
  private:
+  //! The pinned reference blocks in order, and their summary for protocol.json.
+  void build_references();
+
   ValidatedConfig config_;
   std::vector<context::Block> references_;
   std::unique_ptr<sim::SimRobot> robot_;
   std::unique_ptr<sim::PickPlaceOracle> oracle_;
   std::unique_ptr<providers::Provider> provider_;
   std::unique_ptr<providers::Provider> reviewer_;
+  std::unique_ptr<context::FileOperatorChannel> message_file_;
+  //! The runner polls it through the options' pointer, hence mutable.
+  mutable context::CombinedOperatorChannel messages_;
+  nlohmann::json references_json_ = nlohmann::json::object();
 };
 
 //! Median of the values (0 for none).

@@ -65,6 +65,8 @@ void record_video(agent::EpisodeSetup& setup, record::RunRecorder& recorder, dou
 int run_episode(const EpisodeConfig& config) {
   // Everything is checked and built before the run directory exists.
   agent::EpisodeSetup setup(agent::validate(config), STDIN_FILENO, std::cerr);
+  if (const auto& prior = setup.config().prior)
+    for (const auto& w : prior->warnings) std::cerr << "gptpolicy: --history-from: " << w << "\n";
   record::RunRecorder recorder(setup.run_dir(), setup.config_json(), setup.protocol_json());
   RecorderObserver observer(recorder, ::isatty(STDERR_FILENO));
   record_video(setup, recorder, config.video_fps);
@@ -186,6 +188,17 @@ void add_run_commands(CLI::App& app) {
                   "Review API base URL (default: --base-url)");
   run->add_option("--max-reviews", o->max_reviews, "Completion reviews per episode")
       ->capture_default_str();
+  run->add_option("--demo", o->demo,
+                  "Prepared demonstration DIR (demo.json) for human_video, robot_video, "
+                  "robot_video_action");
+  run->add_option("--input", o->input,
+                  "Task input TASK.json: instruction, goal images, demonstrations, extra text "
+                  "(docs/run.md)");
+  run->add_option("--history-from", o->history_from,
+                  "Earlier run directory whose retained turns start the episode (self_history, "
+                  "hri)");
+  run->add_option("--operator-messages", o->operator_messages,
+                  "File or FIFO of operator messages, one per line (hri)");
 
   // `check`: the configuration loads; with --ping, one minimal request to the provider.
   auto c = std::make_shared<EpisodeConfig>();
