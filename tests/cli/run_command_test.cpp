@@ -1,8 +1,10 @@
 // `gptpolicy run` end to end through the real binary: run directory, labels, replay, crash
 // safety and the viewer in headless Chromium.
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -242,7 +244,14 @@ TEST(Run, EveryBadOptionIsRefusedBeforeTheRunDirectoryExists) {
       {"--policy openai-chat", "--model"},
       {"--policy anthropic --model m --key-file " + missing_key.string(), "--key-file"},
       {"--policy noop --review-policy anthropic", "--review-model"},
-      {"--policy noop --context human_video", "--context"},
+      {"--policy noop --context human_video", "--demo"},
+      {"--policy noop --context none --demo /tmp", "--demo"},
+      {"--policy noop --context robot_video --demo " + fresh("no-such-demo").string(), "--demo"},
+      {"--policy noop --input " + fresh("no-such-input.json").string(), "--input"},
+      {"--policy noop --context none --history-from /tmp", "--history-from"},
+      {"--policy noop --context self_history --history-from /tmp", "--history-from"},
+      {"--policy noop --context none --operator-messages /etc/hostname", "--operator-messages"},
+      {"--policy noop --context hri --operator-messages /tmp", "--operator-messages"},
       {"--policy noop --video-fps -1", "--video-fps"},
       {"--policy noop --retries -1", "--retries"},
       {"--policy noop --timeout 0", "--timeout"},
@@ -275,7 +284,8 @@ TEST(Run, ARecordThatCannotBeWrittenEndsTheRunAsAFault) {
     ::signal(SIGXFSZ, SIG_IGN);
     rlimit r{};
     ::getrlimit(RLIMIT_FSIZE, &r);
-    r.rlim_cur = 40 * 1024;  // above every single file but events.jsonl, which passes it in ~12 steps
+    r.rlim_cur =
+        40 * 1024;  // above every single file but events.jsonl, which passes it in ~12 steps
     ::setrlimit(RLIMIT_FSIZE, &r);
     const std::string b = bin(), o = out.string(), log = out.string() + ".txt";
     ::freopen(log.c_str(), "w", stdout);
@@ -339,3 +349,126 @@ TEST(Viewer, RendersInHeadlessChromiumWithOneSectionPerDecision) {
 }
 
 }  // namespace
+
+namespace {
+
+const char* const kProbeReply =
+    R"({"name": "check_path", "arguments": {"poses": [{"left": null, "right": {"pose_xyzquat": [0.3, 0, 0.15, 0, 1, 0, 0]}}], "note": "probe"}})";
+const char* const kDoneReply =
+    R"({"name": "done", "arguments": {"summary": "s", "hindsight": ""}})";
+
+// A replay file of n probes and done.
+fs::path replies_file(const std::string& name, int probes) {
+  const auto p = fresh(name);
+  std::ofstream out(p);
+  for (int i = 0; i < probes; ++i) out << kProbeReply << "\n";
+  out << kDoneReply << "\n";
+  return p;
+}
+
+std::vector<std::pair<long, std::string>> operator_messages(const fs::path& run) {
+  std::vector<std::pair<long, std::string>> out;
+  for (const auto& e : events(run))
+    if (e.value("type", "") == "operator_message")
+      out.emplace_back(e.value("step", -1L), e.value("text", ""));
+  return out;
+}
+
+}  // namespace
+
+TEST(Run, HriRecordsTheMessagesOfAFileAndOfAFifo) {
+  const auto replies = replies_file("hri_replies", 3);
+  const auto file = fresh("messages.txt");
+  std::ofstream(file) << "use the left arm\n";
+  const auto out = fresh("hri_file");
+  ASSERT_EQ(sh(bin() + " run --policy replay --replay " + replies.string() +
+               " --context hri --operator-messages " + file.string() + " --video-fps 0 --out " +
+               out.string() + " > /dev/null 2>&1"),
+            0);
+  EXPECT_EQ(operator_messages(out),
+            (std::vector<std::pair<long, std::string>>{{0, "use the left arm"}}));
+  EXPECT_EQ(read_json(out / "protocol.json")["references"]["operator_messages"], file.string());
+
+  // A FIFO: the run opens it without a writer; a writer that comes later is heard.
+  const auto fifo = fresh("messages.fifo");
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const auto out2 = fresh("hri_fifo");
+  std::thread writer([&] {
+    // A writer can open only once the run has opened its end; bounded, so a failed run never
+    // leaves the test waiting.
+    for (int i = 0; i < 6000; ++i) {
+      const int fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+      if (fd >= 0) {
+        const std::string m = "stop after the red block\n";
+        EXPECT_EQ(::write(fd, m.data(), m.size()), static_cast<ssize_t>(m.size()));
+        ::close(fd);
+        return;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  });
+  ASSERT_EQ(sh(bin() + " run --policy replay --replay " + replies.string() +
+               " --context hri --operator-messages " + fifo.string() + " --video-fps 0 --out " +
+               out2.string() + " > /dev/null 2>&1"),
+            0);
+  writer.join();
+  const auto got = operator_messages(out2);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].second, "stop after the red block");
+  EXPECT_EQ(read_json(out2 / "status.json")["model_outcome"], "done");
+  for (const auto& p : {out, out2}) fs::remove_all(p);
+  for (const auto& p : {replies, file, fifo}) fs::remove(p);
+}
+
+TEST(Run, InputErrorsNameTheEntryAndNoRunDirectoryIsMade) {
+  const auto dir = fresh("input_errors");
+  fs::create_directories(dir / "demo_a");
+  const auto out = fresh("input_errors_out");
+  const auto with = [&](const std::string& text) {
+    std::ofstream(dir / "task.json", std::ios::trunc) << text;
+    return run_capture("run --policy noop --context robot_video --input " +
+                       (dir / "task.json").string() + " --out " + out.string());
+  };
+  auto [code, text] = with(R"({"demonstrations": [{"path": "demo_a"}, {"path": "missing_demo"}]})");
+  EXPECT_EQ(code, 2) << text;
+  EXPECT_NE(text.find("--input"), std::string::npos) << text;
+  EXPECT_NE(text.find("demonstrations[1].path"), std::string::npos) << text;
+  std::tie(code, text) = with(R"({"demonstrations": [{"path": "demo_a", "mode": "fast"}]})");
+  EXPECT_NE(text.find("demonstrations[0].mode"), std::string::npos) << text;
+  std::tie(code, text) = with(R"({"goal_images": [{"path": "g.png", "scale": 2}]})");
+  EXPECT_NE(text.find("goal_images[0].scale"), std::string::npos) << text;
+  std::tie(code, text) = with(R"({"demonstrations": [{"video": "clip.mp4"}]})");
+  EXPECT_NE(text.find("demonstrations[0].video"), std::string::npos) << text;
+  EXPECT_FALSE(fs::exists(out));
+  fs::remove_all(dir);
+}
+
+TEST(Run, HistoryFromAnEarlierRunAndATamperedOne) {
+  const auto replies = replies_file("history_replies", 1);
+  const auto first = fresh("history_first");
+  ASSERT_EQ(sh(bin() + " run --policy replay --replay " + replies.string() +
+               " --context none --video-fps 0 --out " + first.string() + " > /dev/null 2>&1"),
+            0);
+  const auto second = fresh("history_second");
+  ASSERT_EQ(sh(bin() + " run --policy replay --replay " + replies.string() +
+               " --context self_history --history-from " + first.string() +
+               " --video-fps 0 --out " + second.string() + " > /dev/null 2>&1"),
+            0);
+  const auto refs = read_json(second / "protocol.json")["references"];
+  EXPECT_EQ(refs["history_from"]["steps"], 2);
+  EXPECT_EQ(refs["history_from"]["images"], 6);
+  EXPECT_EQ(read_json(second / "config.json")["history_from"], first.string());
+  // A line that is not the recorder's, with its newline: refused naming the line.
+  std::ofstream(first / "events.jsonl", std::ios::app)
+      << "{\"type\": \"observation\", \"step\": 9, \"envelope\": [1]}\n";
+  const auto third = fresh("history_third");
+  const auto [code, text] = run_capture("run --policy replay --replay " + replies.string() +
+                                        " --context self_history --history-from " + first.string() +
+                                        " --out " + third.string());
+  EXPECT_EQ(code, 2) << text;
+  EXPECT_NE(text.find("--history-from"), std::string::npos) << text;
+  EXPECT_NE(text.find("\"envelope\" is not an object"), std::string::npos) << text;
+  EXPECT_FALSE(fs::exists(third));
+  for (const auto& p : {first, second}) fs::remove_all(p);
+  fs::remove(replies);
+}
