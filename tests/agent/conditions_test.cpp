@@ -4,8 +4,10 @@
 // their count, an earlier run's turns after the references and before the first live
 // observation, an operator message before the F1 of the next decision).
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <fstream>
+#include <sstream>
 
 #include "gptpolicy/agent/episode_setup.hpp"
 #include "gptpolicy/record/run_recorder.hpp"
@@ -321,6 +323,46 @@ TEST_F(Conditions, HriOperatorMessagesReachTheNextDecisionAndAreRecorded) {
   EXPECT_EQ(recorded, (std::vector<std::pair<long, std::string>>{{0, "start with the red block"},
                                                                  {1, "now the blue block"}}));
   EXPECT_EQ(setup.protocol_json()["references"]["operator_messages"], messages.string());
+}
+
+}  // namespace
+}  // namespace gptpolicy::agent
+
+namespace gptpolicy::agent {
+namespace {
+
+TEST_F(Conditions, TheHumanPolicysSayLineReachesTheNextObservationAndIsRecorded) {
+  int fds[2] = {-1, -1};
+  ASSERT_EQ(::pipe(fds), 0);
+  const std::string typed = "say watch the left gripper\n" +
+                            json({{"name", "check_path"}, {"arguments", kProbe}}).dump() + "\n" +
+                            json({{"name", "done"}, {"arguments", kDone}}).dump() + "\n";
+  ASSERT_EQ(::write(fds[1], typed.data(), typed.size()), static_cast<ssize_t>(typed.size()));
+  ::close(fds[1]);
+  auto c = config("hri");
+  c.policy = "human";
+  c.model.clear();
+  c.base_url.clear();
+  std::ostringstream terminal;
+  EpisodeSetup setup(validate(c), fds[0], terminal);
+  Events ev;
+  const auto r = EpisodeRunner(setup.robot(), setup.provider(), ev, setup.options()).run();
+  ::close(fds[0]);
+  EXPECT_EQ(to_string(r.model_outcome), "done") << r.message;
+  EXPECT_EQ(r.decisions, 2);
+  std::vector<json> messages;
+  for (const auto& e : ev.events)
+    if (e["type"] == "operator_message") messages.push_back(e);
+  ASSERT_EQ(messages.size(), 1u);
+  EXPECT_EQ(messages[0]["step"], 1);
+  EXPECT_EQ(messages[0]["source"], "terminal");
+  EXPECT_EQ(messages[0]["text"], "watch the left gripper");
+  // The operator saw it in the next step's observation, before its envelope.
+  const std::string shown = terminal.str();
+  const auto at = shown.find("Operator message (terminal): watch the left gripper");
+  ASSERT_NE(at, std::string::npos) << shown;
+  EXPECT_LT(at, shown.find("\"env_step\":1"));
+  EXPECT_GT(at, shown.find("--- step 1"));
 }
 
 }  // namespace
