@@ -21,3 +21,8 @@ foreach(target demo_json action_log_jsonl action_log_csv)
   target_link_libraries(fuzz_${target} PRIVATE gptpolicy_context)
   target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer,address,undefined)
 endforeach()
+
+# The task input file of `gptpolicy run --input`.
+add_executable(fuzz_task_input task_input_fuzzer.cpp)
+target_link_libraries(fuzz_task_input PRIVATE gptpolicy_context)
+target_link_options(fuzz_task_input PRIVATE -fsanitize=fuzzer,address,undefined)
