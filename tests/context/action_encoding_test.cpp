@@ -32,6 +32,9 @@ TEST(ActionEncoding, RoundedNumbersPrintWithoutTrailingZerosOrNegativeZero) {
   EXPECT_EQ(rounded_number(1.0296384, 6).dump(), "1.029638");
   EXPECT_EQ(rounded_number(-0.5294, 3).dump(), "-0.529");
   EXPECT_EQ(rounded_number(123456.0000004, 6).dump(), "123456");
+  // Huge values stay finite numbers (rounding them must not overflow to inf, printed "null").
+  EXPECT_EQ(rounded_number(1e300, 6).dump(), "1e+300");
+  EXPECT_EQ(rounded_number(-2.5e17, 3).dump(), "-2.5e+17");
 }
 
 ActionSample sample(long index, double t) {

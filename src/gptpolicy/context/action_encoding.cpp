@@ -88,6 +88,8 @@ std::vector<double> numbers(const nlohmann::json& v, std::size_t min, std::size_
 }  // namespace
 
 double round_to(double v, int decimals) {
+  // Beyond 1e15 a double has no decimals left to round (and v * scale could overflow).
+  if (!std::isfinite(v) || std::abs(v) >= 1e15) return v;
   const double scale = std::pow(10.0, decimals);
   const double r = std::round(v * scale) / scale;
   return r == 0 ? 0.0 : r;

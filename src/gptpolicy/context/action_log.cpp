@@ -163,8 +163,8 @@ class RowCollector {
 
   void warn(const std::string& arm, Channel c, std::size_t from, std::size_t to) {
     std::ostringstream w;
-    w << log_.file.string() << ": " << arm << "." << channel_name(c) << " missing on lines "
-      << lines_[from] << "-" << (to < lines_.size() ? lines_[to] - 1 : lines_.back())
+    w << arm << "." << channel_name(c) << " missing on lines " << lines_[from] << "-"
+      << (to < lines_.size() ? lines_[to] - 1 : lines_.back())
       << (to < lines_.size() ? " (a drop-out)" : " (to the end)");
     log_.warnings.push_back(w.str());
   }
