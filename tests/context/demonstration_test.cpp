@@ -70,6 +70,9 @@ TEST(ParseDemonstration, ErrorsNameTheField) {
   EXPECT_EQ(with([](json& j) { j["source"] = nullptr; }), "source");
   EXPECT_EQ(with([](json& j) { j["title"] = 3; }), "title");
   EXPECT_EQ(with([](json& j) { j["bogus"] = 3; }), "bogus");
+  // Found by fuzz_demo_json: an empty unknown key once gave an error with an empty field.
+  EXPECT_EQ(with([](json& j) { j[""] = 3; }), "\"\"");
+  EXPECT_EQ(with([](json& j) { j["keyframes"][0][""] = 3; }), "keyframes[0].\"\"");
   EXPECT_EQ(with([](json& j) { j["keyframes"] = json::array(); }), "keyframes");
   EXPECT_EQ(with([](json& j) { j["keyframes"] = nullptr; }), "keyframes");
   EXPECT_EQ(with([](json& j) { j["keyframes"][1] = 5; }), "keyframes[1]");

@@ -23,8 +23,10 @@ using json = nlohmann::json;
   throw DemoError(file, field, why);
 }
 
+// field.key; an empty key is written "" so that every error names a field.
 std::string join(const std::string& field, const std::string& key) {
-  return field.empty() ? key : field + "." + key;
+  const std::string k = key.empty() ? "\"\"" : key;
+  return field.empty() ? k : field + "." + k;
 }
 
 const char* type_name(const json& j) { return j.type_name(); }
