@@ -102,7 +102,7 @@ TEST_F(DemoPrepare, KeyframesFitTwelveHundredEightyPixels) {
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const auto demo = gptpolicy::context::load_demonstration(out);
   for (const auto& k : demo.keyframes) {
-    const auto img = gptpolicy::perception::read_image(out / k.images.at("top"));
+    const auto img = gptpolicy::perception::read_image(out / k.images.at("wide"));
     EXPECT_EQ(img.width, 1280);
     EXPECT_EQ(img.height, 720);
   }
@@ -141,22 +141,22 @@ std::string selection(std::vector<int> idx) {
                    {"subtask", "show"},
                    {"observation", "the card"},
                    {"roles", {{"left", "idle"}, {"right", "holds the card"}}},
-                   {"result", i == 8 ? "card shown" : ""},
+                   {"result", i == 7 ? "card shown" : ""},
                    {"reason", "visible change"}});
   return json{{"summary", "the card is shown"}, {"keyframes", kfs}}.dump();
 }
 
 TEST_F(DemoPrepare, ModelSelectorRetriesABadReplyAndCachesItsSelection) {
-  const auto video = cut_video();  // 9 candidates (0..8) in one window
+  const auto video = cut_video();  // 3.9 s: 8 candidates (0..7) in one window
   gptpolicy::testing::FakeApiServer server;
   server.push_json(chat_text(selection({0, 99})));       // P0a: an index never supplied
-  server.push_json(chat_text(selection({0, 3, 4, 8})));  // P0a again: valid
-  server.push_json(chat_text("```json\n" + selection({0, 4, 8}) + "\n```"));  // P0b
+  server.push_json(chat_text(selection({0, 3, 4, 7})));  // P0a again: valid
+  server.push_json(chat_text("```json\n" + selection({0, 4, 7}) + "\n```"));  // P0b
   const auto cache = dir_ / "cache";
   const std::string model = " --selector model --policy openai-chat --model local-vlm --base-url " +
-                            server.url("/v1") + " --cache " + cache.string() +
-                            " --instruction 'show the card'";
-  auto r = prepare(video.string() + model + " --out " + (dir_ / "a").string());
+                            server.url("/v1") + " --cache " + cache.string();
+  const std::string task = " --instruction 'show the card'";
+  auto r = prepare(video.string() + model + task + " --out " + (dir_ / "a").string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("unknown_index"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("window 1/1"), std::string::npos) << r.out;
@@ -169,12 +169,13 @@ TEST_F(DemoPrepare, ModelSelectorRetriesABadReplyAndCachesItsSelection) {
   EXPECT_EQ(demo.summary, "the card is shown");
   EXPECT_EQ(demo.outcome, "card shown");
   // The request showed images and the P0a rules.
-  const auto& body = server.requests()[0].body;
+  const auto first_request = server.requests()[0];
+  const auto& body = first_request.body;
   EXPECT_NE(body.dump().find("image_url"), std::string::npos);
   EXPECT_NE(body.dump().find("chronological"), std::string::npos);
 
   // The same inputs again: from the cache, no request.
-  r = prepare(video.string() + model + " --out " + (dir_ / "b").string());
+  r = prepare(video.string() + model + task + " --out " + (dir_ / "b").string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("cached"), std::string::npos) << r.out;
   EXPECT_EQ(server.requests().size(), 3u);
@@ -182,8 +183,8 @@ TEST_F(DemoPrepare, ModelSelectorRetriesABadReplyAndCachesItsSelection) {
             keyframe_times(demo));
 
   // Another instruction is another selection.
-  server.push_json(chat_text(selection({0, 8})));
-  server.push_json(chat_text(selection({0, 8})));
+  server.push_json(chat_text(selection({0, 7})));
+  server.push_json(chat_text(selection({0, 7})));
   r = prepare(video.string() + model + " --instruction 'other task' --out " +
               (dir_ / "c").string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
@@ -191,9 +192,9 @@ TEST_F(DemoPrepare, ModelSelectorRetriesABadReplyAndCachesItsSelection) {
 
   // A corrupt entry is ignored with a warning and selected again.
   for (const auto& e : fs::directory_iterator(cache)) std::ofstream(e.path()) << "{broken";
-  server.push_json(chat_text(selection({0, 8})));
-  server.push_json(chat_text(selection({0, 8})));
-  r = prepare(video.string() + model + " --out " + (dir_ / "d").string());
+  server.push_json(chat_text(selection({0, 7})));
+  server.push_json(chat_text(selection({0, 7})));
+  r = prepare(video.string() + model + task + " --out " + (dir_ / "d").string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("ignored"), std::string::npos) << r.out;
   EXPECT_EQ(server.requests().size(), 7u);
@@ -303,6 +304,23 @@ TEST_F(DemoPrepare, AnActionLogAddsEventFramesAndAlignsStateInVideoPlusAction) {
   const auto video_demo = gptpolicy::context::load_demonstration(dir_ / "video");
   EXPECT_FALSE(video_demo.has_actions());
   EXPECT_EQ(keyframe_times(video_demo), t);
+}
+
+TEST_F(DemoPrepare, APartlyCorruptVideoUsesTheFramesThatDecodedWithAWarning) {
+  const auto whole = make_video(dir_ / "whole.mkv", 60);
+  std::string bytes;
+  {
+    std::ifstream in(whole, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  std::ofstream(dir_ / "cut.mkv", std::ios::binary) << bytes.substr(0, bytes.size() * 6 / 10);
+  const auto out = dir_ / "demo";
+  const auto r = prepare((dir_ / "cut.mkv").string() + " --no-cache --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("warning: "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("partly decoded"), std::string::npos) << r.out;
+  const auto demo = gptpolicy::context::load_demonstration(out);
+  EXPECT_LT(demo.keyframes.back().t_s, 5.0);  // the lost end is not there
 }
 
 TEST_F(DemoPrepare, AStagesFileAnnotatesHeuristicKeyframes) {

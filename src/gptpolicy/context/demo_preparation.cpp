@@ -235,9 +235,13 @@ DemoPreparationResult prepare_demonstration(const DemoPreparationOptions& o) {
     fail(Code::bad_video, e.what());
   }
   for (const auto& w : candidates.warnings) warn(w);
-  say(o.progress, "keyframes: " + std::to_string(candidates.candidates.size()) + " candidates in " +
-                      std::to_string(candidates.windows.size()) + " window(s) over " +
-                      std::to_string(candidates.duration_s) + " s");
+  {
+    std::ostringstream line;
+    line.precision(1);
+    line << std::fixed << "keyframes: " << candidates.candidates.size() << " candidates in "
+         << candidates.windows.size() << " window(s) over " << candidates.duration_s << " s";
+    say(o.progress, line.str());
+  }
 
   const KeyframeCache cache(o.cache_dir);
   std::string key;

@@ -296,7 +296,8 @@ KeyframeSelection select_keyframes_heuristic(const KeyframeCandidates& cands,
   const int n = static_cast<int>(cands.candidates.size());
   if (n == 0) throw std::invalid_argument("no keyframe candidates");
   const int limit = effective_limit(settings, static_cast<int>(cands.cameras.size()));
-  const int target = std::clamp(settings.heuristic_target, 2, limit);
+  // Short videos get about every other candidate at most: neighbours 0.5 s apart repeat.
+  const int target = std::clamp(std::min(settings.heuristic_target, (n + 1) / 2 + 1), 2, limit);
 
   // Difference of each candidate from the one before, over the views both have (small images).
   std::vector<double> change(static_cast<std::size_t>(n), 0.0);
