@@ -72,8 +72,8 @@ std::vector<double> keyframe_times(const gptpolicy::context::Demonstration& d) {
 TEST_F(DemoPrepare, HeuristicWritesADemonstrationThatLoads) {
   const auto video = cut_video();
   const auto out = dir_ / "demo";
-  const auto r =
-      prepare(video.string() + " --no-cache --instruction 'show the card' --out " + out.string());
+  const auto r = prepare(video.string() + " --no-cache --instruction 'show the card' --out " +
+                         out.string() + "/");  // a trailing separator names the same directory
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("keyframes: "), std::string::npos);
   const auto demo = gptpolicy::context::load_demonstration(out);
@@ -93,6 +93,19 @@ TEST_F(DemoPrepare, HeuristicWritesADemonstrationThatLoads) {
     EXPECT_EQ(img.height, 120);
   }
   expect_no_leftovers();
+}
+
+TEST_F(DemoPrepare, AHumanDemonstrationHasOneViewAndNoRobotConventions) {
+  const auto video = cut_video("pour.mp4");
+  const auto out = dir_ / "human";
+  const auto r = prepare(video.string() + " --source human --no-cache --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const auto demo = gptpolicy::context::load_demonstration(out);
+  EXPECT_EQ(demo.source, "human");
+  EXPECT_EQ(demo.title, "pour");
+  EXPECT_EQ(demo.cameras, std::vector<std::string>{"pour"});
+  EXPECT_TRUE(demo.coordinate_frame.empty());
+  EXPECT_FALSE(demo.has_actions());
 }
 
 TEST_F(DemoPrepare, KeyframesFitTwelveHundredEightyPixels) {

@@ -312,10 +312,12 @@ DemoPreparationResult prepare_demonstration(const DemoPreparationOptions& o) {
   for (const auto& v : o.views) demo.cameras.push_back(v.camera);
 
   std::error_code ec;
-  const auto parent = std::filesystem::absolute(o.out, ec).parent_path();
+  auto out_abs = std::filesystem::absolute(o.out, ec).lexically_normal();
+  if (out_abs.filename().empty()) out_abs = out_abs.parent_path();  // "DIR/"
+  const auto parent = out_abs.parent_path();
   std::filesystem::create_directories(parent, ec);
   TempDir tmp{parent /
-              ("." + o.out.filename().string() + ".prepare-" + std::to_string(::getpid()))};
+              ("." + out_abs.filename().string() + ".prepare-" + std::to_string(::getpid()))};
   std::filesystem::remove_all(tmp.path, ec);
   if (!std::filesystem::create_directories(tmp.path / "images", ec))
     fail(Code::write_failed, tmp.path.string() + ": cannot be created: " + ec.message());
