@@ -235,9 +235,13 @@ DemoPreparationResult prepare_demonstration(const DemoPreparationOptions& o) {
     fail(Code::bad_video, e.what());
   }
   for (const auto& w : candidates.warnings) warn(w);
-  say(o.progress, "keyframes: " + std::to_string(candidates.candidates.size()) + " candidates in " +
-                      std::to_string(candidates.windows.size()) + " window(s) over " +
-                      std::to_string(candidates.duration_s) + " s");
+  {
+    std::ostringstream line;
+    line.precision(1);
+    line << std::fixed << "keyframes: " << candidates.candidates.size() << " candidates in "
+         << candidates.windows.size() << " window(s) over " << candidates.duration_s << " s";
+    say(o.progress, line.str());
+  }
 
   const KeyframeCache cache(o.cache_dir);
   std::string key;
@@ -308,10 +312,12 @@ DemoPreparationResult prepare_demonstration(const DemoPreparationOptions& o) {
   for (const auto& v : o.views) demo.cameras.push_back(v.camera);
 
   std::error_code ec;
-  const auto parent = std::filesystem::absolute(o.out, ec).parent_path();
+  auto out_abs = std::filesystem::absolute(o.out, ec).lexically_normal();
+  if (out_abs.filename().empty()) out_abs = out_abs.parent_path();  // "DIR/"
+  const auto parent = out_abs.parent_path();
   std::filesystem::create_directories(parent, ec);
   TempDir tmp{parent /
-              ("." + o.out.filename().string() + ".prepare-" + std::to_string(::getpid()))};
+              ("." + out_abs.filename().string() + ".prepare-" + std::to_string(::getpid()))};
   std::filesystem::remove_all(tmp.path, ec);
   if (!std::filesystem::create_directories(tmp.path / "images", ec))
     fail(Code::write_failed, tmp.path.string() + ": cannot be created: " + ec.message());
