@@ -201,6 +201,30 @@ TEST(HeuristicSelector, KeepsEventFramesAndTakesStagesFromTheNoteBefore) {
   EXPECT_NE(s.keyframes[2].reason.find("after"), std::string::npos);
 }
 
+// Events all through a long demonstration (a recording has dozens): the kept ones cover its
+// whole length, not only the first events up to the limit.
+TEST(HeuristicSelector, EventsBeyondTheBudgetAreKeptSpreadOverTheWholeDemonstration) {
+  auto c = candidates(201, {"top", "left_wrist", "right_wrist"});  // 100 s
+  for (int e = 1; e <= 20; ++e) {
+    const double t = 5.0 * e - 2.5;  // 2.5, 7.5, ... 97.5 s; frames 0.5 s either side
+    c.event_times_s.push_back(t);
+    c.candidates[static_cast<std::size_t>(2 * t - 1)].near_event = true;
+    c.candidates[static_cast<std::size_t>(2 * t + 1)].near_event = true;
+  }
+  const auto s = select_keyframes_heuristic(c, decoder(c, std::vector<int>(201, 80)), {});
+  const auto idx = indices(s);
+  ASSERT_LE(idx.size(), 16u);
+  std::vector<double> times;
+  for (int i : idx) times.push_back(0.5 * i);
+  double widest = 0.0;
+  for (std::size_t k = 1; k < times.size(); ++k) widest = std::max(widest, times[k] - times[k - 1]);
+  EXPECT_LT(widest, 30.0) << "keyframes leave a long stretch of the demonstration out";
+  int events_late = 0;
+  for (const auto& k : s.keyframes)
+    if (k.reason.find("event") != std::string::npos && 0.5 * k.candidate > 50.0) ++events_late;
+  EXPECT_GE(events_late, 2);
+}
+
 // A model that answers from a script and keeps every conversation it was sent.
 struct ScriptedModel {
   std::vector<std::string> replies;

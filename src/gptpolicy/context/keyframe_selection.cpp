@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fstream>
 #include <numeric>
+#include <map>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -337,17 +338,31 @@ KeyframeSelection select_keyframes_heuristic(const KeyframeCandidates& cands,
   };
   add(0, "first frame of the demonstration", limit);
   add(n - 1, "last frame of the demonstration", limit);
-  for (int c = 0; c < n; ++c) {
+  // Event frames grouped by their event; when the events outnumber the budget, events spread
+  // evenly over the whole demonstration are kept (both sides each), not the earliest ones.
+  std::map<double, std::vector<int>> by_event;
+  for (int c = 0; c < n && !cands.event_times_s.empty(); ++c) {
     if (!cands.candidates[static_cast<std::size_t>(c)].near_event) continue;
     const double t = cands.candidates[static_cast<std::size_t>(c)].t_s;
-    if (cands.event_times_s.empty()) break;
     double nearest = cands.event_times_s.front();
     for (double e : cands.event_times_s)
       if (std::abs(e - t) < std::abs(nearest - t)) nearest = e;
-    add(c,
-        std::string(t < nearest ? "before" : "after") +
-            " a recorded gripper or stop event at t=" + format_s(nearest) + "s",
-        limit);
+    by_event[nearest].push_back(c);
+  }
+  std::vector<std::pair<double, std::vector<int>>> events(by_event.begin(), by_event.end());
+  const int room = std::max(0, limit - static_cast<int>(chosen.size()));
+  const int groups = static_cast<int>(events.size());
+  const int keep = std::min(groups, std::max(1, room / 2));
+  for (int i = 0; i < keep; ++i) {
+    const int g = keep == 1 ? groups / 2 : static_cast<int>(std::lround(1.0 * i * (groups - 1) / (keep - 1)));
+    const auto& [nearest, members] = events[static_cast<std::size_t>(g)];
+    for (int c : members) {
+      const double t = cands.candidates[static_cast<std::size_t>(c)].t_s;
+      add(c,
+          std::string(t < nearest ? "before" : "after") +
+              " a recorded gripper or stop event at t=" + format_s(nearest) + "s",
+          limit);
+    }
   }
   std::vector<double> sorted(change.begin() + 1, change.end());
   std::sort(sorted.begin(), sorted.end());
