@@ -18,6 +18,7 @@
 #include "gptpolicy/agent/episode.hpp"
 #include "gptpolicy/context/goal_image.hpp"
 #include "gptpolicy/context/history.hpp"
+#include "gptpolicy/context/reference_budget.hpp"
 #include "gptpolicy/providers/model_api.hpp"
 #include "gptpolicy/providers/usage.hpp"
 #include "gptpolicy/sim/task.hpp"
@@ -213,6 +214,14 @@ Figures measure(const providers::ModelApiProvider& api, const context::Conversat
   return f;
 }
 
+// The references are the first turn when there are any (all its blocks pinned).
+bool no_reference_turn(const context::Conversation& c) {
+  if (c.turns.empty() || c.turns[0].blocks.empty()) return true;
+  for (const auto& b : c.turns[0].blocks)
+    if (!b.pinned) return true;
+  return false;
+}
+
 // The 90-step conversation of the last episode run (for the timing below).
 context::Conversation g_long;
 
@@ -244,7 +253,11 @@ void print_table() {
       if (n == kDecisions) g_long = c;
       if (std::find(kMeasured.begin(), kMeasured.end(), n) == kMeasured.end()) return;
       for (const auto& [name, policy] : policies) {
-        const auto sent = context::apply_history(c, policy);
+        // The runner fits the references to the policy once, before the first request.
+        auto fitted = c;
+        if (!no_reference_turn(fitted))
+          context::fit_references_for(policy, fitted.turns[0].blocks);
+        const auto sent = context::apply_history(fitted, policy);
         for (const auto& a : kApis) rows[{name, n}][a] = measure(*apis[a], sent);
       }
     });

@@ -170,20 +170,14 @@ void EpisodeRunner::begin(Loop& loop) {
     // F4: with a goal image the instruction comes first, then the goal, then the live F1.
     refs.blocks = context::reference_blocks(options_.instruction, options_.references);
     // A bounded request keeps every reference image; large sets are shown smaller instead.
-    if (options_.history.kind == context::HistoryPolicy::Kind::bounded &&
-        options_.history.token_budget > 0) {
-      const int budget =
-          static_cast<int>(context::kReferenceBudgetShare * options_.history.token_budget);
-      const auto fit = context::fit_reference_images(refs.blocks, budget);
-      if (fit.resized > 0)
-        observer_.event({{"type", "references_fitted"},
-                         {"step", 0},
-                         {"images", fit.images},
-                         {"resized", fit.resized},
-                         {"estimated_tokens_before", fit.tokens_before},
-                         {"estimated_tokens_after", fit.tokens_after},
-                         {"budget", budget}});
-    }
+    const auto fit = context::fit_references_for(options_.history, refs.blocks);
+    if (fit.resized > 0)
+      observer_.event({{"type", "references_fitted"},
+                       {"step", 0},
+                       {"images", fit.images},
+                       {"resized", fit.resized},
+                       {"estimated_tokens_before", fit.tokens_before},
+                       {"estimated_tokens_after", fit.tokens_after}});
     loop.conversation.turns.push_back(std::move(refs));
   }
   for (const auto& t : options_.prior_turns) loop.conversation.turns.push_back(t);

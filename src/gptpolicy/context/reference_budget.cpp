@@ -63,4 +63,10 @@ ReferenceFit fit_reference_images(std::vector<Block>& blocks, int token_budget, 
   return fit;
 }
 
+ReferenceFit fit_references_for(const HistoryPolicy& policy, std::vector<Block>& blocks) {
+  if (policy.kind != HistoryPolicy::Kind::bounded || policy.token_budget <= 0) return {};
+  return fit_reference_images(
+      blocks, static_cast<int>(kReferenceBudgetShare * policy.token_budget));
+}
+
 }  // namespace gptpolicy::context

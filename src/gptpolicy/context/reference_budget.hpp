@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "gptpolicy/context/conversation.hpp"
+#include "gptpolicy/context/history.hpp"
 
 namespace gptpolicy::context {
 
@@ -24,5 +25,9 @@ struct ReferenceFit {
 //! not decode is left as it is.
 ReferenceFit fit_reference_images(std::vector<Block>& blocks, int token_budget, int min_side = 256,
                                   int jpeg_quality = 85);
+
+//! What a policy does to the references once, before the first request: a bounded policy with
+//! a token budget fits them to kReferenceBudgetShare of it; other policies leave them.
+ReferenceFit fit_references_for(const HistoryPolicy& policy, std::vector<Block>& blocks);
 
 }  // namespace gptpolicy::context
