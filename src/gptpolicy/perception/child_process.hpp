@@ -3,6 +3,7 @@
 // decoder that hangs or floods its output is killed, never waited on for ever.
 #pragma once
 
+#include <spawn.h>
 #include <sys/types.h>
 
 #include <atomic>
@@ -16,6 +17,12 @@
 #include "gptpolicy/bounded_read.hpp"
 
 namespace gptpolicy::perception {
+
+//! posix_spawnp of args (no shell) with the given file actions, in a process group of its own
+//! (a Ctrl+C at the terminal reaches gptpolicy, which decides what the child does) and with
+//! SIGPIPE and SIGINT at their defaults and no signal blocked. 0 or the errno of the failure.
+int spawn_in_own_group(const std::vector<std::string>& args,
+                       const posix_spawn_file_actions_t* actions, pid_t* pid);
 
 //! A running child: stdin from /dev/null, stdout a pipe read by the caller, stderr drained by a
 //! thread that keeps its first stderr_limit bytes. A watchdog kills the child's process group

@@ -14,9 +14,8 @@
 #include <sstream>
 
 #include "gptpolicy/bounded_read.hpp"
+#include "gptpolicy/perception/child_process.hpp"
 #include "gptpolicy/perception/image.hpp"
-
-extern char** environ;
 
 namespace gptpolicy::record {
 namespace {
@@ -47,25 +46,9 @@ Child spawn(const std::vector<std::string>& args, bool pipe_stdin, const fs::pat
     posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
   posix_spawn_file_actions_addopen(&actions, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
   posix_spawn_file_actions_addopen(&actions, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
-  posix_spawnattr_t attr;
-  posix_spawnattr_init(&attr);
   // Own process group: a Ctrl+C at the terminal must not kill the encoder finishing the record.
-  posix_spawnattr_setpgroup(&attr, 0);
-  sigset_t none, defaults;
-  sigemptyset(&none);
-  sigemptyset(&defaults);
-  sigaddset(&defaults, SIGPIPE);
-  sigaddset(&defaults, SIGINT);
-  posix_spawnattr_setsigmask(&attr, &none);
-  posix_spawnattr_setsigdefault(&attr, &defaults);
-  posix_spawnattr_setflags(&attr,
-                           POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF);
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  const int rc = posix_spawnp(&child.pid, argv[0], &actions, &attr, argv.data(), environ);
+  const int rc = perception::spawn_in_own_group(args, &actions, &child.pid);
   posix_spawn_file_actions_destroy(&actions);
-  posix_spawnattr_destroy(&attr);
   if (pipe_stdin) ::close(fds[0]);
   if (rc != 0) {
     child.pid = -1;
