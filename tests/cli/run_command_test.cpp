@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "support/temp_dir.hpp"
+#include "support/test_video.hpp"
 
 namespace {
 
@@ -439,6 +440,90 @@ TEST(Run, InputErrorsNameTheEntryAndNoRunDirectoryIsMade) {
   EXPECT_NE(text.find("goal_images[0].scale"), std::string::npos) << text;
   std::tie(code, text) = with(R"({"demonstrations": [{"video": "clip.mp4"}]})");
   EXPECT_NE(text.find("demonstrations[0].video"), std::string::npos) << text;
+  EXPECT_FALSE(fs::exists(out));
+  fs::remove_all(dir);
+}
+
+// The image files a demo.json names, counted from the file itself.
+int demo_images(const fs::path& demo_dir, bool check_files) {
+  const auto demo = read_json(demo_dir / "demo.json");
+  int n = 0;
+  for (const auto& k : demo.at("keyframes"))
+    for (const auto& [camera, file] : k.at("images").items()) {
+      ++n;
+      if (check_files) {
+        EXPECT_TRUE(fs::is_regular_file(demo_dir / file.get<std::string>())) << file;
+      }
+    }
+  return n;
+}
+
+TEST(Run, InputRawVideoIsPreparedAtSetUpAndTakenFromTheCacheNextTime) {
+  const auto dir = fresh("input_video");
+  fs::create_directories(dir / "videos");
+  gptpolicy::test::TestVideo spec;
+  spec.frames = 60;
+  gptpolicy::test::make_test_video(dir / "videos" / "clip.mp4", spec);
+  std::ofstream(dir / "task.json") << R"({"demonstrations": [{"video": "videos/clip.mp4"}]})";
+  const std::string env = "XDG_CACHE_HOME=" + (dir / "cache").string() + " ";
+  const auto run = [&](const fs::path& out) {
+    return sh(env + bin() +
+              " run --task arrange_t_shape --seed 1 --policy scripted --video-fps 0 " +
+              "--context robot_video --input " + (dir / "task.json").string() + " --out " +
+              out.string() + " > " + (dir / "log.txt").string() + " 2>&1");
+  };
+  const auto first = dir / "first";
+  ASSERT_EQ(run(first), 0);
+  EXPECT_EQ(read_json(first / "status.json")["outcome"], "success");
+  const auto refs = read_json(first / "protocol.json")["references"];
+  const auto demo = refs["demonstrations"][0];
+  EXPECT_EQ(demo["origin"], "demonstrations[0]");
+  EXPECT_EQ(demo["preparation"], "new");
+  EXPECT_EQ(demo["videos"][0], (dir / "videos" / "clip.mp4").string());
+  const auto copy = first / "inputs" / "demonstrations_0";
+  EXPECT_EQ(demo["path"], copy.string());
+  const int images = demo_images(copy, true);
+  EXPECT_GE(images, 2);  // at least the first and the last frame
+  EXPECT_EQ(demo["images"], images);
+  EXPECT_EQ(refs["image_count"], images);  // robot_video: no goal image
+  int captured = 0;                        // the recorder's own record of what the model was given
+  for (const auto& r : read_json(first / "references.json")) captured += r.contains("file");
+  EXPECT_EQ(captured, images);
+  EXPECT_FALSE(fs::exists(first / "inputs" / "demonstrations_0.part"));
+
+  // The second run reads the prepared demonstration: no decoding, so no keyframe selection is
+  // made (and cached) again.
+  fs::remove_all(dir / "cache" / "gptpolicy" / "keyframes");
+  const auto second = dir / "second";
+  ASSERT_EQ(run(second), 0);
+  const auto demo2 = read_json(second / "protocol.json")["references"]["demonstrations"][0];
+  EXPECT_EQ(demo2["preparation"], "cached");
+  EXPECT_FALSE(fs::exists(dir / "cache" / "gptpolicy" / "keyframes"));
+  EXPECT_EQ(read_json(second / "inputs" / "demonstrations_0" / "demo.json"),
+            read_json(copy / "demo.json"));
+  EXPECT_EQ(demo_images(second / "inputs" / "demonstrations_0", true), images);
+  fs::remove_all(dir);
+}
+
+TEST(Run, InputCorruptVideoIsRefusedNamingTheEntryAndTheFile) {
+  const auto dir = fresh("input_corrupt_video");
+  fs::create_directories(dir);
+  std::ofstream(dir / "broken.mp4") << "this is not a video, only its name says so\n";
+  const auto out = dir / "out";
+  std::ofstream(dir / "task.json") << R"({"demonstrations": [{"video": "broken.mp4"}]})";
+  auto [code, text] = run_capture("run --policy scripted --context robot_video --input " +
+                                  (dir / "task.json").string() + " --out " + out.string());
+  EXPECT_EQ(code, 2) << text;
+  EXPECT_NE(text.find("demonstrations[0].video"), std::string::npos) << text;
+  EXPECT_NE(text.find((dir / "broken.mp4").string()), std::string::npos) << text;
+  EXPECT_FALSE(fs::exists(out));
+  // Video + Action without an action log is refused before any video is read.
+  std::ofstream(dir / "task.json", std::ios::trunc)
+      << R"({"demonstrations": [{"video": "broken.mp4", "mode": "video+action"}]})";
+  std::tie(code, text) = run_capture("run --policy scripted --context robot_video_action --input " +
+                                     (dir / "task.json").string() + " --out " + out.string());
+  EXPECT_EQ(code, 2) << text;
+  EXPECT_NE(text.find("demonstrations[0].mode"), std::string::npos) << text;
   EXPECT_FALSE(fs::exists(out));
   fs::remove_all(dir);
 }

@@ -1,5 +1,7 @@
 #include "gptpolicy/agent/episode_setup.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <ctime>
@@ -8,7 +10,9 @@
 #include <sstream>
 
 #include "gptpolicy/context/demo_blocks.hpp"
+#include "gptpolicy/context/demo_preparation.hpp"
 #include "gptpolicy/context/goal_image.hpp"
+#include "gptpolicy/context/keyframe_cache.hpp"
 #include "gptpolicy/data_paths.hpp"
 #include "gptpolicy/providers/offline.hpp"
 
@@ -125,9 +129,153 @@ ShownDemonstration load_shown(const std::string& condition, const std::filesyste
   return s;
 }
 
+// A raw-video entry of the input, prepared after every other check.
+struct PendingPreparation {
+  std::size_t index;  //!< in ValidatedConfig::demonstrations
+  context::DemonstrationInput input;
+  std::string entry;  //!< "demonstrations[0]"
+};
+
+// The mode a raw entry is prepared in: the entry's, else the condition's.
+context::DemoMode raw_mode(const std::string& condition, const context::DemonstrationInput& d) {
+  if (d.mode) return *d.mode;
+  return condition == "robot_video_action" ? context::DemoMode::video_action
+                                           : context::DemoMode::video;
+}
+
+// What can be refused about a raw entry without reading its videos.
+void check_raw_entry(const std::string& condition, const context::DemonstrationInput& d,
+                     const std::string& entry) {
+  if (condition == "human_video") {
+    if (d.videos.size() > 1)
+      throw ConfigError("--input", entry + ".video: a human demonstration has one view, not " +
+                                       std::to_string(d.videos.size()));
+    if (d.actions)
+      throw ConfigError("--input", entry + ".actions: a human demonstration has no action log");
+  }
+  const auto mode = raw_mode(condition, d);
+  if (mode == context::DemoMode::video_action && !d.actions)
+    throw ConfigError("--input", entry + (d.mode ? ".mode" : "") +
+                                     ": video+action needs \"actions\" (an action log) beside "
+                                     "the video");
+}
+
+// The file a preparation error is about, when its message does not name it already.
+std::string naming(const std::string& message, const std::vector<std::filesystem::path>& files) {
+  for (const auto& f : files)
+    if (message.find(f.string()) != std::string::npos) return message;
+  std::string names;
+  for (const auto& f : files) names += (names.empty() ? "" : ", ") + f.string();
+  return names + ": " + message;
+}
+
+// Prepares a raw entry (heuristic selector, no model call) into the preparation cache, or reads
+// it from there without decoding; without a cache directory into a temporary directory.
+void prepare_raw(const EpisodeConfig& c, ValidatedConfig& v, const PendingPreparation& p) {
+  namespace fs = std::filesystem;
+  const auto& d = p.input;
+  const std::string& entry = p.entry;
+  const std::string video_entry = entry + ".video";
+  const auto mode = raw_mode(c.context, d);
+  context::DemoPreparationOptions o;
+  for (const auto& f : d.videos) o.views.push_back({f.stem().string(), f});
+  if (!o.views.empty()) o.views.front().camera = "top";
+  o.actions = d.actions;
+  o.mode = mode;
+  o.source = c.context == "human_video" ? "human" : "robot";
+  o.instruction = v.instruction;
+  o.source_robot = o.source == "robot" ? v.profile.name : "";
+  o.selector = context::SelectorKind::heuristic;
+  o.cache_dir = context::default_keyframe_cache_dir();
+
+  // What decides the preparation; the files by their content.
+  nlohmann::json identity = {{"kind", "task_input_demonstration"},
+                             {"version", 1},
+                             {"mode", context::to_string(mode)},
+                             {"source", o.source},
+                             {"source_robot", o.source_robot},
+                             {"instruction", o.instruction},
+                             {"selector", "heuristic"}};
+  try {
+    nlohmann::json views = nlohmann::json::array();
+    for (const auto& view : o.views)
+      views.push_back({{"camera", view.camera},
+                       {"sha256", context::file_content_hash(view.file)},
+                       {"stem", view.file.stem().string()}});
+    identity["views"] = views;
+  } catch (const std::exception& e) {
+    throw ConfigError("--input", video_entry + ": " + e.what());
+  }
+  try {
+    identity["actions"] = d.actions ? nlohmann::json(context::file_content_hash(*d.actions))
+                                    : nlohmann::json(nullptr);
+  } catch (const std::exception& e) {
+    throw ConfigError("--input", entry + ".actions: " + e.what());
+  }
+
+  ShownDemonstration s;
+  s.origin = entry;
+  for (const auto& f : d.videos) s.videos.push_back(f.string());
+  const fs::path cache = default_preparation_cache_dir();
+  if (!cache.empty()) {
+    s.prepared_dir = cache / context::KeyframeCache::key(identity);
+    std::error_code ec;
+    if (fs::is_regular_file(s.prepared_dir / "demo.json", ec)) {
+      try {
+        s.demo = context::load_demonstration(s.prepared_dir);
+        s.preparation = "cached";
+      } catch (const std::exception& e) {
+        s.warnings.push_back("the cached preparation was not used and is made again: " +
+                             std::string(e.what()));
+      }
+    }
+  } else {
+    auto tmp = fs::temp_directory_path() /
+               ("gptpolicy-input-" + std::to_string(::getpid()) + "-" + std::to_string(p.index));
+    s.temporary = std::shared_ptr<const fs::path>(new fs::path(tmp), [](const fs::path* q) {
+      std::error_code ec;
+      fs::remove_all(*q, ec);
+      delete q;
+    });
+    s.prepared_dir = tmp / "demo";
+  }
+  if (s.preparation.empty()) {
+    o.out = s.prepared_dir;
+    o.overwrite = true;  // a cache entry that did not load is replaced
+    try {
+      context::validate(o);
+      auto r = context::prepare_demonstration(o);
+      s.demo = std::move(r.demo);
+      for (auto& w : r.warnings) s.warnings.push_back(std::move(w));
+      // The loaded form, as a cached run would read it, so both runs show the same blocks.
+      s.demo = context::load_demonstration(s.prepared_dir);
+      s.preparation = "new";
+    } catch (const context::DemoPreparationError& e) {
+      using Code = context::DemoPreparationErrorCode;
+      const std::string why = std::string(context::to_string(e.code())) + ": ";
+      switch (e.code()) {
+        case Code::bad_video:
+          throw ConfigError("--input", video_entry + ": " + why + naming(e.what(), d.videos));
+        case Code::bad_actions:
+          throw ConfigError("--input", entry + ".actions: " + why +
+                                           naming(e.what(), {d.actions.value_or(fs::path())}));
+        default:
+          throw ConfigError("--input", entry + ": " + why + e.what());
+      }
+    } catch (const std::exception& e) {
+      throw ConfigError("--input", entry + ": " + naming(e.what(), d.videos));
+    }
+  }
+  s.mode = demo_mode_for(c.context, s.demo, d.mode, "--input", entry);
+  s.run_copy = "inputs/demonstrations_" + std::to_string(p.index);
+  s.path = (v.run_dir / s.run_copy).string();
+  v.demonstrations[p.index] = std::move(s);
+}
+
 // The condition's references, read and checked (--demo, --input, --history-from,
-// --operator-messages); nothing written.
-void validate_references(const EpisodeConfig& c, ValidatedConfig& v) {
+// --operator-messages); nothing written. Raw videos are left in pending.
+void validate_references(const EpisodeConfig& c, ValidatedConfig& v,
+                         std::vector<PendingPreparation>& pending) {
   const bool demo_context = is_demo_context(c.context);
   if (!c.demo.empty() && !demo_context && !takes_any_reference(c.context))
     throw ConfigError("--demo", "--context " + c.context +
@@ -154,11 +302,14 @@ void validate_references(const EpisodeConfig& c, ValidatedConfig& v) {
     for (std::size_t i = 0; i < input->demonstrations.size(); ++i) {
       const auto& d = input->demonstrations[i];
       const std::string entry = "demonstrations[" + std::to_string(i) + "]";
-      if (!d.prepared())
-        throw ConfigError("--input", entry +
-                                         ".video: raw videos are not prepared on the fly in this "
-                                         "build; prepare them with `gptpolicy demo prepare` and "
-                                         "name the prepared directory as \"path\"");
+      if (!d.prepared()) {
+        check_raw_entry(c.context, d, entry);
+        pending.push_back({v.demonstrations.size(), d, entry});
+        ShownDemonstration placeholder;  // prepared last, once every cheap check has passed
+        placeholder.origin = entry;
+        v.demonstrations.push_back(std::move(placeholder));
+        continue;
+      }
       v.demonstrations.push_back(load_shown(c.context, d.path, d.mode, "--input", entry));
     }
     for (std::size_t i = 0; i < input->goal_images.size(); ++i) {
@@ -307,7 +458,8 @@ ValidatedConfig validate(const EpisodeConfig& c) {
     throw ConfigError("--robot", e.what());
   }
   v.instruction = c.instruction.empty() ? v.task->instruction() : c.instruction;
-  validate_references(c, v);
+  std::vector<PendingPreparation> pending;
+  validate_references(c, v, pending);
   if (v.instruction.find_first_not_of(" \t\r\n") == std::string::npos)
     throw ConfigError("instruction", "the instruction is empty");
 
@@ -340,7 +492,33 @@ ValidatedConfig validate(const EpisodeConfig& c) {
       (!std::filesystem::is_directory(v.run_dir, ec) || !std::filesystem::is_empty(v.run_dir, ec)))
     throw ConfigError("--out", "run directory " + v.run_dir.string() + " exists and is not empty");
   context::load_system_prompt();  // throws naming the file when the prompt is missing
+  // Last: decoding is the slow part, and it only writes to the cache or a temporary directory.
+  for (const auto& p : pending) prepare_raw(c, v, p);
   return v;
+}
+
+std::filesystem::path default_preparation_cache_dir() {
+  const auto keyframes = context::default_keyframe_cache_dir();
+  return keyframes.empty() ? keyframes : keyframes.parent_path() / "prepared";
+}
+
+void EpisodeSetup::write_inputs() const {
+  namespace fs = std::filesystem;
+  for (const auto& d : config_.demonstrations) {
+    if (d.run_copy.empty()) continue;
+    const fs::path target = config_.run_dir / d.run_copy;
+    const fs::path part = target.string() + ".part";
+    std::error_code ec;
+    fs::remove_all(part, ec);
+    fs::create_directories(part.parent_path(), ec);
+    fs::copy(d.prepared_dir, part, fs::copy_options::recursive, ec);
+    if (!ec) fs::rename(part, target, ec);
+    if (ec) {
+      fs::remove_all(part);
+      throw std::runtime_error("cannot copy the prepared demonstration " + d.prepared_dir.string() +
+                               " to " + target.string() + ": " + ec.message());
+    }
+  }
 }
 
 EpisodeSetup::EpisodeSetup(ValidatedConfig config, int operator_fd, std::ostream& operator_out)
@@ -391,8 +569,13 @@ void EpisodeSetup::build_references() {
       b.pinned = true;
       references_.push_back(std::move(b));
     }
+    json videos = json::array();
+    for (const auto& f : d.videos) videos.push_back(f);
     demos.push_back({{"origin", d.origin},
                      {"path", d.path},
+                     {"videos", videos},
+                     {"preparation", d.preparation.empty() ? json(nullptr) : json(d.preparation)},
+                     {"warnings", d.warnings},
                      {"source", d.demo.source},
                      {"title", d.demo.title},
                      {"mode", human ? "human_video" : context::to_string(d.mode)},

@@ -88,7 +88,22 @@ struct ShownDemonstration {
   context::DemoMode mode = context::DemoMode::video;
   std::string origin;  //!< "--demo" or the input entry ("demonstrations[0]")
   std::string path;    //!< as given (resolved against the input file for entries)
+  //! Raw videos of an input entry prepared at set-up (heuristic selector, no model call): the
+  //! videos, how ("new" or "cached"; "" for a prepared demonstration), where the preparation is
+  //! (the preparation cache, or a temporary directory removed with the last copy of this), and
+  //! the run's copy relative to the run directory ("inputs/demonstrations_0").
+  std::vector<std::string> videos;
+  std::string preparation;
+  std::filesystem::path prepared_dir;
+  std::shared_ptr<const std::filesystem::path> temporary;
+  std::string run_copy;
+  std::vector<std::string> warnings;  //!< partly decoded videos, log oddities
 };
+
+//! Where raw input videos are prepared and kept, keyed by their content, the action log, the
+//! mode and the instruction: $XDG_CACHE_HOME/gptpolicy/prepared (empty without a cache
+//! directory: a temporary directory per run).
+std::filesystem::path default_preparation_cache_dir();
 
 //! A goal image given as a file (the task's own rendered goal needs the simulator).
 struct GoalImageFile {
@@ -136,6 +151,10 @@ class EpisodeSetup {
   //! references: condition, demonstrations (path, source, mode, images), goal images, texts,
   //! earlier history, operator message source, image count.
   nlohmann::json protocol_json() const;
+  //! Copies demonstrations prepared at set-up into the run directory (inputs/demonstrations_N),
+  //! each through a temporary name renamed at the end; call once the run directory exists.
+  //! Throws std::runtime_error naming the directory.
+  void write_inputs() const;
 
   sim::SimRobot& robot() { return *robot_; }
   const sim::Task& task() const { return *config_.task; }

@@ -67,7 +67,10 @@ int run_episode(const EpisodeConfig& config) {
   agent::EpisodeSetup setup(agent::validate(config), STDIN_FILENO, std::cerr);
   if (const auto& prior = setup.config().prior)
     for (const auto& w : prior->warnings) std::cerr << "gptpolicy: --history-from: " << w << "\n";
+  for (const auto& d : setup.config().demonstrations)
+    for (const auto& w : d.warnings) std::cerr << "gptpolicy: " << d.origin << ": " << w << "\n";
   record::RunRecorder recorder(setup.run_dir(), setup.config_json(), setup.protocol_json());
+  setup.write_inputs();
   RecorderObserver observer(recorder, ::isatty(STDERR_FILENO));
   record_video(setup, recorder, config.video_fps);
 
