@@ -28,8 +28,8 @@ struct GoalImageInput {
 struct DemonstrationInput {
   //! A prepared demonstration (its directory or demo.json); empty for raw videos.
   std::filesystem::path path;
-  //! Raw videos, top view first (prepared on the fly only where the build can); empty when
-  //! path is set.
+  //! Raw videos, top view first (prepared at episode set-up, agent/episode_setup.hpp); empty
+  //! when path is set.
   std::vector<std::filesystem::path> videos;
   std::optional<std::filesystem::path> actions;  //!< action log of raw videos
   std::optional<DemoMode> mode;                  //!< how it is shown; absent: the condition's
