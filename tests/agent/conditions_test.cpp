@@ -12,6 +12,7 @@
 #include "gptpolicy/agent/episode_setup.hpp"
 #include "gptpolicy/record/run_recorder.hpp"
 #include "support/fake_api_server.hpp"
+#include "support/request_parts.hpp"
 #include "support/temp_dir.hpp"
 
 namespace gptpolicy::agent {
@@ -71,29 +72,9 @@ std::vector<std::string> flatten(const json& request) {
   return out;
 }
 
-// Index of the first part that starts with (or, contains) text; -1 when none.
-long first_with(const std::vector<std::string>& parts, const std::string& text,
-                bool prefix = false) {
-  for (std::size_t i = 0; i < parts.size(); ++i)
-    if (prefix ? parts[i].rfind(text, 0) == 0 : parts[i].find(text) != std::string::npos)
-      return static_cast<long>(i);
-  return -1;
-}
-
-int count_with(const std::vector<std::string>& parts, const std::string& text) {
-  int n = 0;
-  for (const auto& p : parts) n += p.find(text) != std::string::npos;
-  return n;
-}
-
-// The F1 envelope of a step.
-long f1_of(const std::vector<std::string>& parts, int step) {
-  for (std::size_t i = 0; i < parts.size(); ++i)
-    if (parts[i].rfind("{", 0) == 0 &&
-        parts[i].find("\"env_step\":" + std::to_string(step)) != std::string::npos)
-      return static_cast<long>(i);
-  return -1;
-}
+using test::count_with;
+using test::f1_of;
+using test::first_with;
 
 class Conditions : public ::testing::Test {
  protected:
