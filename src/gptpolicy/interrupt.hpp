@@ -4,6 +4,7 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -68,5 +69,25 @@ inline bool wait_readable(int fd, int timeout_ms) {
     }
   }
 }
+
+//! While it lives, Ctrl+C (SIGINT) requests the interrupt instead of killing the process; a new
+//! episode starts clear. The previous disposition comes back when it ends.
+class SigintScope {
+ public:
+  SigintScope() {
+    prepare();
+    clear();
+    struct sigaction action {};
+    action.sa_handler = [](int) { request(); };
+    sigemptyset(&action.sa_mask);
+    ::sigaction(SIGINT, &action, &previous_);
+  }
+  ~SigintScope() { ::sigaction(SIGINT, &previous_, nullptr); }
+  SigintScope(const SigintScope&) = delete;
+  SigintScope& operator=(const SigintScope&) = delete;
+
+ private:
+  struct sigaction previous_ {};
+};
 
 }  // namespace gptpolicy::interrupt

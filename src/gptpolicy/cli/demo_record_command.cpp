@@ -16,7 +16,6 @@ namespace {
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-void on_sigint(int) { interrupt::request(); }
 
 // demo.json through the keyframe helper's preparation: the top view first, Video + Action.
 json prepare_demo(const agent::DemoRecording& rec, const std::string& robot_name) {
@@ -48,21 +47,11 @@ void record(const agent::DemoRecordingConfig& config) {
   // Every flag, the task, the robot and DIR are checked before DIR is created.
   agent::ValidatedConfig validated = agent::validate_demo_recording(config);
   const std::string robot_name = validated.profile.name;
-  interrupt::prepare();
-  interrupt::clear();
-  struct sigaction action {
-  }, previous{};
-  action.sa_handler = on_sigint;
-  sigemptyset(&action.sa_mask);
-  ::sigaction(SIGINT, &action, &previous);
   agent::DemoRecording rec;
-  try {
+  {
+    const interrupt::SigintScope sigint;
     rec = agent::record_demonstration(std::move(validated), config);
-  } catch (...) {
-    ::sigaction(SIGINT, &previous, nullptr);
-    throw;
   }
-  ::sigaction(SIGINT, &previous, nullptr);
 
   json videos = json::array();
   bool videos_ok = !rec.cameras.empty();

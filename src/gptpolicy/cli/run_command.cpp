@@ -51,7 +51,6 @@ class RecorderObserver : public agent::EpisodeObserver {
   bool tty_;
 };
 
-void on_sigint(int) { interrupt::request(); }
 
 // Video frames at fps of simulated time, from the simulator's own observer hook.
 void record_video(agent::EpisodeSetup& setup, record::RunRecorder& recorder, double fps) {
@@ -75,13 +74,8 @@ int run_episode(const EpisodeConfig& config) {
   record_video(setup, recorder, config.video_fps);
 
   agent::EpisodeRunner runner(setup.robot(), setup.provider(), observer, setup.options());
-  interrupt::prepare();
-  interrupt::clear();
-  struct sigaction action {
-  }, previous{};
-  action.sa_handler = on_sigint;
-  sigemptyset(&action.sa_mask);
-  ::sigaction(SIGINT, &action, &previous);
+  std::optional<interrupt::SigintScope> sigint;
+  sigint.emplace();
   agent::EpisodeResult result;
   try {
     for (const auto& b : setup.options().references)  // kept for the viewer
@@ -105,7 +99,7 @@ int run_episode(const EpisodeConfig& config) {
     std::string line;
     if (interrupt::wait_readable(STDIN_FILENO, -1) && std::getline(std::cin, line)) answer = line;
   }
-  ::sigaction(SIGINT, &previous, nullptr);
+  sigint.reset();
   json final_status = setup.final_status(result, answer);
   if (!recorder.write_error().empty()) final_status["record_error"] = recorder.write_error();
   try {
