@@ -11,11 +11,13 @@
 #include <benchmark/benchmark.h>
 
 #include <climits>
+#include <cstdlib>
 #include <cstdio>
 #include <functional>
 #include <map>
 
 #include "gptpolicy/agent/episode.hpp"
+#include "gptpolicy/context/demo_blocks.hpp"
 #include "gptpolicy/context/goal_image.hpp"
 #include "gptpolicy/context/history.hpp"
 #include "gptpolicy/context/reference_budget.hpp"
@@ -158,6 +160,10 @@ std::vector<context::Block> references(const std::string& context, sim::SimRobot
   };
   if (context == "goal_image")
     return context::goal_image_reference(task.render_goal(robot.profile()));
+  if (context.rfind("demo:", 0) == 0)
+    return context::robot_demo_blocks(
+        context::load_demonstration(std::getenv("GPTPOLICY_BENCH_DEMO")),
+        context::demo_mode_from_string(context.substr(5)));
   if (context == "human_video_8") {
     const auto big = upscale2(frames.at("top"), 360);
     for (int k = 0; k < 8; ++k) {
@@ -243,8 +249,14 @@ void print_table() {
       "| context | policy | request | images | bytes (anthropic) | est. tokens anthropic | "
       "est. tokens openai-responses |\n|---|---|---|---|---|---|---|\n");
   std::map<std::string, int> steady_worst;
-  for (const std::string context :
-       {"none", "goal_image", "human_video_8", "robot_video_13", "three_view_42"}) {
+  std::vector<std::string> contexts = {"none", "goal_image", "human_video_8", "robot_video_13",
+                                       "three_view_42"};
+  // A real prepared demonstration (e.g. from `gptpolicy demo record`), through the real blocks.
+  if (std::getenv("GPTPOLICY_BENCH_DEMO")) {
+    contexts.push_back("demo:video");
+    contexts.push_back("demo:video+action");
+  }
+  for (const std::string& context : contexts) {
     auto task = sim::make_task("arrange_t_shape");
     sim::SimRobot robot(robot::load_robot_profile("yam"), task->objects_xml(), {});
     task->reset(robot, 0);
