@@ -7,6 +7,7 @@
 
 #include "gptpolicy/agent/episode.hpp"
 #include "gptpolicy/context/goal_image.hpp"
+#include "gptpolicy/context/reference_budget.hpp"
 #include "gptpolicy/providers/model_api.hpp"
 #include "gptpolicy/sim/task.hpp"
 #include "support/fake_api_server.hpp"
@@ -291,6 +292,68 @@ TEST_F(ContextRequest, FullHistoryIsCappedAtAHundredImagesWithAWarning) {
   EXPECT_EQ(warnings[1]["images_dropped"], 5);
   EXPECT_NE(warnings[0]["message"].get<std::string>().find("at most 100 images"),
             std::string::npos);
+}
+
+
+// Base64 payloads of the "data" fields of an Anthropic request, decoded, in order.
+std::vector<std::vector<std::uint8_t>> wire_jpegs(const std::string& raw) {
+  static const std::string alphabet =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::vector<std::vector<std::uint8_t>> out;
+  const std::string key = "\"data\":\"";
+  for (size_t at = raw.find(key); at != std::string::npos; at = raw.find(key, at + 1)) {
+    std::vector<std::uint8_t> bytes;
+    unsigned buffer = 0;
+    int bits = 0;
+    for (size_t i = at + key.size(); i < raw.size() && raw[i] != '"'; ++i) {
+      const auto v = alphabet.find(raw[i]);
+      if (v == std::string::npos) continue;  // padding
+      buffer = (buffer << 6) | static_cast<unsigned>(v);
+      if ((bits += 6) >= 8) bytes.push_back(static_cast<std::uint8_t>(buffer >> (bits -= 8)));
+    }
+    out.push_back(std::move(bytes));
+  }
+  return out;
+}
+
+// A three-view demonstration of 42 large images under the default policy: the first request
+// carries every reference image, smaller, within half the budget, and the run says so.
+TEST_F(ContextRequest, TheDefaultPolicyShowsALargeReferenceSetSmallerWithinItsShare) {
+  FakeApiServer server;
+  server.push_json(reply("anthropic", true, "check_path", kCheck, "0"));
+  server.push_json(reply("anthropic", true, "done", kDone, "end"));
+  auto provider = provider_for(server, "anthropic", true);
+  perception::Image frame;
+  frame.width = 640;
+  frame.height = 480;
+  for (int y = 0; y < 480; ++y)
+    for (int x = 0; x < 640; ++x)
+      for (int c = 0; c < 3; ++c) frame.rgb.push_back(static_cast<std::uint8_t>((x + c * y) % 251));
+  EpisodeOptions eo;
+  eo.instruction = task->instruction();
+  eo.references = {context::Block::make_text("HISTORICAL DEMONSTRATION.", true)};
+  for (int i = 1; i <= 42; ++i)
+    eo.references.push_back(context::Block::make_image(perception::encode_jpeg(frame, 85),
+                                                       "image_" + std::to_string(i),
+                                                       "demonstration", "top", true, 640, 480));
+  Recorder rec;
+  const auto result = EpisodeRunner(robot, *provider, rec, eo).run();
+  ASSERT_EQ(result.decisions, 2) << result.message;
+  const auto jpegs = wire_jpegs(server.requests().at(0).raw);
+  ASSERT_EQ(jpegs.size(), 42u + 3u);  // references, then the live cameras
+  int reference_tokens = 0;
+  for (size_t i = 0; i < 42; ++i) {
+    const auto size = perception::jpeg_size(jpegs[i]);
+    EXPECT_LT(size.width, 640) << i;
+    EXPECT_GE(std::max(size.width, size.height), 256) << i;
+    reference_tokens += context::estimate_image_tokens(size.width, size.height);
+  }
+  EXPECT_LE(reference_tokens, static_cast<int>(context::kReferenceBudgetShare *
+                                               context::default_history_policy().token_budget));
+  EXPECT_EQ(perception::jpeg_size(jpegs[42]).width, 160);  // live images as captured
+  ASSERT_EQ(rec.of("references_fitted").size(), 1u);
+  EXPECT_EQ(rec.of("references_fitted")[0]["resized"], 42);
+  EXPECT_EQ(rec.events.at(0)["type"], "episode_start");
 }
 
 }  // namespace

@@ -165,19 +165,13 @@ void EpisodeRunner::begin(Loop& loop) {
   const auto& catalog = protocol::ToolCatalog::builtin(options_.embodiment);
   loop.conversation.system = context::load_system_prompt();
   loop.conversation.tools = catalog.to_json();
+  context::ReferenceFit fit;
   if (!options_.references.empty()) {
     context::Turn refs;
     // F4: with a goal image the instruction comes first, then the goal, then the live F1.
     refs.blocks = context::reference_blocks(options_.instruction, options_.references);
     // A bounded request keeps every reference image; large sets are shown smaller instead.
-    const auto fit = context::fit_references_for(options_.history, refs.blocks);
-    if (fit.resized > 0)
-      observer_.event({{"type", "references_fitted"},
-                       {"step", 0},
-                       {"images", fit.images},
-                       {"resized", fit.resized},
-                       {"estimated_tokens_before", fit.tokens_before},
-                       {"estimated_tokens_after", fit.tokens_after}});
+    fit = context::fit_references_for(options_.history, refs.blocks);
     loop.conversation.turns.push_back(std::move(refs));
   }
   for (const auto& t : options_.prior_turns) loop.conversation.turns.push_back(t);
@@ -188,6 +182,13 @@ void EpisodeRunner::begin(Loop& loop) {
                    {"provider", provider_.name()},
                    {"robot", robot_.profile().name},
                    {"max_decisions", options_.max_decisions}});
+  if (fit.resized > 0)
+    observer_.event({{"type", "references_fitted"},
+                     {"step", 0},
+                     {"images", fit.images},
+                     {"resized", fit.resized},
+                     {"estimated_tokens_before", fit.tokens_before},
+                     {"estimated_tokens_after", fit.tokens_after}});
 }
 
 context::Conversation EpisodeRunner::request(const context::Conversation& conversation, int step) {
