@@ -17,6 +17,7 @@
 #include <map>
 
 #include "gptpolicy/agent/episode.hpp"
+#include "gptpolicy/context/action_log.hpp"
 #include "gptpolicy/context/demo_blocks.hpp"
 #include "gptpolicy/context/goal_image.hpp"
 #include "gptpolicy/context/history.hpp"
@@ -151,7 +152,8 @@ const char* const kRobotHeader =
 
 // Pinned reference blocks of the given context, built from the simulator's current frames.
 std::vector<context::Block> references(const std::string& context, sim::SimRobot& robot,
-                                       const sim::Task& task) {
+                                       const sim::Task& task,
+                                       const context::HistoryPolicy& policy = {}) {
   std::map<std::string, perception::Image> frames;
   for (auto& f : robot.capture()) frames[f.camera] = f.image;
   std::vector<context::Block> refs;
@@ -160,10 +162,20 @@ std::vector<context::Block> references(const std::string& context, sim::SimRobot
   };
   if (context == "goal_image")
     return context::goal_image_reference(task.render_goal(robot.profile()));
-  if (context.rfind("demo:", 0) == 0)
-    return context::robot_demo_blocks(
-        context::load_demonstration(std::getenv("GPTPOLICY_BENCH_DEMO")),
-        context::demo_mode_from_string(context.substr(5)));
+  if (context.rfind("demo:", 0) == 0) {
+    // As the episode set-up shows it to this policy (action rows thinned to its budget).
+    auto demo = context::load_demonstration(std::getenv("GPTPOLICY_BENCH_DEMO"));
+    const auto mode = context::demo_mode_from_string(context.substr(5));
+    if (mode == context::DemoMode::video_action) {
+      const int before = context::estimate_action_row_tokens(demo);
+      const double period = context::fit_action_samples_for(policy, demo);
+      if (period > 0)
+        std::fprintf(stderr, "%s, %s: action rows sampled every %g s: %d -> %d est. tokens\n",
+                     context.c_str(), context::to_string(policy).c_str(), period, before,
+                     context::estimate_action_row_tokens(demo));
+    }
+    return context::robot_demo_blocks(demo, mode);
+  }
   if (context == "human_video_8") {
     const auto big = upscale2(frames.at("top"), 360);
     for (int k = 0; k < 8; ++k) {
@@ -214,7 +226,9 @@ Figures measure(const providers::ModelApiProvider& api, const context::Conversat
       if (b.kind == context::Block::Kind::image) {
         ++f.images;
         payload += providers::jpeg_base64(b).size();
-        image_tokens += providers::estimate_image_tokens(api.options().api, b.width, b.height);
+        const auto detail = providers::image_detail_for(api.options().image_detail, b);
+        image_tokens +=
+            providers::estimate_image_tokens(api.options().api, b.width, b.height, detail);
       }
   f.tokens = static_cast<int>((f.bytes - payload) / 4) + image_tokens;
   return f;
@@ -261,12 +275,17 @@ void print_table() {
     sim::SimRobot robot(robot::load_robot_profile("yam"), task->objects_xml(), {});
     task->reset(robot, 0);
     std::map<std::pair<std::string, int>, std::map<std::string, Figures>> rows;
+    std::map<std::string, std::vector<context::Block>> demo_refs;  // per policy
+    if (context.rfind("demo:", 0) == 0)
+      for (const auto& [name, policy] : policies)
+        demo_refs[name] = references(context, robot, *task, policy);
     SmallDecisions provider([&](int n, const context::Conversation& c) {
       if (n == kDecisions) g_long = c;
       if (std::find(kMeasured.begin(), kMeasured.end(), n) == kMeasured.end()) return;
       for (const auto& [name, policy] : policies) {
         // The runner fits the references to the policy once, before the first request.
         auto fitted = c;
+        if (demo_refs.count(name)) fitted.turns[0].blocks = demo_refs[name];
         if (!no_reference_turn(fitted))
           context::fit_references_for(policy, fitted.turns[0].blocks);
         const auto sent = context::apply_history(fitted, policy);

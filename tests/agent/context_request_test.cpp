@@ -356,5 +356,61 @@ TEST_F(ContextRequest, TheDefaultPolicyShowsALargeReferenceSetSmallerWithinItsSh
   EXPECT_EQ(rec.events.at(0)["type"], "episode_start");
 }
 
+// Both OpenAI APIs: the fitted reference images (no side above 512) go at detail "low", which
+// shows them whole for 85 tokens; the live images keep the configured "auto".
+class ReferenceDetail : public ContextRequest, public ::testing::WithParamInterface<const char*> {};
+
+TEST_P(ReferenceDetail, FittedReferenceImagesGoAtLowDetailLiveOnesAtTheConfiguredDetail) {
+  const std::string api = GetParam();
+  FakeApiServer server;
+  server.push_json(reply(api, true, "check_path", kCheck, "0"));
+  server.push_json(reply(api, true, "done", kDone, "end"));
+  auto provider = provider_for(server, api, true);
+  perception::Image frame;
+  frame.width = 640;
+  frame.height = 480;
+  for (int y = 0; y < 480; ++y)
+    for (int x = 0; x < 640; ++x)
+      for (int c = 0; c < 3; ++c) frame.rgb.push_back(static_cast<std::uint8_t>((x + c * y) % 251));
+  EpisodeOptions eo;
+  eo.instruction = task->instruction();
+  eo.references = {context::Block::make_text("HISTORICAL DEMONSTRATION.", true)};
+  for (int i = 1; i <= 42; ++i)
+    eo.references.push_back(context::Block::make_image(perception::encode_jpeg(frame, 85),
+                                                       "image_" + std::to_string(i),
+                                                       "demonstration", "top", true, 640, 480));
+  Recorder rec;
+  ASSERT_EQ(EpisodeRunner(robot, *provider, rec, eo).run().decisions, 2);
+  // Every image part of the first request in order, with its detail and its decoded size.
+  const auto body = json::parse(server.requests().at(0).raw);
+  std::vector<std::pair<std::string, int>> parts;  // detail, longest side
+  const auto visit = [&](const json& part) {
+    if (!part.is_object()) return;
+    json image;
+    if (part.value("type", "") == "input_image") image = part;
+    if (part.value("type", "") == "image_url") image = part["image_url"];
+    if (image.is_null()) return;
+    const std::string url = image.value(api == "openai-chat" ? "url" : "image_url", "");
+    const auto comma = url.find(',');
+    ASSERT_NE(comma, std::string::npos);
+    const auto jpeg = wire_jpegs("\"data\":\"" + url.substr(comma + 1) + "\"");
+    ASSERT_EQ(jpeg.size(), 1u);
+    const auto size = perception::jpeg_size(jpeg[0]);
+    parts.emplace_back(image.value("detail", ""), std::max(size.width, size.height));
+  };
+  for (const auto& item : body.value(api == "openai-chat" ? "messages" : "input", json::array()))
+    if (item.contains("content") && item["content"].is_array())
+      for (const auto& part : item["content"]) visit(part);
+  ASSERT_EQ(parts.size(), 42u + 3u);
+  for (size_t i = 0; i < 42; ++i) {
+    EXPECT_LE(parts[i].second, 512) << i;
+    EXPECT_EQ(parts[i].first, "low") << i;
+  }
+  for (size_t i = 42; i < parts.size(); ++i) EXPECT_EQ(parts[i].first, "auto") << i;
+}
+
+INSTANTIATE_TEST_SUITE_P(OpenAi, ReferenceDetail,
+                         ::testing::Values("openai-responses", "openai-chat"));
+
 }  // namespace
 }  // namespace gptpolicy::agent

@@ -44,7 +44,8 @@ using test::first_with;
 
 // A demonstration of three keyframes written with save_demonstration: source human or robot,
 // views top (+ left_wrist for robots), and state and actions when asked.
-fs::path make_demo(const fs::path& dir, const std::string& source, bool actions) {
+fs::path make_demo(const fs::path& dir, const std::string& source, bool actions,
+                   double spacing_s = 1.5, int samples_per_segment = 1) {
   fs::create_directories(dir / "images");
   context::Demonstration d;
   d.title = "T shape, " + source;
@@ -59,7 +60,7 @@ fs::path make_demo(const fs::path& dir, const std::string& source, bool actions)
                                 : std::vector<std::string>{"top", "left_wrist"};
   for (int k = 0; k < 3; ++k) {
     context::Keyframe kf;
-    kf.t_s = 1.5 * k;
+    kf.t_s = spacing_s * k;
     kf.stage = "stage " + std::to_string(k);
     kf.observation = "keyframe " + std::to_string(k);
     kf.result = "ok";
@@ -85,15 +86,18 @@ fs::path make_demo(const fs::path& dir, const std::string& source, bool actions)
       if (k < 2) {
         context::ActionSegment seg;
         seg.next_keyframe = k + 1;
-        context::ActionSample a;
-        a.t_s = kf.t_s;
-        a.recording_t_s = 10.0 + kf.t_s;
-        context::ArmRecord cmd;
-        cmd.eef_target_xyz_xyzw = std::array<double, 7>{0.3, 0.1 * k, 0.15, 0, 1, 0, 0};
-        cmd.gripper_command = 1.0;
-        a.arms["left"] = cmd;
-        seg.samples.push_back(a);
-        seg.samples_before_sampling = 1;
+        for (int j = 0; j < samples_per_segment; ++j) {  // one a second, the target moving
+          context::ActionSample a;
+          a.control_sample_index = j;
+          a.t_s = kf.t_s + j;
+          a.recording_t_s = 10.0 + a.t_s;
+          context::ArmRecord cmd;
+          cmd.eef_target_xyz_xyzw = std::array<double, 7>{0.3 + 0.001 * j, 0.1 * k, 0.15, 0, 1, 0, 0};
+          cmd.gripper_command = 1.0;
+          a.arms["left"] = cmd;
+          seg.samples.push_back(a);
+        }
+        seg.samples_before_sampling = samples_per_segment;
         kf.action = seg;
       }
     }
@@ -127,8 +131,9 @@ class DemoConditions : public ::testing::Test {
     return c;
   }
 
-  //! One decision (done); the request's flattened parts.
+  //! One decision (done); its request's flattened parts.
   std::vector<std::string> first_request(const EpisodeConfig& c) {
+    const std::size_t before = server.requests().size();
     server.push_json(testing::chat_call("done", {{"summary", "s"}, {"hindsight", ""}}, "a"));
     EpisodeSetup setup(validate(c), -1, std::cerr);
     NoRecord none;
@@ -140,8 +145,8 @@ class DemoConditions : public ::testing::Test {
     EXPECT_EQ(refs["image_count"], refs["demonstrations"][0]["images"]);
     last_references = refs;
     const auto req = server.requests();
-    EXPECT_EQ(req.size(), 1u);
-    return req.empty() ? std::vector<std::string>{} : flatten(req[0].body);
+    EXPECT_EQ(req.size(), before + 1);
+    return req.size() == before + 1 ? flatten(req.back().body) : std::vector<std::string>{};
   }
   json last_references;
 };
@@ -192,6 +197,52 @@ TEST_F(DemoConditions, RobotVideoActionAddsStateAndActions) {
   EXPECT_LT(action, live);
   EXPECT_EQ(count_with(p, ": demonstration, camera"), 6);
   EXPECT_EQ(last_references["demonstrations"][0]["mode"], "video+action");
+}
+
+// The recorded segments of each keyframe record in the request: {sample_period_s, row times}.
+std::vector<std::pair<double, std::vector<double>>> segments_in(const std::vector<std::string>& p) {
+  std::vector<std::pair<double, std::vector<double>>> out;
+  for (const auto& text : p) {
+    if (text.find("recorded_bimanual_segment") == std::string::npos) continue;
+    const auto record = json::parse(text, nullptr, false);
+    if (!record.is_object() || !record.contains("action")) continue;
+    const auto& action = record["action"];
+    std::vector<double> times;
+    for (const auto& row : action["sample_rows"]) times.push_back(row.at(2).get<double>());
+    out.emplace_back(action["sample_period_s"].get<double>(), times);
+  }
+  return out;
+}
+
+// A bounded budget too small for the rows at 1 Hz: each segment is shown at a coarser period
+// with its endpoints, and the run records the period; "full" shows every row.
+TEST_F(DemoConditions, LongRecordedSegmentsAreSampledMoreCoarselyUnderATokenBudget) {
+  const auto demo = make_demo(dir / "robot", "robot", true, 60.0, 60);
+  auto full = first_request(config("robot_video_action", demo));
+  auto segments = segments_in(full);
+  ASSERT_EQ(segments.size(), 2u);
+  for (const auto& [period, times] : segments) {
+    EXPECT_EQ(period, 1.0);
+    EXPECT_EQ(times.size(), 60u);
+  }
+  EXPECT_TRUE(last_references["demonstrations"][0]["action_sample_period_s"].is_null());
+
+  auto c = config("robot_video_action", demo);
+  c.history = "bounded 8 4000";
+  c.out = (dir / "run_bounded").string();
+  segments = segments_in(first_request(c));
+  ASSERT_EQ(segments.size(), 2u);
+  const double shown = last_references["demonstrations"][0]["action_sample_period_s"].get<double>();
+  EXPECT_GE(shown, 2.0);
+  for (std::size_t k = 0; k < segments.size(); ++k) {
+    const auto& [period, times] = segments[k];
+    EXPECT_EQ(period, shown);
+    ASSERT_GE(times.size(), 2u);
+    EXPECT_LT(times.size(), 60u);
+    EXPECT_DOUBLE_EQ(times.front(), 60.0 * k);         // endpoints kept
+    EXPECT_DOUBLE_EQ(times.back(), 60.0 * k + 59.0);
+    for (std::size_t i = 1; i < times.size(); ++i) EXPECT_LE(times[i] - times[i - 1], period);
+  }
 }
 
 // Each offline policy with a demonstration condition (the pairs cover every policy and every

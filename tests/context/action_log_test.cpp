@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "../support/temp_dir.hpp"
+#include "gptpolicy/context/action_encoding.hpp"
 
 namespace gptpolicy::context {
 namespace {
@@ -306,6 +307,55 @@ TEST(AlignActions, LongSegmentsKeepAboutOneSamplePerSecond) {
     EXPECT_LE(t[i] - t[i - 1], 1.0 + 1e-9);
     EXPECT_GE(t[i] - t[i - 1], 0.99 - 1e-9);
   }
+}
+
+// Thinning for a token budget: the same rule at a coarser period, on the samples already kept.
+TEST(ThinActionSamples, ACoarserPeriodKeepsEndpointsGripperChangesAndDropOuts) {
+  ActionLog log;
+  for (int i = 0; i <= 1000; ++i) {
+    const double t = i / 100.0;
+    ActionLogRow r = row_at(t, i >= 524 ? 0.0 : 1.0);  // command closes between 5.23 and 5.24
+    if (i >= 750 && i <= 751) r.arms["left"].gripper_measured.reset();  // a drop-out
+    log.rows.push_back(r);
+  }
+  Demonstration d = two_keyframes(0.0, 10.0);
+  align_actions(d, log);
+  const std::size_t at_one_hertz = kept_times(d).size();
+  const int dropped = thin_action_samples(d, 4.0);
+  const std::vector<double> expected = {0.0, 4.0, 5.23, 5.24, 7.49, 7.50, 7.51, 7.52, 8.0, 10.0};
+  const auto got = kept_times(d);
+  ASSERT_EQ(got.size(), expected.size());
+  for (std::size_t i = 0; i < got.size(); ++i) EXPECT_NEAR(got[i], expected[i], 1e-9) << i;
+  EXPECT_EQ(dropped, static_cast<int>(at_one_hertz - got.size()));
+  EXPECT_EQ(d.keyframes[0].action->sample_period_s, 4.0);
+  EXPECT_EQ(d.keyframes[0].action->samples_before_sampling, 1001);  // what was recorded
+  // A period no coarser than the segment's own changes nothing.
+  EXPECT_EQ(thin_action_samples(d, 2.0), 0);
+  EXPECT_EQ(kept_times(d).size(), expected.size());
+}
+
+TEST(ThinActionSamples, FitDoublesThePeriodUntilTheRowsFitTheBudget) {
+  ActionLog log;
+  for (int i = 0; i <= 6000; ++i) log.rows.push_back(row_at(i / 100.0));
+  Demonstration d = two_keyframes(0.0, 60.0);
+  align_actions(d, log);
+  const int at_one_hertz = estimate_action_row_tokens(d);
+  // Recomputed from the encoded rows: bytes / 4.
+  EXPECT_EQ(at_one_hertz,
+            static_cast<int>((encode_action_rows(d.keyframes[0].action->samples).dump().size() + 3) / 4));
+  const double period = fit_action_samples(d, at_one_hertz / 3);
+  EXPECT_EQ(period, 4.0);  // 1 s -> 2 s (about half) -> 4 s (about a quarter)
+  EXPECT_LE(estimate_action_row_tokens(d), at_one_hertz / 3);
+  const auto t = kept_times(d);
+  EXPECT_EQ(t.size(), 16u);  // 0, 4, ..., 60
+  for (std::size_t i = 1; i < t.size(); ++i) EXPECT_NEAR(t[i] - t[i - 1], 4.0, 1e-9) << i;
+  // A budget met already changes nothing; no actions at all gives period 0.
+  Demonstration again = two_keyframes(0.0, 60.0);
+  align_actions(again, log);
+  EXPECT_EQ(fit_action_samples(again, at_one_hertz), 1.0);
+  EXPECT_EQ(estimate_action_row_tokens(again), at_one_hertz);
+  Demonstration none = two_keyframes(0.0, 1.0);
+  EXPECT_EQ(fit_action_samples(none, 1), 0.0);
 }
 
 TEST(AlignActions, NoRowsMeansNoStateAndNoSegment) {

@@ -244,6 +244,11 @@ TEST(History, ImageEstimatesAreTheLargerOfTheVendorsPublishedRules) {
   // 1280 x 720: Anthropic 1229, OpenAI 3 x 2 tiles = 1105.
   EXPECT_EQ(estimate_image_tokens(1280, 720), 1229);
   EXPECT_EQ(estimate_image_tokens(0, 0), 1600);
+  // At detail "low" OpenAI's part is 85: Anthropic's w h / 750 decides above that.
+  EXPECT_EQ(estimate_image_tokens(640, 480, "low"), 410);
+  EXPECT_EQ(estimate_image_tokens(200, 150, "low"), 85);
+  EXPECT_EQ(estimate_image_tokens(400, 300, "low"), 160);
+  EXPECT_EQ(estimate_image_tokens(400, 300), 255);
   Conversation c;
   c.system = std::string(400, 's');
   Turn t;

@@ -40,7 +40,7 @@ int decoded_tokens(const std::vector<Block>& blocks) {
   for (const auto& b : blocks)
     if (b.kind == Block::Kind::image) {
       const auto size = perception::jpeg_size(b.jpeg);
-      total += estimate_image_tokens(size.width, size.height);
+      total += estimate_image_tokens(size.width, size.height, b.detail);
     }
   return total;
 }
@@ -67,6 +67,54 @@ TEST(ReferenceBudget, AThreeViewDemonstrationIsShownSmallerWithinTheBudget) {
     EXPECT_EQ(size.width, blocks[i].width);
     EXPECT_NEAR(static_cast<double>(size.width) / size.height, 640.0 / 480.0, 0.02);
     EXPECT_GE(std::max(size.width, size.height), 256);  // still legible, never below min_side
+  }
+}
+
+TEST(ReferenceBudget, ImagesThatLowDetailShowsWholeAreMarkedLow) {
+  auto blocks = three_view_demo(14);
+  fit_reference_images(blocks, 11000);
+  for (const auto& b : blocks) {
+    if (b.kind != Block::Kind::image) continue;
+    const auto size = perception::jpeg_size(b.jpeg);
+    EXPECT_EQ(b.detail, std::max(size.width, size.height) <= 512 ? "low" : "") << size.width;
+  }
+  // Small already: marked without being re-encoded, and the estimate counts it.
+  std::vector<Block> small = {Block::make_image(perception::encode_jpeg(gradient(320, 240)),
+                                                "image_1", "goal", "top", true, 320, 240)};
+  const auto before = small[0].jpeg;
+  const auto fit = fit_reference_images(small, 22000);
+  EXPECT_EQ(fit.resized, 0);
+  EXPECT_EQ(fit.low_detail, 1);
+  EXPECT_EQ(small[0].jpeg, before);
+  EXPECT_EQ(small[0].detail, "low");
+  EXPECT_EQ(fit.tokens_after, std::max(85, (320 * 240 + 749) / 750));
+  // Larger than 512: left at the configured detail.
+  std::vector<Block> large = {Block::make_image(perception::encode_jpeg(gradient(640, 480)),
+                                                "image_1", "goal", "top", true, 640, 480)};
+  EXPECT_EQ(fit_reference_images(large, 22000).low_detail, 0);
+  EXPECT_EQ(large[0].detail, "");
+}
+
+TEST(ReferenceBudget, TheReferenceTextTakesItsPartOfTheShare) {
+  auto policy = default_history_policy();
+  const int share = static_cast<int>(kReferenceBudgetShare * policy.token_budget);
+  auto plain = three_view_demo(14);
+  auto wordy = plain;
+  const std::string rows(4 * share / 2, 'x');  // text of half the share, in bytes / 4
+  wordy.insert(wordy.begin(), Block::make_text(rows, true));
+  const auto a = fit_references_for(policy, plain);
+  const auto b = fit_references_for(policy, wordy);
+  EXPECT_LE(decoded_tokens(plain), share - a.text_tokens);
+  EXPECT_GE(b.text_tokens, share / 2);
+  EXPECT_LE(decoded_tokens(wordy), share - b.text_tokens);
+  EXPECT_LT(decoded_tokens(wordy), decoded_tokens(plain));
+  // Other policies leave the references as they are.
+  auto untouched = three_view_demo(14);
+  const auto before = untouched;
+  EXPECT_EQ(fit_references_for(parse_history_policy("full"), untouched).resized, 0);
+  for (std::size_t i = 0; i < untouched.size(); ++i) {
+    EXPECT_EQ(untouched[i].jpeg, before[i].jpeg);
+    EXPECT_EQ(untouched[i].detail, "");
   }
 }
 

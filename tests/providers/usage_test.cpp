@@ -14,6 +14,20 @@ TEST(Usage, ImageTokenEstimatesPerProvider) {
   EXPECT_EQ(estimate_image_tokens("openai-chat", 640, 480, "low"), 85);
 }
 
+TEST(Usage, ABlockDetailHintAppliesWhereTheConfiguredDetailIsAuto) {
+  auto b = context::Block::make_image({}, "image_1", "demonstration", "top", true, 400, 300);
+  EXPECT_EQ(image_detail_for("auto", b), "auto");
+  b.detail = "low";
+  EXPECT_EQ(image_detail_for("auto", b), "low");
+  EXPECT_EQ(image_detail_for("high", b), "high");  // the user's explicit choice wins
+  context::Conversation c;
+  c.turns.push_back({});
+  c.turns[0].blocks = {b, context::Block::make_image({}, "live_top", "live", "top", false, 400, 300)};
+  EXPECT_EQ(estimate_conversation_image_tokens("openai-responses", c), 85 + 255);
+  EXPECT_EQ(estimate_conversation_image_tokens("openai-responses", c, "high"), 255 + 255);
+  EXPECT_EQ(estimate_conversation_image_tokens("anthropic", c), 160 + 160);
+}
+
 TEST(Usage, CostFromTheEditablePriceTable) {
   const nlohmann::json prices = {
       {"models", {{"m", {{"input", 2.0}, {"cached_input", 0.5}, {"output", 8.0}}}}}};

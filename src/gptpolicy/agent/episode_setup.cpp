@@ -13,6 +13,7 @@
 #include "gptpolicy/context/demo_preparation.hpp"
 #include "gptpolicy/context/goal_image.hpp"
 #include "gptpolicy/context/keyframe_cache.hpp"
+#include "gptpolicy/context/reference_budget.hpp"
 #include "gptpolicy/data_paths.hpp"
 #include "gptpolicy/providers/offline.hpp"
 
@@ -561,8 +562,13 @@ void EpisodeSetup::build_references() {
   json demos = json::array();
   for (const auto& d : config_.demonstrations) {
     const bool human = d.demo.source == "human";
+    // A bounded request keeps every action segment; long ones are sampled more coarsely.
+    context::Demonstration shown = d.demo;
+    double period = 0;
+    if (!human && d.mode == context::DemoMode::video_action)
+      period = context::fit_action_samples_for(config_.history, shown);
     auto blocks =
-        human ? context::human_video_blocks(d.demo) : context::robot_demo_blocks(d.demo, d.mode);
+        human ? context::human_video_blocks(shown) : context::robot_demo_blocks(shown, d.mode);
     int images = 0;
     for (auto& b : blocks) {
       images += b.kind == context::Block::Kind::image;
@@ -580,7 +586,8 @@ void EpisodeSetup::build_references() {
                      {"title", d.demo.title},
                      {"mode", human ? "human_video" : context::to_string(d.mode)},
                      {"keyframes", d.demo.keyframes.size()},
-                     {"images", images}});
+                     {"images", images},
+                     {"action_sample_period_s", period > 0 ? json(period) : json(nullptr)}});
   }
   refs["demonstrations"] = demos;
   json goals = json::array();

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "gptpolicy/bounded_read.hpp"
+#include "gptpolicy/context/action_encoding.hpp"
 
 namespace gptpolicy::context {
 namespace {
@@ -84,7 +85,9 @@ bool present(const ArmRecord& a, Channel c) {
   return false;
 }
 
-bool present(const ActionLogRow& row, const std::string& arm, Channel c) {
+// Rows of the log and samples of a segment alike: anything with per-arm records.
+template <class Row>
+bool present(const Row& row, const std::string& arm, Channel c) {
   const auto it = row.arms.find(arm);
   return it != row.arms.end() && present(it->second, c);
 }
@@ -527,9 +530,35 @@ bool target_moving(const ActionLog& log, std::size_t i, const std::string& arm) 
   return false;
 }
 
-std::optional<double> gripper_command(const ActionLogRow& row, const std::string& arm) {
+template <class Row>
+std::optional<double> gripper_command(const Row& row, const std::string& arm) {
   const auto it = row.arms.find(arm);
   return it == row.arms.end() ? std::nullopt : it->second.gripper_command;
+}
+
+// The samples a segment keeps of rows [lo, hi) starting at time start (paper, "State-Action
+// Alignment and Sampling"): its endpoints, the first row of every period, and both sides of
+// every gripper-command change and of every channel drop-out or return.
+template <class Row>
+std::set<std::size_t> retained_rows(const std::vector<Row>& rows, std::size_t lo, std::size_t hi,
+                                    double start, double period) {
+  std::set<std::size_t> keep = {lo, hi - 1};
+  double grid = start + period;
+  for (std::size_t i = lo; i < hi; ++i) {
+    if (rows[i].t_s < grid - 1e-9) continue;
+    keep.insert(i);
+    grid = start + period * (std::floor((rows[i].t_s - start) / period + 1e-9) + 1);
+  }
+  for (std::size_t i = lo + 1; i < hi; ++i) {
+    for (const char* arm : kArms) {
+      const auto c0 = gripper_command(rows[i - 1], arm), c1 = gripper_command(rows[i], arm);
+      bool both_sides = c0 && c1 && std::abs(*c1 - *c0) > kGripperChangeEps;
+      for (const Channel c : kChannels)
+        both_sides = both_sides || present(rows[i - 1], arm, c) != present(rows[i], arm, c);
+      if (both_sides) keep.insert({i - 1, i});
+    }
+  }
+  return keep;
 }
 
 }  // namespace
@@ -618,23 +647,8 @@ void align_actions(Demonstration& demo, const ActionLog& log, const AlignmentOpt
     const double a = key.t_s + offset, b = demo.keyframes[k + 1].t_s + offset;
     const std::size_t lo = lower(a - 1e-9), hi = lower(b + 1e-9);
     if (hi <= lo) continue;
-    std::set<std::size_t> keep = {lo, hi - 1};
     const double period = options.sample_period_s > 0 ? options.sample_period_s : 1.0;
-    double grid = a + period;
-    for (std::size_t i = lo; i < hi; ++i) {
-      if (rows[i].t_s < grid - 1e-9) continue;
-      keep.insert(i);
-      grid = a + period * (std::floor((rows[i].t_s - a) / period + 1e-9) + 1);
-    }
-    for (std::size_t i = lo + 1; i < hi; ++i) {
-      for (const char* arm : kArms) {
-        const auto c0 = gripper_command(rows[i - 1], arm), c1 = gripper_command(rows[i], arm);
-        bool both_sides = c0 && c1 && std::abs(*c1 - *c0) > kGripperChangeEps;
-        for (const Channel c : kChannels)
-          both_sides = both_sides || present(rows[i - 1], arm, c) != present(rows[i], arm, c);
-        if (both_sides) keep.insert({i - 1, i});
-      }
-    }
+    const std::set<std::size_t> keep = retained_rows(rows, lo, hi, a, period);
     ActionSegment seg;
     seg.next_keyframe = static_cast<int>(k + 1);
     seg.sample_period_s = period;
@@ -660,6 +674,44 @@ void align_actions(Demonstration& demo, const ActionLog& log, const AlignmentOpt
     }
     key.action = std::move(seg);
   }
+}
+
+int thin_action_samples(Demonstration& demo, double sample_period_s) {
+  int dropped = 0;
+  for (auto& key : demo.keyframes) {
+    if (!key.action || key.action->samples.size() < 3 ||
+        sample_period_s <= key.action->sample_period_s)
+      continue;
+    ActionSegment& seg = *key.action;
+    const auto keep =
+        retained_rows(seg.samples, 0, seg.samples.size(), seg.samples.front().t_s, sample_period_s);
+    std::vector<ActionSample> kept;
+    for (const std::size_t i : keep) kept.push_back(std::move(seg.samples[i]));
+    dropped += static_cast<int>(seg.samples.size() - kept.size());
+    seg.samples = std::move(kept);
+    seg.sample_period_s = sample_period_s;
+  }
+  return dropped;
+}
+
+int estimate_action_row_tokens(const Demonstration& demo) {
+  std::size_t bytes = 0;
+  for (const auto& key : demo.keyframes)
+    if (key.action) bytes += encode_action_rows(key.action->samples).dump().size();
+  return static_cast<int>((bytes + 3) / 4);  // as estimate_input_tokens counts text
+}
+
+double fit_action_samples(Demonstration& demo, int token_budget) {
+  double period = 0;
+  for (const auto& key : demo.keyframes)
+    if (key.action) period = std::max(period, key.action->sample_period_s);
+  if (period <= 0) return 0;
+  // Doubling keeps every earlier grid point a grid point; 64 s is coarser than any segment.
+  while (estimate_action_row_tokens(demo) > token_budget && period < 64) {
+    period *= 2;
+    thin_action_samples(demo, period);
+  }
+  return period;
 }
 
 }  // namespace gptpolicy::context

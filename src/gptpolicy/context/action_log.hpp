@@ -57,4 +57,14 @@ struct AlignmentOptions {
 //! (endpoints, about 1 Hz, both sides of every gripper-command change, channel drop-outs).
 void align_actions(Demonstration& demo, const ActionLog& log, const AlignmentOptions& options = {});
 
+//! Resamples every segment's kept samples to one per sample_period_s (when coarser than its own)
+//! by the same rule: endpoints, grid, both sides of gripper changes and drop-outs stay. Returns
+//! the samples dropped.
+int thin_action_samples(Demonstration& demo, double sample_period_s);
+//! Estimated input tokens of all segments' encoded sample rows (bytes / 4).
+int estimate_action_row_tokens(const Demonstration& demo);
+//! Doubles the sample period (thin_action_samples) until the rows fit token_budget or the
+//! period reaches 64 s; returns the period the segments have (0 when none has actions).
+double fit_action_samples(Demonstration& demo, int token_budget);
+
 }  // namespace gptpolicy::context

@@ -20,6 +20,9 @@ struct Block {
   std::string camera;              //!< "top", "left_wrist", ...
   bool pinned = false;             //!< reference input kept by every history policy
   int width = 0, height = 0;       //!< image size as encoded (0: unknown)
+  //! Image detail hint for APIs that have one ("low"; empty: the configured detail). A hint
+  //! applies only where the configured detail is "auto" (see providers::image_detail_for).
+  std::string detail;
 
   static Block make_text(std::string text, bool pinned = false);
   //! An image block; width and height are the encoder's, for token budgets.

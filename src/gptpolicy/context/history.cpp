@@ -299,7 +299,7 @@ Conversation apply_history(const Conversation& c, const HistoryPolicy& p, Histor
   return out;
 }
 
-int estimate_image_tokens(int width, int height) {
+int estimate_image_tokens(int width, int height, const std::string& detail) {
   constexpr int kLargest = 1600;  // Anthropic resizes larger images to about this many tokens
   if (width <= 0 || height <= 0) return kLargest;
   const int anthropic =
@@ -312,7 +312,9 @@ int estimate_image_tokens(int width, int height) {
     w *= 768.0 / shortest;
     h *= 768.0 / shortest;
   }
-  const int openai = 85 + 170 * static_cast<int>(std::ceil(w / 512.0) * std::ceil(h / 512.0));
+  const int openai = detail == "low" ? 85
+                                     : 85 + 170 * static_cast<int>(std::ceil(w / 512.0) *
+                                                                   std::ceil(h / 512.0));
   return std::max(anthropic, openai);
 }
 
@@ -327,7 +329,7 @@ int estimate_input_tokens(const Conversation& c) {
       bytes += t.tool_arguments.dump(-1, ' ', false, json::error_handler_t::replace).size();
     for (const auto& b : t.blocks) {
       if (b.kind == Block::Kind::image)
-        images += estimate_image_tokens(b.width, b.height);
+        images += estimate_image_tokens(b.width, b.height, b.detail);
       else
         bytes += b.text.size();
     }

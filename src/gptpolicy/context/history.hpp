@@ -54,10 +54,11 @@ Conversation apply_history(const Conversation& conversation, const HistoryPolicy
                            HistoryReport* report = nullptr);
 
 //! Provider-neutral estimate of one image's input tokens: the larger of Anthropic's published
-//! w h / 750 (at most 1600) and OpenAI's high-detail tiles; 1600 when the size is unknown.
-int estimate_image_tokens(int width, int height);
+//! w h / 750 (at most 1600) and OpenAI's high-detail tiles (85 at detail "low"); 1600 when the
+//! size is unknown.
+int estimate_image_tokens(int width, int height, const std::string& detail = "");
 //! Provider-neutral estimate of a request's input tokens: bytes / 4 of the system text, the
-//! tool definitions, every text block and tool call, plus estimate_image_tokens per image.
+//! tool definitions, every text block and tool call, plus estimate_image_tokens per image (at its detail hint).
 int estimate_input_tokens(const Conversation& conversation);
 
 }  // namespace gptpolicy::context

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "gptpolicy/context/action_log.hpp"
 #include "gptpolicy/context/history.hpp"
 #include "gptpolicy/perception/image.hpp"
 
@@ -12,8 +13,17 @@ namespace {
 int image_tokens(const std::vector<Block>& blocks) {
   int total = 0;
   for (const auto& b : blocks)
-    if (b.kind == Block::Kind::image) total += estimate_image_tokens(b.width, b.height);
+    if (b.kind == Block::Kind::image) total += estimate_image_tokens(b.width, b.height, b.detail);
   return total;
+}
+
+// Marks an image of known size that "low" shows whole; returns whether it did.
+bool mark_low_detail(Block& b) {
+  if (b.width <= 0 || b.height <= 0 || std::max(b.width, b.height) > kLowDetailSide ||
+      b.detail == "low")
+    return false;
+  b.detail = "low";
+  return true;
 }
 
 }  // namespace
@@ -32,7 +42,10 @@ ReferenceFit fit_reference_images(std::vector<Block>& blocks, int token_budget, 
       }
     }
   }
-  fit.tokens_before = fit.tokens_after = image_tokens(blocks);
+  fit.tokens_before = image_tokens(blocks);
+  for (auto& b : blocks)
+    if (b.kind == Block::Kind::image) fit.low_detail += mark_low_detail(b);
+  fit.tokens_after = image_tokens(blocks);
   std::vector<bool> resized(blocks.size(), false), undecodable(blocks.size(), false);
   // Tokens grow with area: each round scales sides by the square root of what is still in
   // excess (tile-based estimates fall in steps, hence the rounds).
@@ -51,6 +64,7 @@ ReferenceFit fit_reference_images(std::vector<Block>& blocks, int token_budget, 
         const auto small = perception::resize_to_fit(perception::decode_jpeg(b.jpeg), want);
         b.jpeg = perception::encode_jpeg(small, jpeg_quality);
         b.width = small.width, b.height = small.height;
+        fit.low_detail += mark_low_detail(b);
         resized[i] = changed = true;
       } catch (const std::exception&) {
         undecodable[i] = true;  // left as it is
@@ -65,8 +79,21 @@ ReferenceFit fit_reference_images(std::vector<Block>& blocks, int token_budget, 
 
 ReferenceFit fit_references_for(const HistoryPolicy& policy, std::vector<Block>& blocks) {
   if (policy.kind != HistoryPolicy::Kind::bounded || policy.token_budget <= 0) return {};
-  return fit_reference_images(
-      blocks, static_cast<int>(kReferenceBudgetShare * policy.token_budget));
+  std::size_t text_bytes = 0;
+  for (const auto& b : blocks)
+    if (b.kind == Block::Kind::text) text_bytes += b.text.size();
+  const int text_tokens = static_cast<int>((text_bytes + 3) / 4);  // as estimate_input_tokens
+  const int share = static_cast<int>(kReferenceBudgetShare * policy.token_budget);
+  auto fit = fit_reference_images(blocks, std::max(share / 10, share - text_tokens));
+  fit.text_tokens = text_tokens;
+  return fit;
+}
+
+double fit_action_samples_for(const HistoryPolicy& policy, Demonstration& demo) {
+  if (policy.kind != HistoryPolicy::Kind::bounded || policy.token_budget <= 0) return 0;
+  const int budget = static_cast<int>(kActionRowsBudgetShare * policy.token_budget);
+  if (estimate_action_row_tokens(demo) <= budget) return 0;
+  return fit_action_samples(demo, budget);
 }
 
 }  // namespace gptpolicy::context

@@ -1,4 +1,5 @@
 #include "gptpolicy/providers/openai_chat.hpp"
+#include "gptpolicy/providers/usage.hpp"
 
 namespace gptpolicy::providers {
 
@@ -16,7 +17,7 @@ class ChatShapes : public TurnShapes {
   }
   json image_part(const context::Block& b) const override {
     return {{"type", "image_url"},
-            {"image_url", {{"url", jpeg_data_url(b)}, {"detail", options_.image_detail}}}};
+            {"image_url", {{"url", jpeg_data_url(b)}, {"detail", image_detail_for(options_.image_detail, b)}}}};
   }
   void user(json parts) override {
     messages.push_back({{"role", "user"}, {"content", std::move(parts)}});

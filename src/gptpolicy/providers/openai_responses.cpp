@@ -1,4 +1,5 @@
 #include "gptpolicy/providers/openai_responses.hpp"
+#include "gptpolicy/providers/usage.hpp"
 
 namespace gptpolicy::providers {
 
@@ -17,7 +18,7 @@ class ResponsesShapes : public TurnShapes {
   json image_part(const context::Block& b) const override {
     return {{"type", "input_image"},
             {"image_url", jpeg_data_url(b)},
-            {"detail", options_.image_detail}};
+            {"detail", image_detail_for(options_.image_detail, b)}};
   }
   void user(json parts) override {
     input.push_back({{"type", "message"}, {"role", "user"}, {"content", std::move(parts)}});

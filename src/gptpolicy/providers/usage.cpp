@@ -27,13 +27,17 @@ int estimate_image_tokens(const std::string& api, int width, int height,
   return 85 + 170 * tiles;
 }
 
+std::string image_detail_for(const std::string& configured, const context::Block& block) {
+  return configured == "auto" && !block.detail.empty() ? block.detail : configured;
+}
+
 int estimate_conversation_image_tokens(const std::string& api, const context::Conversation& c,
                                        const std::string& detail) {
   int total = 0;
   for (const auto& t : c.turns)
     for (const auto& b : t.blocks)
       if (b.kind == context::Block::Kind::image)
-        total += estimate_image_tokens(api, b.width, b.height, detail);
+        total += estimate_image_tokens(api, b.width, b.height, image_detail_for(detail, b));
   return total;
 }
 

@@ -15,7 +15,12 @@ namespace gptpolicy::providers {
 int estimate_image_tokens(const std::string& api, int width, int height,
                           const std::string& detail = "auto");
 
-//! Sum over the image blocks of a conversation (sizes as the encoder gave them).
+//! The detail an image is sent and estimated at: the block's hint where the configured detail
+//! is "auto" (the API's own choice), else the configured detail.
+std::string image_detail_for(const std::string& configured, const context::Block& block);
+
+//! Sum over the image blocks of a conversation (sizes as the encoder gave them, each block at
+//! image_detail_for(detail, block)).
 int estimate_conversation_image_tokens(const std::string& api, const context::Conversation& c,
                                        const std::string& detail = "auto");
 
