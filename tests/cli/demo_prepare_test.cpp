@@ -95,6 +95,33 @@ TEST_F(DemoPrepare, HeuristicWritesADemonstrationThatLoads) {
   expect_no_leftovers();
 }
 
+// A pid that no process has now: a child that has exited and been reaped.
+pid_t dead_pid() {
+  const pid_t child = ::fork();
+  if (child == 0) ::_exit(0);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  return child;
+}
+
+// A preparation killed before it could clean up (Ctrl+C, SIGKILL) leaves its temporary
+// directories; the next preparation into the same place removes those of dead processes only.
+TEST_F(DemoPrepare, WhatAKilledPreparationLeftIsRemovedByTheNext) {
+  const auto out = dir_ / "demo";
+  const auto abandoned = dir_ / (".demo.prepare-" + std::to_string(dead_pid()));
+  const auto old_images = out / ("images.old-" + std::to_string(dead_pid()));
+  const auto running = dir_ / (".demo.prepare-" + std::to_string(::getpid()));  // still alive
+  const auto other = dir_ / (".other.prepare-" + std::to_string(dead_pid()));  // not ours
+  for (const auto& d : {abandoned, old_images, running, other}) fs::create_directories(d / "images");
+  const auto r = prepare(cut_video().string() + " --no-cache --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_FALSE(fs::exists(abandoned));
+  EXPECT_FALSE(fs::exists(old_images));
+  EXPECT_TRUE(fs::exists(running));
+  EXPECT_TRUE(fs::exists(other));
+  EXPECT_NO_THROW(gptpolicy::context::load_demonstration(out));
+}
+
 TEST_F(DemoPrepare, AHumanDemonstrationHasOneViewAndNoRobotConventions) {
   const auto video = cut_video("pour.mp4");
   const auto out = dir_ / "human";

@@ -1,6 +1,10 @@
 #include "gptpolicy/context/demo_preparation.hpp"
 
+#include <sys/types.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <csignal>
 
 #include <cmath>
 #include <fstream>
@@ -91,6 +95,24 @@ struct TempDir {
     if (!path.empty()) std::filesystem::remove_all(path, ec);
   }
 };
+
+// Removes what an earlier preparation into the same directory left when it was killed (a
+// Ctrl+C or SIGKILL skips the destructors): siblings "<prefix><pid>" whose process is gone.
+void remove_abandoned(const std::filesystem::path& dir, const std::string& prefix) {
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind(prefix, 0) != 0) continue;
+    const std::string digits = name.substr(prefix.size());
+    if (digits.empty() || digits.size() > 9 ||
+        digits.find_first_not_of("0123456789") != std::string::npos)
+      continue;
+    const auto pid = static_cast<pid_t>(std::stol(digits));
+    if (pid == ::getpid() || ::kill(pid, 0) == 0 || errno != ESRCH) continue;
+    std::error_code ignored;
+    std::filesystem::remove_all(e.path(), ignored);
+  }
+}
 
 }  // namespace
 
@@ -316,6 +338,8 @@ DemoPreparationResult prepare_demonstration(const DemoPreparationOptions& o) {
   if (out_abs.filename().empty()) out_abs = out_abs.parent_path();  // "DIR/"
   const auto parent = out_abs.parent_path();
   std::filesystem::create_directories(parent, ec);
+  remove_abandoned(parent, "." + out_abs.filename().string() + ".prepare-");
+  remove_abandoned(out_abs, "images.old-");
   TempDir tmp{parent /
               ("." + out_abs.filename().string() + ".prepare-" + std::to_string(::getpid()))};
   std::filesystem::remove_all(tmp.path, ec);
