@@ -161,7 +161,7 @@ std::vector<context::Block> references(const std::string& context, sim::SimRobot
     refs.push_back(context::Block::make_text(std::move(t), true));
   };
   if (context == "goal_image")
-    return context::goal_image_reference(task.render_goal(robot.profile()));
+    return context::goal_image_reference(task.render_goal(robot.profile(), 0));
   if (context.rfind("demo:", 0) == 0) {
     // As the episode set-up shows it to this policy (action rows thinned to its budget).
     auto demo = context::load_demonstration(std::getenv("GPTPOLICY_BENCH_DEMO"));

@@ -190,7 +190,7 @@ TEST_P(GoalImageOrder, InstructionThenGoalThenTheLiveObservation) {
   Recorder rec;
   EpisodeOptions eo;
   eo.instruction = task->instruction();
-  eo.references = context::goal_image_reference(task->render_goal(robot.profile(), 160, 120));
+  eo.references = context::goal_image_reference(task->render_goal(robot.profile(), 0, 160, 120));
   EpisodeRunner(robot, *provider, rec, eo).run();
   const auto requests = server.requests();
   ASSERT_EQ(requests.size(), 1u);

@@ -149,8 +149,9 @@ TEST(Episode, EndOfReplayAndInterruptEndTheEpisode) {
 
 TEST(Episode, ScriptedOracleCompletesTheTShape) {
   Fixture f(5);
-  sim::PickPlaceOracle oracle(*f.task, f.robot);
-  providers::ScriptedProvider p([&] { return oracle.next_reply(); });
+  const auto oracle = f.task->make_oracle(f.robot);
+  ASSERT_NE(oracle, nullptr);
+  providers::ScriptedProvider p([&] { return oracle->next_reply(); });
   MemoryObserver obs;
   const auto r = EpisodeRunner(f.robot, p, obs, {.instruction = f.task->instruction()}).run();
   EXPECT_EQ(to_string(r.model_outcome), "done");

@@ -178,7 +178,8 @@ TEST(Tasks, ListsEveryTaskWithItsInstruction) {
   bool t_shape = false;
   for (const auto& t : tasks)
     if (t["id"] == "arrange_t_shape")
-      t_shape = t["success_criterion"] == true && !t["instruction"].get<std::string>().empty();
+      t_shape = t["oracle"] == true && !t["instructions"]["none"].get<std::string>().empty() &&
+                t["conditions"].dump().find("goal_image") != std::string::npos;
   EXPECT_TRUE(t_shape);
   EXPECT_NE(sh(bin() + " run --task juggle --policy noop --out " + list.string() +
                ".run > /dev/null 2>&1"),

@@ -357,6 +357,9 @@ void validate_references(const EpisodeConfig& c, ValidatedConfig& v,
   }
   if (input && !input->instruction.empty() && c.instruction.empty())
     v.instruction = input->instruction;
+  if (c.context == "goal_image" && v.goal_images.empty() && !v.task->has_goal_image())
+    throw ConfigError("--context", "task " + v.task->id() +
+                                       " has no goal image of its own; give one with --input");
 }
 
 }  // namespace
@@ -458,15 +461,14 @@ ValidatedConfig validate(const EpisodeConfig& c) {
   } catch (const std::exception& e) {
     throw ConfigError("--robot", e.what());
   }
-  v.instruction = c.instruction.empty() ? v.task->instruction() : c.instruction;
+  v.instruction = c.instruction.empty() ? v.task->instruction_for(c.context) : c.instruction;
   std::vector<PendingPreparation> pending;
   validate_references(c, v, pending);
   if (v.instruction.find_first_not_of(" \t\r\n") == std::string::npos)
     throw ConfigError("instruction", "the instruction is empty");
 
-  if (c.policy == "scripted" && !v.task->has_targets())
-    throw ConfigError("--policy",
-                      "task " + v.task->id() + " has no scripted oracle (no block targets)");
+  if (c.policy == "scripted" && !v.task->has_oracle())
+    throw ConfigError("--policy", "task " + v.task->id() + " has no scripted oracle");
   if (c.policy == "replay") {
     if (c.replay.empty()) throw ConfigError("--replay", "--policy replay needs --replay FILE");
     std::ifstream in(c.replay);
@@ -529,7 +531,7 @@ EpisodeSetup::EpisodeSetup(ValidatedConfig config, int operator_fd, std::ostream
   robot_ = std::make_unique<sim::SimRobot>(config_.profile, config_.task->objects_xml());
   config_.task->reset(*robot_, c.seed);
   if (c.policy == "scripted") {
-    oracle_ = std::make_unique<sim::PickPlaceOracle>(*config_.task, *robot_);
+    oracle_ = config_.task->make_oracle(*robot_);
     auto* raw = oracle_.get();
     provider_ = std::make_unique<providers::ScriptedProvider>([raw] { return raw->next_reply(); });
   } else if (c.policy == "noop") {
@@ -610,7 +612,7 @@ void EpisodeSetup::build_references() {
                {{"origin", g.origin}, {"path", g.path}});
     }
   } else if (c.context == "goal_image") {
-    add_goal(config_.task->render_goal(config_.profile), "", "goal_top",
+    add_goal(config_.task->render_goal(config_.profile, c.seed), "", "goal_top",
              {{"origin", "task"}, {"path", nullptr}});
   }
   refs["goal_images"] = goals;
@@ -711,8 +713,12 @@ json EpisodeSetup::final_status(const EpisodeResult& result,
     s["simulator_check"] = {{"available", false}, {"error", e.what()}};
   }
   if (check && check->has_criterion)
-    s["simulator_check"] = {
-        {"available", true}, {"success", check->success}, {"details", check->details}};
+    s["simulator_check"] = {{"available", true},
+                            {"success", check->success},
+                            {"progress", check->progress},
+                            {"details", check->details}};
+  // Task progress in [0, 1] beside the binary outcome (paper Table 2); null without a checker.
+  s["task_progress"] = check && check->has_criterion ? json(check->progress) : json(nullptr);
   if (config_.label == LabelMode::human) {
     const std::string answer = human_answer.value_or("");
     const bool yes = !answer.empty() && (answer[0] == 'y' || answer[0] == 'Y');

@@ -21,7 +21,7 @@
 #include "gptpolicy/context/task_input.hpp"
 #include "gptpolicy/perception/image.hpp"
 #include "gptpolicy/providers/model_api.hpp"
-#include "gptpolicy/sim/oracle.hpp"
+#include "gptpolicy/sim/task.hpp"
 #include "gptpolicy/sim/sim_robot.hpp"
 #include "gptpolicy/sim/task.hpp"
 
@@ -174,7 +174,7 @@ class EpisodeSetup {
   ValidatedConfig config_;
   std::vector<context::Block> references_;
   std::unique_ptr<sim::SimRobot> robot_;
-  std::unique_ptr<sim::PickPlaceOracle> oracle_;
+  std::unique_ptr<sim::Oracle> oracle_;
   std::unique_ptr<providers::Provider> provider_;
   std::unique_ptr<providers::Provider> reviewer_;
   std::unique_ptr<context::FileOperatorChannel> message_file_;

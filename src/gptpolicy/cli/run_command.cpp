@@ -254,10 +254,7 @@ void add_run_commands(CLI::App& app) {
     json all = json::array();
     for (const auto& id : sim::task_ids()) {
       const auto t = sim::make_task(id);
-      all.push_back({{"id", id},
-                     {"title", t->title()},
-                     {"instruction", t->instruction()},
-                     {"success_criterion", t->has_targets()}});
+      all.push_back(t->describe());
       if (!*json_out) std::cout << id << "\t" << t->title() << "\n";
     }
     if (*json_out) std::cout << all.dump(2) << "\n";

@@ -24,7 +24,7 @@ std::array<double, 4> down_quat(double yaw) {
 
 }  // namespace
 
-PickPlaceOracle::PickPlaceOracle(const Task& task, SimRobot& robot)
+PickPlaceOracle::PickPlaceOracle(const BlockArrangementTask& task, SimRobot& robot)
     : task_(task), robot_(robot), attempts_(task.blocks().size(), 0) {}
 
 Eigen::Vector3d PickPlaceOracle::block_in_base(int block, int arm) const {

@@ -6,20 +6,20 @@
 #include <vector>
 
 #include "gptpolicy/sim/sim_robot.hpp"
+#include "gptpolicy/sim/block_task.hpp"
 #include "gptpolicy/sim/task.hpp"
 
 namespace gptpolicy::sim {
 
-class PickPlaceOracle {
+class PickPlaceOracle : public Oracle {
  public:
   //! task must have block targets; robot is the simulator the episode runs in.
-  PickPlaceOracle(const Task& task, SimRobot& robot);
-  //! The next reply, as a model's text.
-  std::string next_reply();
+  PickPlaceOracle(const BlockArrangementTask& task, SimRobot& robot);
+  std::string next_reply() override;
 
  private:
   enum class Phase { approach, open, descend, close, transport, release, retreat };
-  const Task& task_;
+  const BlockArrangementTask& task_;
   SimRobot& robot_;
   std::vector<int> attempts_;  //!< per block
   int block_ = -1;             //!< current block, -1 before the first
