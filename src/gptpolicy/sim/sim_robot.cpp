@@ -73,6 +73,8 @@ void SimRobot::reset() {
   const mjModel* m = model_->get();
   mj_resetData(m, data_.get());
   steps_ = 0;
+  monitor_ = nullptr;
+  marks_.clear();
   for (size_t i = 0; i < arms_.size(); ++i) {
     arms_[i].gripper_command = arms_[i].gripper_reference = 1.0;
     arms_[i].gripper_contact = false;
@@ -171,6 +173,7 @@ void SimRobot::physics_step() {
   // forces of this state are applied at the next step.
   for (const auto& a : arms_)
     for (int d : a.dof) data_->qfrc_applied[d] = data_->qfrc_bias[d];
+  if (monitor_) monitor_(*this);
   if (observer_ && data_->time + 1e-12 >= observer_next_) {
     observer_next_ += observer_period_;
     observer_(*this);

@@ -75,6 +75,13 @@ class SimRobot : public robot::Robot {
   //! period_s <= 0 removes it.
   void set_observer(double period_s, std::function<void(SimRobot&)> observer);
   std::uint64_t steps_taken() const { return steps_; }
+  //! A task's monitor, called after every physics step of the episode, for checks on what
+  //! happened during it (a plug pulled out before it was reinserted), not only on the final
+  //! scene; nullptr removes it. reset() removes it and clears the marks.
+  void set_task_monitor(std::function<void(SimRobot&)> monitor) { monitor_ = std::move(monitor); }
+  //! Per-episode scratch of the task's monitor (name -> value), privileged like body().
+  std::map<std::string, double>& task_marks() { return marks_; }
+  const std::map<std::string, double>& task_marks() const { return marks_; }
   //! The joint reference the arm's servo follows now (the streamed or held target), for
   //! recordings of demonstrations; read-only.
   Eigen::VectorXd joint_target(int arm) const;
@@ -104,6 +111,8 @@ class SimRobot : public robot::Robot {
   double observer_period_ = 0.0;
   double observer_next_ = 0.0;
   std::function<void(SimRobot&)> observer_;
+  std::function<void(SimRobot&)> monitor_;
+  std::map<std::string, double> marks_;
 
   void apply_references();
   void physics_step();
