@@ -14,10 +14,13 @@ DEB_PACKAGES := build-essential cmake pkg-config \
   libjpeg62-turbo-dev libpng-dev ffmpeg \
   libcurl4-openssl-dev libcpp-httplib-dev libssl-dev zlib1g-dev libbrotli-dev \
   libgtest-dev libgmock-dev libbenchmark-dev \
-  chromium
+  chromium jq
 FUZZ_PACKAGES := clang libclang-rt-14-dev
 
-.PHONY: all deps fuzz-deps build test demo demo-protocol bench fuzz format clean
+.PHONY: all deps fuzz-deps build test demo demo-protocol bench oracle fuzz format clean
+
+# The tasks' own references (docs/tasks.md) are cached under the build tree when run from here.
+export GPTPOLICY_CACHE_DIR ?= $(abspath $(BUILD_DIR))/cache
 
 all: build
 
@@ -52,6 +55,12 @@ demo-protocol: build
 # Medians of 5 repetitions; bench_startup times the real binary's start-up (20 runs each).
 bench: build
 	@for b in $(BUILD_DIR)/bin/bench_*; do echo "== $$b"; $$b --benchmark_repetitions=5 --benchmark_report_aggregates_only=true; done
+
+# Scripted-oracle success of every task on seeds 0-19 (YAM, then ARX X5), noop beside it.
+oracle: build
+	@status=0; for r in yam arx_x5; do \
+	  GPTPOLICY_BIN=$(BUILD_DIR)/bin/gptpolicy ./scripts/oracle_success.sh --robot $$r || status=1; \
+	done; exit $$status
 
 # libFuzzer targets (clang, built only here): the reply parser and the three API response
 # parsers, FUZZ_RUNS executions each, each from its seed corpus in fuzz/corpus/<name>.

@@ -4,7 +4,7 @@ target_link_libraries(bench_protocol PRIVATE gptpolicy_protocol benchmark::bench
 add_executable(bench_motion motion_bench.cpp)
 target_link_libraries(bench_motion PRIVATE gptpolicy_motion gptpolicy_robot benchmark::benchmark_main)
 add_executable(bench_sim sim_bench.cpp)
-target_link_libraries(bench_sim PRIVATE gptpolicy_sim benchmark::benchmark_main)
+target_link_libraries(bench_sim PRIVATE gptpolicy_sim gptpolicy_agent benchmark::benchmark_main)
 add_executable(bench_startup startup_bench.cpp)
 target_link_libraries(bench_startup PRIVATE benchmark::benchmark_main)
 target_compile_definitions(bench_startup PRIVATE GPTPOLICY_BINARY="$<TARGET_FILE:gptpolicy>")

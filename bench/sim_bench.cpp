@@ -1,9 +1,15 @@
 // Simulator figures of issue 4: physics steps per second, render time per camera frame, and the
-// real-time factor of an episode with three cameras rendered at 10 Hz.
-#include <chrono>
-
+// real-time factor of an episode with three cameras rendered at 10 Hz; issue 11: the real-time
+// factor of every task's scripted oracle, as `gptpolicy run` runs it.
 #include <benchmark/benchmark.h>
+#include <unistd.h>
 
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+
+#include "gptpolicy/agent/episode_setup.hpp"
+#include "gptpolicy/perception/image.hpp"
 #include "gptpolicy/sim/sim_robot.hpp"
 #include "gptpolicy/sim/task.hpp"
 
@@ -66,5 +72,64 @@ void BM_EpisodeRealTimeFactor(benchmark::State& state) {
   state.counters["frames_per_sim_s"] = frames / sim_s;
 }
 BENCHMARK(BM_EpisodeRealTimeFactor)->Unit(benchmark::kMillisecond)->Iterations(2);
+
+// Drops the runner's reports: the figure is the simulation and the cameras, not the disk.
+class NullObserver : public agent::EpisodeObserver {
+ public:
+  void event(nlohmann::json) override {}
+  void frame(int, const std::string&, const std::vector<std::uint8_t>&,
+             agent::FrameSource) override {}
+  void progress(const nlohmann::json&) override {}
+  void usage(const nlohmann::json&) override {}
+};
+
+constexpr int kOracleDecisions = 12;
+
+// The scripted oracle through the executor for kOracleDecisions decisions (seed 0, context
+// none), the three cameras rendered for every observation and JPEG-encoded every 0.1 s of
+// simulated time (the run's default video): simulated seconds per wall second.
+void BM_TaskOracleRealTimeFactor(benchmark::State& state, const std::string& task) {
+  double sim_s = 0.0, wall_s = 0.0;
+  int decisions = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    agent::EpisodeConfig c;
+    c.task = task;
+    c.context = "none";
+    c.policy = "scripted";
+    c.max_decisions = kOracleDecisions;
+    c.out = (std::filesystem::temp_directory_path() /
+             ("gptpolicy_bench_never_written_" + std::to_string(::getpid())))
+                .string();
+    agent::EpisodeSetup setup(agent::validate(c), -1, std::cerr);
+    NullObserver observer;
+    setup.robot().set_observer(0.1, [](sim::SimRobot& r) {
+      for (const auto& f : r.capture())
+        benchmark::DoNotOptimize(perception::encode_jpeg(f.image, 80));
+    });
+    agent::EpisodeRunner runner(setup.robot(), setup.provider(), observer, setup.options());
+    state.ResumeTiming();
+    const auto start = std::chrono::steady_clock::now();
+    const auto result = runner.run();
+    wall_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    sim_s += result.sim_time_s;
+    decisions += result.decisions;
+    setup.robot().set_observer(0.0, nullptr);
+  }
+  state.counters["real_time_factor"] = wall_s > 0 ? sim_s / wall_s : 0.0;
+  state.counters["decisions"] = benchmark::Counter(decisions, benchmark::Counter::kAvgIterations);
+  state.counters["sim_s"] = benchmark::Counter(sim_s, benchmark::Counter::kAvgIterations);
+}
+
+// One benchmark per task with an oracle, registered from the task files at start-up.
+[[maybe_unused]] const bool kRegistered = [] {
+  for (const auto& id : sim::task_ids())
+    if (sim::make_task(id)->has_oracle())
+      benchmark::RegisterBenchmark(("BM_TaskOracleRealTimeFactor/" + id).c_str(),
+                                   BM_TaskOracleRealTimeFactor, id)
+          ->Unit(benchmark::kSecond)
+          ->Iterations(1);
+  return true;
+}();
 
 }  // namespace

@@ -30,7 +30,12 @@ TEST(DemoRecordCommand, RefusesBadFlagsBeforeCreatingTheDirectory) {
   };
   for (const Case& c :
        {Case{" --fps 0", "--fps"}, Case{" --fps 500", "--fps"}, Case{" --fps fast", "--fps"},
-        Case{" --robot nobody", "--robot"}, Case{" --max-decisions 0", "--max-decisions"}}) {
+        Case{" --robot nobody", "--robot"}, Case{" --max-decisions 0", "--max-decisions"},
+        Case{" --cameras ceiling", "--cameras"}, Case{" --cameras top,top", "--cameras"},
+        Case{" --keyframes 1", "--keyframes"}, Case{" --keyframes 25", "--keyframes"},
+        // Three views hold at most 48 / 3 = 16 keyframes; one view 24.
+        Case{" --keyframes 17", "--keyframes"},
+        Case{" --cameras top --keyframes 25", "--keyframes"}}) {
     const auto r = run_binary(base + c.args, "", true);
     EXPECT_EQ(r.exit_code, 2) << c.args << ": " << r.out;
     EXPECT_NE(r.out.find(c.names), std::string::npos) << c.args << ": " << r.out;
@@ -98,6 +103,31 @@ TEST(DemoRecordCommand, RecordsVideosActionsStagesAndAPreparedDemo) {
   EXPECT_EQ(demo.source, "robot");
   EXPECT_FALSE(demo.keyframes.empty());
   EXPECT_EQ(demo.cameras.front(), "top");
+  fs::remove_all(out);
+}
+
+TEST(DemoRecordCommand, RecordsOnlyTheCamerasAskedForAndAimsAtTheKeyframeCount) {
+  const fs::path out = gptpolicy::test::fresh_temp_dir("demo_record_cameras");
+  const auto r = run_binary(
+      "demo record --task arrange_t_shape --seed 2 --fps 2 --max-decisions 6 "
+      "--cameras left_wrist,top --keyframes 3 --out " +
+          out.string(),
+      "", true);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const json rec = read_json(out / "recording.json");
+  // The simulator's order, whatever the order asked.
+  EXPECT_EQ(rec["cameras"], json({"top", "left_wrist"}));
+  EXPECT_TRUE(fs::exists(out / "video" / "top.mp4"));
+  EXPECT_TRUE(fs::exists(out / "video" / "left_wrist.mp4"));
+  EXPECT_FALSE(fs::exists(out / "video" / "right_wrist.mp4"));
+  const auto demo = gptpolicy::context::load_demonstration(out);
+  EXPECT_EQ(demo.cameras, (std::vector<std::string>{"top", "left_wrist"}));
+  EXPECT_GE(demo.keyframes.size(), 2u);
+  EXPECT_LE(demo.keyframes.size(), 3u);
+  for (const auto& k : demo.keyframes) {
+    EXPECT_EQ(k.images.size(), 2u);
+    EXPECT_FALSE(k.images.count("right_wrist"));
+  }
   fs::remove_all(out);
 }
 

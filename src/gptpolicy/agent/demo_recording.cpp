@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -9,6 +10,7 @@
 #include <sstream>
 
 #include "gptpolicy/context/action_log.hpp"
+#include "gptpolicy/context/keyframe_selection.hpp"
 #include "gptpolicy/geometry/pose.hpp"
 #include "gptpolicy/perception/image.hpp"
 
@@ -43,8 +45,13 @@ std::vector<double> to_vector(const Eigen::VectorXd& v) {
 // cameras every 1 / fps of simulated time, counted from the start so nothing drifts.
 class DemoSampler {
  public:
-  DemoSampler(sim::SimRobot& robot, fs::path video_parts, double fps, double rate)
-      : robot_(robot), parts_(std::move(video_parts)), fps_(fps), rate_(rate) {}
+  DemoSampler(sim::SimRobot& robot, fs::path video_parts, double fps, double rate,
+              std::vector<std::string> only)
+      : robot_(robot),
+        parts_(std::move(video_parts)),
+        fps_(fps),
+        rate_(rate),
+        only_(std::move(only)) {}
 
   void start() {
     start_s_ = robot_.now();
@@ -73,6 +80,7 @@ class DemoSampler {
   sim::SimRobot& robot_;
   fs::path parts_;
   double fps_, rate_;
+  std::vector<std::string> only_;  //!< cameras kept; empty: all
   double start_s_ = 0.0;
   long rows_due_ = 0, frames_due_ = 0;
   std::string error_;
@@ -100,8 +108,13 @@ class DemoSampler {
     log.rows.push_back(std::move(row));
   }
 
+  bool kept(const std::string& camera) const {
+    return only_.empty() || std::find(only_.begin(), only_.end(), camera) != only_.end();
+  }
+
   void capture(double t) {
-    const auto frames = robot_.capture();
+    auto frames = robot_.capture();
+    std::erase_if(frames, [this](const auto& f) { return !kept(f.camera); });
     if (frames.empty()) return;
     if (cameras.empty())
       for (const auto& f : frames) cameras.push_back(f.camera);
@@ -151,12 +164,36 @@ class NoteObserver : public EpisodeObserver {
 
 }  // namespace
 
+const std::vector<std::string>& simulator_cameras() {
+  // The cameras sim::SimRobot renders (sim_robot.cpp), in its order.
+  static const std::vector<std::string> names = {"top", "left_wrist", "right_wrist"};
+  return names;
+}
+
 ValidatedConfig validate_demo_recording(const DemoRecordingConfig& c) {
   if (!(c.video_fps > 0.0) || c.video_fps > 60.0)
     throw ConfigError("--fps", "the video rate must be in (0, 60] frames per second");
   if (!(c.action_rate_hz > 0.0) || c.action_rate_hz > 500.0)
     throw ConfigError("--action-rate", "the action-log rate must be in (0, 500] Hz");
   if (c.max_decisions <= 0) throw ConfigError("--max-decisions", "must be positive");
+  const auto& known = simulator_cameras();
+  for (std::size_t i = 0; i < c.cameras.size(); ++i) {
+    if (std::find(known.begin(), known.end(), c.cameras[i]) == known.end())
+      throw ConfigError("--cameras",
+                        "\"" + c.cameras[i] + "\" is not a camera (top, left_wrist, right_wrist)");
+    if (std::find(c.cameras.begin(), c.cameras.begin() + static_cast<long>(i), c.cameras[i]) !=
+        c.cameras.begin() + static_cast<long>(i))
+      throw ConfigError("--cameras", "\"" + c.cameras[i] + "\" is named twice");
+  }
+  if (c.keyframes != 0) {
+    const int views = static_cast<int>(c.cameras.empty() ? known.size() : c.cameras.size());
+    const int limit = context::keyframe_limit(views);
+    if (c.keyframes < 2 || c.keyframes > limit)
+      throw ConfigError("--keyframes", "must be between 2 (first and last) and " +
+                                           std::to_string(limit) + " for " + std::to_string(views) +
+                                           " view(s) (at most 48 images), not " +
+                                           std::to_string(c.keyframes));
+  }
   if (c.out.empty()) throw ConfigError("--out", "a directory for the recording is required");
   if (c.task.empty()) throw ConfigError("--task", "a task id is required (gptpolicy tasks)");
   EpisodeConfig e;
@@ -182,7 +219,7 @@ DemoRecording record_demonstration(ValidatedConfig validated, const DemoRecordin
   if (ec) throw std::runtime_error("cannot create " + rec.dir.string() + ": " + ec.message());
 
   DemoSampler sampler(setup.robot(), rec.dir / "video" / ".parts", config.video_fps,
-                      config.action_rate_hz);
+                      config.action_rate_hz, config.cameras);
   NoteObserver observer(setup.robot());
   sampler.start();
   setup.robot().set_observer(setup.robot().timestep(),
@@ -220,6 +257,7 @@ json recording_manifest(const DemoRecording& r, const json& videos, const json& 
           {"fps", r.config.video_fps},
           {"action_rate_hz", r.config.action_rate_hz},
           {"cameras", r.cameras},
+          {"keyframes_target", r.config.keyframes > 0 ? json(r.config.keyframes) : json(nullptr)},
           {"video_start_s", r.video_start_s},
           {"video_frames", r.frame_times_s.size()},
           {"frame_times_s", r.frame_times_s},

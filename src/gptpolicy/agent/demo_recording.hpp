@@ -22,8 +22,15 @@ struct DemoRecordingConfig {
   double video_fps = 10.0;       //!< frames per simulated second, (0, 60]
   double action_rate_hz = 30.0;  //!< action-log rows per simulated second, (0, 500]
   int max_decisions = 200;
+  //! Cameras recorded, in the simulator's order whatever the order given; empty: all of them.
+  std::vector<std::string> cameras;
+  //! Keyframes the heuristic selection aims at and never exceeds; 0: its default (14).
+  int keyframes = 0;
   std::filesystem::path out;  //!< must not exist, or be an empty directory
 };
+
+//! The simulator's cameras, top first (what --cameras may name).
+const std::vector<std::string>& simulator_cameras();
 
 //! One decision of the scripted policy: its tool and note at its simulated time.
 struct StageAnnotation {

@@ -328,10 +328,17 @@ void validate_references(const EpisodeConfig& c, ValidatedConfig& v,
       v.goal_images.push_back(std::move(f));
     }
   }
-  if (demo_context && v.demonstrations.empty())
-    throw ConfigError("--demo", "--context " + c.context +
-                                    " needs --demo DIR (a prepared demonstration) or "
-                                    "demonstrations in --input");
+  // Without one given, the task's own reference for the condition, made last in validate.
+  if (demo_context && v.demonstrations.empty()) {
+    const bool own = c.task_demonstration && v.task->supports(c.context) &&
+                     v.task->info().references.contains(c.context);
+    if (!own)
+      throw ConfigError("--demo", "--context " + c.context +
+                                      " needs --demo DIR (a prepared demonstration) or "
+                                      "demonstrations in --input (task " +
+                                      v.task->id() + " has no " + c.context +
+                                      " reference of its own)");
+  }
   if (!c.history_from.empty()) {
     if (!takes_any_reference(c.context))
       throw ConfigError("--history-from",
@@ -497,6 +504,16 @@ ValidatedConfig validate(const EpisodeConfig& c) {
   context::load_system_prompt();  // throws naming the file when the prompt is missing
   // Last: decoding is the slow part, and it only writes to the cache or a temporary directory.
   for (const auto& p : pending) prepare_raw(c, v, p);
+  if (is_demo_context(c.context) && v.demonstrations.empty()) {
+    const TaskDemonstration own = c.task_demonstration(*v.task, v.profile, c.context);
+    ShownDemonstration s = load_shown(c.context, own.dir, std::nullopt, "--context", "");
+    s.origin = "task";
+    s.preparation = own.preparation;
+    s.prepared_dir = own.dir;
+    s.run_copy = "inputs/task_reference";  // the run keeps what it was shown
+    s.path = (v.run_dir / s.run_copy).string();
+    v.demonstrations.push_back(std::move(s));
+  }
   return v;
 }
 

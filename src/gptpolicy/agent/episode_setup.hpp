@@ -6,6 +6,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <iosfwd>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -26,6 +27,17 @@
 #include "gptpolicy/sim/task.hpp"
 
 namespace gptpolicy::agent {
+
+//! A task's own prepared demonstration (demo.json) for one condition, and how it was found.
+struct TaskDemonstration {
+  std::filesystem::path dir;
+  std::string preparation;  //!< "new" or "cached"
+};
+
+//! Produces a task's own demonstration for a demonstration condition (the CLI's task
+//! references); throws ConfigError naming the option.
+using TaskDemonstrationSource = std::function<TaskDemonstration(
+    const sim::Task& task, const robot::RobotProfile& profile, const std::string& condition)>;
 
 //! The options of `gptpolicy run` as plain values (defaults are the command's).
 struct EpisodeConfig {
@@ -58,6 +70,9 @@ struct EpisodeConfig {
   std::string input;              //!< --input TASK.json: instruction and references
   std::string history_from;       //!< --history-from RUN: an earlier run's retained turns
   std::string operator_messages;  //!< --operator-messages PATH: a file or FIFO
+  //! Without a demonstration given, a demonstration condition shows the task's own from here
+  //! (called last in validate, after every other check); unset: --demo or --input is needed.
+  TaskDemonstrationSource task_demonstration;
 };
 
 //! A configuration that cannot run: names the option (e.g. "--history") and why.

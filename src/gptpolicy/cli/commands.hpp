@@ -14,8 +14,11 @@ void add_motion_commands(CLI::App& app);
 //! `sim render`
 void add_sim_commands(CLI::App& app);
 
-//! `run`, `tasks`, `view`
+//! `run`, `check`, `view`
 void add_run_commands(CLI::App& app);
+
+//! `tasks [--json]`, `tasks references`
+void add_task_commands(CLI::App& app);
 
 //! `demo prepare` (and `demo record` through add_demo_record_command)
 void add_demo_commands(CLI::App& app);

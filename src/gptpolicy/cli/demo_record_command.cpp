@@ -6,6 +6,7 @@
 
 #include "gptpolicy/agent/demo_recording.hpp"
 #include "gptpolicy/cli/commands.hpp"
+#include "gptpolicy/cli/recorded_demo.hpp"
 #include "gptpolicy/context/demo_preparation.hpp"
 #include "gptpolicy/interrupt.hpp"
 #include "gptpolicy/record/video_encoder.hpp"
@@ -16,26 +17,11 @@ namespace {
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-
 // demo.json through the keyframe helper's preparation: the top view first, Video + Action.
 json prepare_demo(const agent::DemoRecording& rec, const std::string& robot_name) {
-  context::DemoPreparationOptions o;
-  std::vector<std::string> cameras = rec.cameras;
-  std::stable_partition(cameras.begin(), cameras.end(),
-                        [](const std::string& c) { return c == "top"; });
-  for (const auto& c : cameras) o.views.push_back({c, rec.dir / "video" / (c + ".mp4")});
-  o.actions = rec.dir / "actions.jsonl";
-  o.mode = context::DemoMode::video_action;
-  o.source = "robot";
-  o.instruction = rec.instruction;
-  o.title = rec.config.task + " (seed " + std::to_string(rec.config.seed) + ")";
-  o.source_robot = robot_name;
-  for (const auto& s : rec.stages) o.stages.push_back({s.t_s, s.tool, s.note});
-  o.alignment.log_time_at_video_start = rec.video_start_s;
-  o.out = rec.dir;
-  o.progress = &std::cerr;
   try {
-    const auto r = context::prepare_demonstration(o);
+    const auto r =
+        prepare_recording(rec, robot_name, context::DemoMode::video_action, rec.dir, &std::cerr);
     return {
         {"file", "demo.json"}, {"keyframes", r.demo.keyframes.size()}, {"warnings", r.warnings}};
   } catch (const context::DemoPreparationError& e) {
@@ -103,6 +89,12 @@ void add_demo_record_command(CLI::App& demo) {
       ->capture_default_str();
   rec->add_option("--max-decisions", c->max_decisions, "Decision budget of the scripted episode")
       ->capture_default_str();
+  rec->add_option("--cameras", c->cameras,
+                  "Cameras recorded, comma-separated: top, left_wrist, right_wrist (default: all)")
+      ->delimiter(',');
+  rec->add_option("--keyframes", c->keyframes,
+                  "Keyframes the heuristic selection aims at, at most (default: 14; at most "
+                  "min(24, 48 / cameras))");
   rec->callback([c, out] {
     c->out = *out;
     record(*c);

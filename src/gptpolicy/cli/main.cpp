@@ -10,6 +10,7 @@ int main(int argc, char** argv) {
   gptpolicy::cli::add_motion_commands(app);
   gptpolicy::cli::add_sim_commands(app);
   gptpolicy::cli::add_run_commands(app);
+  gptpolicy::cli::add_task_commands(app);
   gptpolicy::cli::add_demo_commands(app);
   try {
     app.parse(argc, argv);

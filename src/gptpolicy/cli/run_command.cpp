@@ -1,4 +1,4 @@
-// `gptpolicy run`, `gptpolicy tasks`, `gptpolicy view`: one simulated episode end to end.
+// `gptpolicy run`, `gptpolicy check`, `gptpolicy view`: one simulated episode end to end.
 #include <unistd.h>
 
 #include <csignal>
@@ -9,6 +9,7 @@
 
 #include "gptpolicy/agent/episode_setup.hpp"
 #include "gptpolicy/cli/commands.hpp"
+#include "gptpolicy/cli/task_references.hpp"
 #include "gptpolicy/interrupt.hpp"
 #include "gptpolicy/record/run_recorder.hpp"
 
@@ -245,19 +246,10 @@ void add_run_commands(CLI::App& app) {
     std::cout << "ping: ok (" << std::fixed << std::setprecision(2)
               << r->usage.value("latency_s", 0.0) << " s)\n";
   });
-  run->callback([o] { run_episode(*o); });
-
-  auto json_out = std::make_shared<bool>(false);
-  auto* tasks = app.add_subcommand("tasks", "List the tasks");
-  tasks->add_flag("--json", *json_out, "As JSON");
-  tasks->callback([json_out] {
-    json all = json::array();
-    for (const auto& id : sim::task_ids()) {
-      const auto t = sim::make_task(id);
-      all.push_back(t->describe());
-      if (!*json_out) std::cout << id << "\t" << t->title() << "\n";
-    }
-    if (*json_out) std::cout << all.dump(2) << "\n";
+  run->callback([o] {
+    // A demonstration condition without --demo / --input shows the task's own reference.
+    o->task_demonstration = task_demonstration_source(o->robot, std::cerr);
+    run_episode(*o);
   });
 
   auto view_dir = std::make_shared<std::string>();
