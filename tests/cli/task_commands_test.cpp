@@ -78,12 +78,14 @@ TEST(TasksCommand, TextShowsOneBlockPerTaskWithEverything) {
       EXPECT_NE(b.find("    " + condition + ": " + text.get<std::string>() + "\n"),
                 std::string::npos)
           << id << " " << condition;
-    if (!t["success"].get<std::string>().empty())
+    if (!t["success"].get<std::string>().empty()) {
       EXPECT_NE(b.find("  success: " + t["success"].get<std::string>() + "\n"), std::string::npos)
           << id;
-    if (!t["progress"].get<std::string>().empty())
+    }
+    if (!t["progress"].get<std::string>().empty()) {
       EXPECT_NE(b.find("  progress: " + t["progress"].get<std::string>() + "\n"), std::string::npos)
           << id;
+    }
     for (const auto& [name, value] : t["thresholds"].items())
       EXPECT_NE(b.find(" " + name + "=" + value.dump()), std::string::npos) << id << " " << name;
     EXPECT_NE(b.find(std::string("  oracle: ") + (t["oracle"].get<bool>() ? "yes" : "no") + "\n"),
@@ -200,7 +202,8 @@ TEST_F(TaskReferenceTest, ARunMakesTheReferenceOnceAndBothModesShareItsImages) {
   ASSERT_EQ(r2.exit_code, 0) << r2.out;
   EXPECT_EQ(r2.out.find("task reference: recording"), std::string::npos) << r2.out;
   EXPECT_EQ(cache_entries().size(), 1u);
-  const json& d2 = read_json(run2 / "protocol.json")["references"]["demonstrations"][0];
+  const json p2 = read_json(run2 / "protocol.json");
+  const json& d2 = p2["references"]["demonstrations"][0];
   EXPECT_EQ(d2["preparation"], "cached");
   EXPECT_EQ(d2["mode"], "video");
 
