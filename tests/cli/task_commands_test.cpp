@@ -94,7 +94,8 @@ TEST(TasksCommand, TextShowsOneBlockPerTaskWithEverything) {
   }
   // The worked example, against its file.
   const json t_shape = read_json(kAssets / "tasks" / "arrange_t_shape.json");
-  EXPECT_NE(r.out.find("arrange_t_shape: Arrange T Shape\n"), std::string::npos);
+  EXPECT_NE(r.out.find("arrange_t_shape: " + t_shape["title"].get<std::string>() + "\n"),
+            std::string::npos);
   EXPECT_NE(r.out.find("position_tolerance_m=0.015"), std::string::npos);
   EXPECT_NE(r.out.find("  conditions: none, goal_image\n"), std::string::npos);
 }
