@@ -202,6 +202,9 @@ TaskReference ensure_task_reference(const sim::Task& task, const robot::RobotPro
   progress << "task reference: " << rec.result.decisions << " decisions, "
            << rec.frame_times_s.size() << " frames per camera, outcome "
            << rec.status.value("outcome", "unlabeled") << "; encoding videos\n";
+  if (rec.status.value("outcome", "") != "success")  // kept: still what the oracle shows
+    progress << "task reference: warning: the scripted episode did not succeed (max_decisions "
+             << spec.max_decisions << "); the reference shows it as it ended\n";
   json videos = json::array();
   for (const auto& v : record::encode_videos(rec.dir, spec.fps)) {
     if (!v.ok)
