@@ -1,0 +1,236 @@
+#include "gptpolicy/sim/tasks/unscrew_bottle_cap.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "gptpolicy/agent/episode.hpp"
+#include "gptpolicy/providers/offline.hpp"
+#include "gptpolicy/robot/robot_profile.hpp"
+
+namespace gptpolicy::sim::tasks {
+namespace {
+
+using nlohmann::json;
+
+constexpr double kTwoPi = 2.0 * M_PI;
+
+struct CapScene {
+  std::unique_ptr<Task> task = make_task("unscrew_bottle_cap");
+  const UnscrewBottleCapTask& cap = dynamic_cast<const UnscrewBottleCapTask&>(*task);
+  SimRobot robot;
+  explicit CapScene(unsigned seed = 0, const std::string& arm = "yam", bool cameras = false)
+      : robot(robot::load_robot_profile(arm), task->objects_xml(),
+              {.image_width = 160, .image_height = 120, .cameras = cameras}) {
+    task->reset(robot, seed);
+  }
+  const mjModel* m() const { return robot.model(); }
+  int joint(const char* name) const { return mj_name2id(m(), mjOBJ_JOINT, name); }
+  double& qpos(const char* name) { return robot.data()->qpos[m()->jnt_qposadr[joint(name)]]; }
+  double* cap_wrench() {
+    return robot.data()->xfrc_applied + 6 * mj_name2id(m(), mjOBJ_BODY, "cap");
+  }
+  //! The cap's height above its seated height, from its world pose.
+  double cap_rise() {
+    return robot.body("cap").pose.position.z() - cap.spec().seated_cap_z() - 1e-4;
+  }
+  //! The scripted end state: the thread run out, the cap on the table at distance d (m) from the
+  //! bottle's axis, on the side towards the robot.
+  void unscrewed_with_cap_at(double d) {
+    const auto& s = cap.spec();
+    qpos("cap_thread_turn") = s.thread_end_rad();
+    qpos("cap_thread_rise") = s.pitch_m * s.turns;
+    UnscrewBottleCapTask::set_cap_on_thread(robot, false);
+    const auto b = robot.body("bottle").pose.position;
+    geometry::Pose p;
+    p.position = {b.x() - d, b.y(), s.cap_half_height};
+    robot.set_body_pose("cap", p);
+  }
+  void tilt_bottle(double angle) {
+    auto p = robot.body("bottle").pose;
+    p.orientation =
+        Eigen::Quaterniond(Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitY())) * p.orientation;
+    robot.set_body_pose("bottle", p);
+  }
+};
+
+TEST(UnscrewBottleCap, TheTaskFileNamesItsConditionsAndThresholds) {
+  CapScene s;
+  EXPECT_TRUE(s.task->supports("robot_video"));
+  EXPECT_TRUE(s.task->supports("robot_video_action"));
+  EXPECT_FALSE(s.task->supports("goal_image"));
+  EXPECT_NE(s.task->instruction_for("robot_video").find("demonstration"), std::string::npos);
+  EXPECT_EQ(s.task->info().thresholds["separation_min_m"], s.cap.spec().separation_min_m);
+  EXPECT_EQ(s.task->info().thresholds["turns_needed"], s.cap.spec().turns);
+  EXPECT_GE(s.cap.spec().turns, 2.0);  // more than the wrist can turn in one motion
+  EXPECT_TRUE(s.task->has_oracle());
+}
+
+TEST(UnscrewBottleCap, ABrokenSpecNamesTheField) {
+  std::ifstream in(std::string(GPTPOLICY_SOURCE_DIR) + "/assets/tasks/unscrew_bottle_cap.json");
+  const json good = json::parse(in);
+  auto message = [](const json& spec) {
+    try {
+      make_task_from_spec(spec);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(message(good), "accepted");
+  auto bad = good;
+  bad.erase("thread");
+  EXPECT_NE(message(bad).find("\"thread\": is missing"), std::string::npos) << message(bad);
+  bad = good;
+  bad["thread"]["pitch_m"] = "fine";
+  EXPECT_NE(message(bad).find("thread.pitch_m\": is not a finite number"), std::string::npos);
+  bad = good;
+  bad["cap"]["radius_m"] = 0.01;  // narrower than the neck
+  EXPECT_NE(message(bad).find("cap.radius_m"), std::string::npos) << message(bad);
+  bad = good;
+  bad["success"] = nullptr;
+  EXPECT_NE(message(bad).find("\"success\": is not an object"), std::string::npos);
+}
+
+TEST(UnscrewBottleCap, SameSeedSameSceneAndSeedsDiffer) {
+  CapScene a(7), b(7), c(8);
+  const int nq = a.m()->nq;
+  EXPECT_EQ(std::vector<double>(a.robot.data()->qpos, a.robot.data()->qpos + nq),
+            std::vector<double>(b.robot.data()->qpos, b.robot.data()->qpos + nq));
+  EXPECT_NE(a.robot.body("bottle").pose.position.x(), c.robot.body("bottle").pose.position.x());
+  // Seated: the cap rests on the thread at its start, the bottle upright on the table.
+  EXPECT_NEAR(a.cap_rise(), 0.0, 5e-4);
+  EXPECT_NEAR(UnscrewBottleCapTask::turns_unscrewed(a.robot), 0.0, 1e-3);
+  EXPECT_TRUE(UnscrewBottleCapTask::cap_on_thread(a.robot));
+}
+
+TEST(UnscrewBottleCap, TheCheckPassesOnAnUnscrewedCapAndFailsOnTheInitialScene) {
+  CapScene s(3);
+  auto initial = s.task->check(s.robot);
+  EXPECT_TRUE(initial.has_criterion);
+  EXPECT_FALSE(initial.success);
+  EXPECT_LT(initial.progress, 0.01);
+  s.unscrewed_with_cap_at(0.1);
+  s.robot.hold(0.3);  // at rest on the table
+  const auto done = s.task->check(s.robot);
+  EXPECT_TRUE(done.success) << done.details.dump();
+  EXPECT_EQ(done.progress, 1.0);
+  EXPECT_NEAR(done.details["cap_separation_m"].get<double>(), 0.1, 0.005);
+}
+
+TEST(UnscrewBottleCap, NearMissesJustOutsideEachThresholdFail) {
+  const double sep = CapScene().cap.spec().separation_min_m;
+  const double tilt = CapScene().cap.spec().bottle_tilt_max_rad;
+  const double rest = CapScene().cap.spec().bottle_rest_height_tolerance_m;
+  {  // the cap just inside / outside the separation
+    CapScene s(4);
+    s.unscrewed_with_cap_at(sep + 0.003);
+    EXPECT_TRUE(s.task->check(s.robot).success) << s.task->check(s.robot).details.dump();
+    s.unscrewed_with_cap_at(sep - 0.003);
+    const auto c = s.task->check(s.robot);
+    EXPECT_FALSE(c.success) << c.details.dump();
+    EXPECT_GT(c.progress, 0.89);
+    EXPECT_LT(c.progress, 1.0);
+  }
+  {  // the bottle tilted just inside / outside
+    CapScene s(5);
+    s.unscrewed_with_cap_at(0.1);
+    s.tilt_bottle(tilt - 0.02);
+    EXPECT_TRUE(s.task->check(s.robot).success) << s.task->check(s.robot).details.dump();
+    s.tilt_bottle(0.04);
+    EXPECT_FALSE(s.task->check(s.robot).success) << s.task->check(s.robot).details.dump();
+  }
+  {  // the bottle lifted just inside / outside the rest tolerance
+    CapScene s(6);
+    s.unscrewed_with_cap_at(0.1);
+    auto p = s.robot.body("bottle").pose;
+    p.position.z() = rest - 0.001;
+    s.robot.set_body_pose("bottle", p);
+    EXPECT_TRUE(s.task->check(s.robot).success) << s.task->check(s.robot).details.dump();
+    p.position.z() = rest + 0.001;
+    s.robot.set_body_pose("bottle", p);
+    EXPECT_FALSE(s.task->check(s.robot).success);
+  }
+  {  // far from the bottle but still on the thread (not run out): not separated
+    CapScene s(7);
+    s.unscrewed_with_cap_at(0.1);
+    UnscrewBottleCapTask::set_cap_on_thread(s.robot, true);
+    EXPECT_FALSE(s.task->check(s.robot).success);
+  }
+}
+
+TEST(UnscrewBottleCapPhysics, PullingUpWithoutTurningDoesNotFreeTheCap) {
+  CapScene s(1);
+  s.cap_wrench()[2] = 6.0;  // N up, more than the fingers' grip can pull (about 3 N)
+  s.robot.step(1000);       // 2 s
+  EXPECT_LT(s.cap_rise(), 5e-4);
+  EXPECT_LT(std::abs(UnscrewBottleCapTask::turns_unscrewed(s.robot)), 0.01);
+  EXPECT_TRUE(UnscrewBottleCapTask::cap_on_thread(s.robot));
+  EXPECT_FALSE(s.task->check(s.robot).success);
+  // A torque below the thread's friction does not turn it either: the cap does not spin off.
+  s.cap_wrench()[2] = 0.0;
+  s.cap_wrench()[5] = 0.5 * s.cap.spec().frictionloss_nm;
+  s.robot.step(1000);
+  EXPECT_LT(std::abs(UnscrewBottleCapTask::turns_unscrewed(s.robot)), 0.01);
+}
+
+TEST(UnscrewBottleCapPhysics, TwistingRaisesTheCapByThePitchAndFreesItAtTheThreadsEnd) {
+  CapScene s(2);
+  const auto& spec = s.cap.spec();
+  double* w = s.cap_wrench();
+  w[5] = 4 * spec.frictionloss_nm;  // counter-clockwise seen from above: unscrews
+  // One turn: the cap rises by one pitch, still held by the thread.
+  for (int i = 0; i < 5000 && UnscrewBottleCapTask::turns_unscrewed(s.robot) < 1.0; ++i)
+    s.robot.step(10);
+  ASSERT_GE(UnscrewBottleCapTask::turns_unscrewed(s.robot), 1.0);
+  EXPECT_NEAR(s.cap_rise(), spec.pitch_m, 3e-4);
+  EXPECT_TRUE(UnscrewBottleCapTask::cap_on_thread(s.robot));
+  w[2] = 1.0;  // a light pull does not take it off before the thread ends
+  s.robot.step(250);
+  EXPECT_LT(s.cap_rise(), 2 * spec.pitch_m);
+  EXPECT_TRUE(UnscrewBottleCapTask::cap_on_thread(s.robot));
+  for (int i = 0; i < 20000 && UnscrewBottleCapTask::cap_on_thread(s.robot); ++i) s.robot.step(10);
+  EXPECT_FALSE(UnscrewBottleCapTask::cap_on_thread(s.robot));
+  EXPECT_NEAR(UnscrewBottleCapTask::turns_unscrewed(s.robot), spec.turns, 0.01);
+  EXPECT_GT(s.robot.task_marks().count("thread_released_at_s"), 0u);
+  // Free now: the same light pull lifts it away.
+  w[5] = 0.0;
+  w[2] = 3 * spec.cap_mass * 9.81;
+  s.robot.step(250);
+  EXPECT_GT(s.cap_rise(), spec.pitch_m * spec.turns + 0.01);
+  w[2] = 0.0;
+}
+
+TEST(UnscrewBottleCap, NoopFailsOnTheHeldInitialScene) {
+  CapScene s(0);
+  s.robot.hold(1.0);
+  const auto c = s.task->check(s.robot);
+  EXPECT_FALSE(c.success);
+  EXPECT_LT(c.progress, 0.01);
+}
+
+struct NullObserver : agent::EpisodeObserver {
+  void event(json) override {}
+  void frame(int, const std::string&, const std::vector<std::uint8_t>&,
+             agent::FrameSource) override {}
+  void progress(const json&) override {}
+  void usage(const json&) override {}
+};
+
+TEST(UnscrewBottleCap, TheScriptedOracleUnscrewsTheCapThroughTheRunner) {
+  CapScene s(1, "yam", true);
+  const auto oracle = s.task->make_oracle(s.robot);
+  ASSERT_NE(oracle, nullptr);
+  providers::ScriptedProvider p([&] { return oracle->next_reply(); });
+  NullObserver obs;
+  const auto r =
+      agent::EpisodeRunner(s.robot, p, obs, {.instruction = s.task->instruction()}).run();
+  EXPECT_EQ(std::string(agent::to_string(r.model_outcome)), "done") << r.message;
+  const auto c = s.task->check(s.robot);
+  EXPECT_TRUE(c.success) << c.details.dump(1);
+  // Several twists with regrasps: the wrist cannot turn the 2.25 turns in one motion.
+  EXPECT_GE(s.robot.task_marks().at("max_turns"), s.cap.spec().turns - 0.01);
+}
+
+}  // namespace
+}  // namespace gptpolicy::sim::tasks
