@@ -69,7 +69,7 @@ class UnscrewCapOracle : public Oracle {
         // The gripper is symmetric under a half turn: centre the stroke on the wrist's range.
         start_yaw_ = phi + center_offset_ - stroke_ / 2;
         phase_ = Phase::open;
-        return move({{cap.x(), cap.y(), cap.z() + 0.04, start_yaw_}}, "move above the bottle cap");
+        return move({{cap.x(), cap.y(), cap.z() + 0.02, start_yaw_}}, "move above the bottle cap");
       }
       case Phase::open:
         phase_ = Phase::descend;
@@ -116,6 +116,14 @@ class UnscrewCapOracle : public Oracle {
                     "turn the wrist back around the cap");
       case Phase::carry: {
         const Eigen::Vector3d b = robot_.body("bottle").pose.position;
+        // Never drag the cap sideways through the neck: it must be above it first.
+        const double clearance =
+            robot_.body("cap").pose.position.z() - s.cap_half_height - (b.z() + s.neck_top_z());
+        if (clearance < 0.012) {
+          if (++lifts_ > 2) return finish("the cap could not be lifted clear of the bottle");
+          return move({{tcp.x(), tcp.y(), tcp.z() + 0.012, start_yaw_ + stroke_}},
+                      "lift the cap a little higher off the bottle");
+        }
         const Eigen::Vector3d place_world(b.x() + place_dx_, b.y() + side_ * place_dy_,
                                           s.cap_half_height + kGraspLift + 0.004);
         const Eigen::Vector3d p = in_base(place_world);
@@ -153,14 +161,14 @@ class UnscrewCapOracle : public Oracle {
     finished
   };
   static constexpr double kGraspLift = 0.002;  //!< TCP above the cap's centre at a grasp
-  static constexpr double kLift = 0.035;       //!< the cap's bottom then clears the neck by ~2.5 cm
+  static constexpr double kLift = 0.025;       //!< the cap's bottom then clears the neck by ~3 cm
   static constexpr double place_dx_ = -0.09, place_dy_ = 0.05;
   const UnscrewBottleCapTask& task_;
   SimRobot& robot_;
   int arm_ = 0;
   double side_ = 1.0;
   double stroke_ = 2.6, center_offset_ = 0.0, start_yaw_ = 0.0;
-  int max_twists_ = 12, planned_ = 6, twists_ = 0, misses_ = 0;
+  int max_twists_ = 12, planned_ = 6, twists_ = 0, misses_ = 0, lifts_ = 0;
   Phase phase_ = Phase::approach;
 
   Eigen::Vector3d in_base(const Eigen::Vector3d& world) const {
@@ -305,11 +313,11 @@ std::string UnscrewBottleCapTask::objects_xml() const {
        num(s.bottle_mass * 0.02) + "\" rgba=\"0.85 0.9 0.95 1\"/>";
   // The thread: a massless-looking nut on the bottle axis; rise = pitch * turns (equality below).
   x += "<body name=\"cap_nut\" pos=\"0 0 " + num(s.seated_cap_z()) + "\">";
-  x += "<inertial pos=\"0 0 0\" mass=\"0.001\" diaginertia=\"1e-8 1e-8 1e-8\"/>";
+  x += "<inertial pos=\"0 0 0\" mass=\"0.01\" diaginertia=\"2e-6 2e-6 2e-6\"/>";
   x += "<joint name=\"cap_thread_turn\" type=\"hinge\" axis=\"0 0 1\" range=\"0 " +
        num(s.thread_end_rad()) + "\" damping=\"" + num(s.damping_nms) + "\" frictionloss=\"" +
-       num(s.frictionloss_nm) + "\" armature=\"1e-5\"/>";
-  x += "<joint name=\"cap_thread_rise\" type=\"slide\" axis=\"0 0 1\" armature=\"1e-3\"/>";
+       num(s.frictionloss_nm) + "\" armature=\"1e-4\"/>";
+  x += "<joint name=\"cap_thread_rise\" type=\"slide\" axis=\"0 0 1\" armature=\"1e-2\"/>";
   x += "</body></body>\n";
   x += "<body name=\"cap\" pos=\"0.35 0 " + num(s.seated_cap_z()) + "\"><freejoint name=\"cap\"/>";
   x += "<geom name=\"cap\" type=\"cylinder\" size=\"" + num(s.cap_radius) + " " +
@@ -322,10 +330,12 @@ std::string UnscrewBottleCapTask::objects_xml() const {
   // MuJoCo accepts several worldbody sections: close this one for the cap's constraints.
   x += "</worldbody><equality>";
   x += "<weld name=\"" + std::string(kWeld) +
-       "\" body1=\"cap\" body2=\"cap_nut\" relpose=\"0 0 0 1 0 0 0\" solref=\"0.01 1\"/>";
-  x += "<joint name=\"cap_thread\" joint1=\"cap_thread_rise\" joint2=\"cap_thread_turn\" "
+       "\" body1=\"cap\" body2=\"cap_nut\" relpose=\"0 0 0 1 0 0 0\" solref=\"0.005 1\"/>";
+  // Written as turn = rise / k: with the small k on the other side MuJoCo's soft equality barely
+  // holds the slide (measured: a 6 N pull ran it off by metres).
+  x += "<joint name=\"cap_thread\" joint1=\"cap_thread_turn\" joint2=\"cap_thread_rise\" "
        "polycoef=\"0 " +
-       num(k) + " 0 0 0\"/>";
+       num(1.0 / k) + " 0 0 0\"/>";
   x += "</equality><worldbody>\n";
   return x;
 }

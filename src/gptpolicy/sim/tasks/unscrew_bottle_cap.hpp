@@ -16,8 +16,8 @@ namespace gptpolicy::sim::tasks {
 //! The scene's numbers (assets/tasks/unscrew_bottle_cap.json "bottle", "cap", "thread",
 //! "placement", "success").
 struct BottleCapSpec {
-  double bottle_radius = 0.035, bottle_height = 0.07, bottle_mass = 0.8;
-  double neck_radius = 0.0135, neck_height = 0.018, shoulder_radius = 0.022,
+  double bottle_radius = 0.035, bottle_height = 0.06, bottle_mass = 0.8;
+  double neck_radius = 0.0135, neck_height = 0.012, shoulder_radius = 0.022,
          shoulder_height = 0.012;
   double cap_radius = 0.016, cap_half_height = 0.011, cap_mass = 0.01;
   double pitch_m = 0.003;          //!< rise per turn
