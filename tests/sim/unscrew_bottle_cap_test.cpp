@@ -119,9 +119,10 @@ TEST(UnscrewBottleCap, TheCheckPassesOnAnUnscrewedCapAndFailsOnTheInitialScene) 
 }
 
 TEST(UnscrewBottleCap, NearMissesJustOutsideEachThresholdFail) {
-  const double sep = CapScene().cap.spec().separation_min_m;
-  const double tilt = CapScene().cap.spec().bottle_tilt_max_rad;
-  const double rest = CapScene().cap.spec().bottle_rest_height_tolerance_m;
+  const auto spec = make_task("unscrew_bottle_cap")->info().thresholds;
+  const double sep = spec["separation_min_m"].get<double>();
+  const double tilt = spec["bottle_tilt_max_rad"].get<double>();
+  const double rest = spec["bottle_rest_height_tolerance_m"].get<double>();
   {  // the cap just inside / outside the separation
     CapScene s(4);
     s.unscrewed_with_cap_at(sep + 0.003);
@@ -161,10 +162,11 @@ TEST(UnscrewBottleCap, NearMissesJustOutsideEachThresholdFail) {
 
 TEST(UnscrewBottleCapPhysics, PullingUpWithoutTurningDoesNotFreeTheCap) {
   CapScene s(1);
-  const double seated = s.cap_rise();      // the cap's weight on the soft weld and thread
-  s.cap_wrench()[2] = 5.0;                 // N up, more than the fingers' grip can pull (about 3 N)
-  s.robot.step(1000);                      // 2 s
-  EXPECT_LT(s.cap_rise() - seated, 2e-3);  // the weld's compliance, not a turn of the thread
+  const double seated = s.cap_rise();  // the cap's weight on the soft weld and thread
+  s.cap_wrench()[2] = 5.0;             // N up, more than the fingers' grip can pull (about 3 N)
+  s.robot.step(1000);                  // 2 s
+  // Less than a pitch: the soft weld and thread give, the 6.75 mm of thread still engaged.
+  EXPECT_LT(s.cap_rise() - seated, s.cap.spec().pitch_m);
   EXPECT_LT(std::abs(UnscrewBottleCapTask::turns_unscrewed(s.robot)), 0.02);
   EXPECT_TRUE(UnscrewBottleCapTask::cap_on_thread(s.robot));
   EXPECT_FALSE(s.task->check(s.robot).success);
