@@ -14,7 +14,8 @@ gptpolicy_room_tests(kinematics gptpolicy_kinematics)
 # Motion's tests plan with the shipped embodiment profiles, which robot/ loads.
 gptpolicy_room_tests(motion gptpolicy_motion gptpolicy_robot)
 gptpolicy_room_tests(robot gptpolicy_robot)
-gptpolicy_room_tests(sim gptpolicy_sim)
+# The task tests run their scripted oracles through the episode runner.
+gptpolicy_room_tests(sim gptpolicy_sim gptpolicy_agent)
 gptpolicy_room_tests(perception gptpolicy_perception)
 gptpolicy_room_tests(context gptpolicy_context)
 find_package(PkgConfig REQUIRED)
