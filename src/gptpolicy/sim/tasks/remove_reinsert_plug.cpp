@@ -128,7 +128,8 @@ constexpr double kPregrasp = 0.8;         //!< opening before grasping the 30 mm
 constexpr double kGraspBelowTop = 0.012;  //!< TCP this far below the housing top at the grasp
 constexpr double kCruiseAbove = 0.05;     //!< TCP above the housing top when travelling
 constexpr double kPullClear = 0.03;       //!< prong tips this far above the top face after pulling
-constexpr double kHover = 0.005;          //!< prong tips above the top face before insertion
+constexpr double kHover = 0.005;          //!< prong tips above the top face at the first alignment
+constexpr double kEntry = 0.0015;         //!< and at the second, from which the push starts
 constexpr double kPress = 0.003;          //!< commanded this far below full depth
 constexpr double kAlignLateral = 0.0007;  //!< accepted lateral error before inserting
 constexpr double kAlignYaw = 0.02;
@@ -485,11 +486,19 @@ std::string PlugOracle::next_reply() {
         return std::atan2(x.y(), x.x());
       };
       const double e = half_turn_wrap(heading(strip.orientation) - heading(plug.orientation));
-      const double hover = top + task_.geometry().prong_length + kHover;
+      // Aligned first at 5 mm, then again at 1.5 mm above the face, so that the arm's drift
+      // during the push (a few millimetres over 26 mm) cannot carry the tips onto the face.
+      const double hover = top + task_.geometry().prong_length + (entry_ ? kEntry : kHover);
       const double lateral = (s.head<2>() - p.head<2>()).norm();
-      const bool level = std::abs(plug.position.z() - hover) < 0.002;
+      const bool level = std::abs(plug.position.z() - hover) < (entry_ ? 0.001 : 0.002);
       if ((lateral <= kAlignLateral && std::abs(e) <= kAlignYaw && level) ||
           align_tries_ >= kAlignTries) {
+        align_tries_ = 0;
+        if (!entry_) {
+          entry_ = true;
+          return next_reply();
+        }
+        entry_ = false;
         phase_ = Phase::insert;
         return next_reply();
       }
