@@ -133,7 +133,7 @@ constexpr double kEntry = 0.0015;         //!< and at the second, from which the
 constexpr double kPress = 0.003;          //!< commanded this far below full depth
 constexpr double kAlignLateral = 0.0007;  //!< accepted lateral error before inserting
 constexpr double kAlignYaw = 0.02;
-constexpr int kAlignTries = 5, kAttempts = 3, kGraspTries = 3;
+constexpr int kAlignTries = 5, kAttempts = 3, kGraspTries = 4;
 const Eigen::Vector3d kPark(0.3, 0.0, 0.15);  //!< tool-down pose in an arm's base frame
 
 std::array<double, 4> down_quat(double yaw) {
@@ -437,9 +437,23 @@ std::string PlugOracle::next_reply() {
   const std::string socket = "socket " + std::to_string(socket_ + 1);
   const geometry::Pose strip = task_.strip_pose(robot_);
   const double top = strip.transform({0, 0, task_.geometry().strip_height}).z();
+  // The last commanded target when the arm got there (it absorbs the arm's steady error), else the
+  // measured pose (the move was refused).
+  const bool arrived = (tcp - target_).norm() < 0.004;
+  const Eigen::Vector3d from = arrived ? target_ : tcp;
+  if (!arrived) {
+    const Eigen::Vector3d jaw = m.tcp.orientation * Eigen::Vector3d::UnitY();
+    yaw_ = std::atan2(-jaw.x(), jaw.y());
+  }
   switch (phase_) {
     case Phase::approach: {
-      const double yaw = plug_yaw();
+      // The square housing can be taken across either pair of faces, and the jaws are symmetric:
+      // four tool yaws, the one nearest the arm's zero first, the next after an unreachable one.
+      std::array<double, 4> yaws{};
+      for (int k = 0; k < 4; ++k) yaws[static_cast<size_t>(k)] = wrap_pi(plug_yaw() + k * M_PI / 2);
+      std::sort(yaws.begin(), yaws.end(),
+                [](double a, double b) { return std::abs(a) < std::abs(b); });
+      const double yaw = yaws[static_cast<size_t>(yaw_choice_ % 4)];
       const double cruise = p.z() + housing + kCruiseAbove;
       std::vector<Eigen::Vector4d> path;
       if (tcp.z() > 0.25)
@@ -451,7 +465,9 @@ std::string PlugOracle::next_reply() {
       return move(path, "above the plug, jaws across its housing");
     }
     case Phase::open:
-      if ((tcp.head<2>() - p.head<2>()).norm() > 0.01 && ++grasp_tries_ <= kGraspTries) {
+      if ((tcp.head<2>() - p.head<2>()).norm() > 0.01) {  // the approach was refused
+        if (++grasp_tries_ > kGraspTries) return finish(false);
+        ++yaw_choice_;
         phase_ = Phase::approach;
         return next_reply();
       }
@@ -474,7 +490,7 @@ std::string PlugOracle::next_reply() {
       const double lift = top + task_.geometry().prong_length + kPullClear - plug.position.z();
       phase_ = Phase::align;
       align_tries_ = 0;
-      return move({{target_.x(), target_.y(), target_.z() + std::max(lift, 0.0), yaw_}},
+      return move({{from.x(), from.y(), from.z() + std::max(lift, 0.0), yaw_}},
                   "pull the plug straight out of " + socket);
     }
     case Phase::align: {
@@ -507,22 +523,21 @@ std::string PlugOracle::next_reply() {
       const Eigen::Vector2d arm = tcp.head<2>() - p.head<2>();
       const Eigen::Vector2d want = s.head<2>() + Eigen::Rotation2Dd(e) * arm;
       const Eigen::Vector2d step = want - tcp.head<2>();
-      return move({{target_.x() + step.x(), target_.y() + step.y(),
-                    target_.z() + (hover - plug.position.z()), wrap_pi(yaw_ + e)}},
+      return move({{from.x() + step.x(), from.y() + step.y(),
+                    from.z() + (hover - plug.position.z()), wrap_pi(yaw_ + e)}},
                   "align the plug over " + socket);
     }
     case Phase::insert: {
       phase_ = Phase::release;
       const double down = plug.position.z() - (top - kPress);
-      return move({{target_.x(), target_.y(), target_.z() - down, yaw_}},
-                  "push the plug into " + socket);
+      return move({{from.x(), from.y(), from.z() - down, yaw_}}, "push the plug into " + socket);
     }
     case Phase::release:
       phase_ = Phase::retreat;
       return gripper(kPregrasp, "the plug is in; release it");
     case Phase::retreat:
       phase_ = Phase::verify;
-      return move({{target_.x(), target_.y(), target_.z() + kCruiseAbove, yaw_},
+      return move({{tcp.x(), tcp.y(), tcp.z() + kCruiseAbove, yaw_},
                    {kPark.x(), kPark.y(), kPark.z(), 0.0}},
                   "withdraw from the plug and park");
     case Phase::verify: {

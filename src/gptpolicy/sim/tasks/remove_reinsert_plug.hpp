@@ -111,6 +111,7 @@ class PlugOracle : public Oracle {
   int socket_ = 0;
   Phase phase_ = Phase::approach;
   int attempts_ = 0, align_tries_ = 0, grasp_tries_ = 0;
+  int yaw_choice_ = 0;  //!< which of the four grasp yaws (after refused approaches)
   bool entry_ = false;  //!< aligning at the entry height (else at the first hover)
   Eigen::Vector3d target_ = Eigen::Vector3d::Zero();  //!< last commanded TCP position (base)
   double yaw_ = 0.0;                                  //!< last commanded tool yaw
