@@ -126,11 +126,11 @@ bool grasped_by_an_arm(const SimRobot& robot) {
 // Gripper and motion constants of the oracle (metres, normalized openings).
 constexpr double kPregrasp = 0.8;         //!< opening before grasping the 30 mm housing
 constexpr double kGraspBelowTop = 0.012;  //!< TCP this far below the housing top at the grasp
-constexpr double kCruiseAbove = 0.05;     //!< TCP above the housing top when travelling
-constexpr double kPullClear = 0.03;       //!< prong tips this far above the top face after pulling
-constexpr double kHover = 0.005;          //!< prong tips above the top face at the first alignment
-constexpr double kEntry = 0.0015;         //!< and at the second, from which the push starts
-constexpr double kPress = 0.003;          //!< commanded this far below full depth
+constexpr double kCruiseAbove = 0.025;  //!< TCP above the housing top when travelling (low: reach)
+constexpr double kPullClear = 0.015;    //!< prong tips this far above the top face after pulling
+constexpr double kHover = 0.005;        //!< prong tips above the top face at the first alignment
+constexpr double kEntry = 0.0015;       //!< and at the second, from which the push starts
+constexpr double kPress = 0.003;        //!< commanded this far below full depth
 constexpr double kAlignLateral = 0.0007;  //!< accepted lateral error before inserting
 constexpr double kAlignYaw = 0.02;
 constexpr int kAlignTries = 5, kAttempts = 3, kGraspTries = 4;
@@ -453,10 +453,11 @@ std::string PlugOracle::next_reply() {
       for (int k = 0; k < 4; ++k) yaws[static_cast<size_t>(k)] = wrap_pi(plug_yaw() + k * M_PI / 2);
       std::sort(yaws.begin(), yaws.end(),
                 [](double a, double b) { return std::abs(a) < std::abs(b); });
-      const double yaw = yaws[static_cast<size_t>(yaw_choice_ % 4)];
+      // From home the first try goes by the park pose; a refused one goes straight there.
+      const double yaw = yaws[static_cast<size_t>(std::max(0, yaw_choice_ - 1) % 4)];
       const double cruise = p.z() + housing + kCruiseAbove;
       std::vector<Eigen::Vector4d> path;
-      if (tcp.z() > 0.25)
+      if (tcp.z() > 0.25 && yaw_choice_ == 0)
         path.push_back({kPark.x(), kPark.y(), kPark.z(), 0.0});  // from home
       else if (tcp.z() < cruise - 0.01)
         path.push_back({tcp.x(), tcp.y(), cruise, yaw_});
