@@ -8,6 +8,7 @@
 #include "gptpolicy/data_paths.hpp"
 #include "gptpolicy/sim/block_task.hpp"
 #include "gptpolicy/sim/tasks/unscrew_bottle_cap.hpp"
+#include "gptpolicy/sim/tasks/remove_reinsert_plug.hpp"
 
 namespace gptpolicy::sim {
 namespace {
@@ -130,6 +131,7 @@ const std::map<std::string, TaskFactory>& task_kinds() {
   static const std::map<std::string, TaskFactory> kinds = {
       {"blocks", &make_blocks},
       {"bottle_cap", &tasks::make_unscrew_bottle_cap},
+      {"plug", &tasks::make_plug_task},
   };
   return kinds;
 }
