@@ -40,6 +40,19 @@ std::string refused_option(const EpisodeConfig& c) {
   return "(accepted)";
 }
 
+// Without --context a task runs in its default condition: goal_image when it has a goal image,
+// else none; a condition it cannot show without a reference is refused.
+TEST(EpisodeSetup, TheDefaultContextIsTheTasksOwn) {
+  auto c = noop_config(fresh("default_context"));
+  c.context.clear();
+  c.task = "arrange_t_shape";
+  EXPECT_EQ(validate(c).plain.context, "goal_image");
+  c.task = "remove_reinsert_plug";
+  EXPECT_EQ(validate(c).plain.context, "none");
+  c.context = "goal_image";
+  EXPECT_EQ(refused_option(c), "--context");
+}
+
 TEST(EpisodeSetup, EveryBadValueIsRefusedNamingItsOption) {
   const auto out = fresh("refused");
   const auto base = noop_config(out);

@@ -418,7 +418,15 @@ providers::ModelApiOptions model_api_options(const EpisodeConfig& c) {
   return m;
 }
 
-ValidatedConfig validate(const EpisodeConfig& c) {
+ValidatedConfig validate(const EpisodeConfig& given) {
+  EpisodeConfig c = given;
+  if (c.context.empty()) {  // the task's default; a task that does not load is refused below
+    c.context = "none";
+    try {
+      if (sim::make_task(c.task)->has_goal_image()) c.context = "goal_image";
+    } catch (const std::exception&) {
+    }
+  }
   ValidatedConfig v;
   v.plain = c;
   require_member("--policy", c.policy, policy_names());

@@ -44,7 +44,8 @@ struct EpisodeConfig {
   std::string instruction;  //!< empty: the task's own
   std::string task = "arrange_t_shape";
   unsigned seed = 0;
-  std::string context = "goal_image";
+  //! Empty: the task's default (goal_image when the task has a goal image, else none).
+  std::string context;
   std::string policy = "scripted";
   std::string model, base_url;
   std::string robot = "yam";
