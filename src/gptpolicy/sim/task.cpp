@@ -7,6 +7,7 @@
 
 #include "gptpolicy/data_paths.hpp"
 #include "gptpolicy/sim/block_task.hpp"
+#include "gptpolicy/sim/tasks/arrange_fruit.hpp"
 
 namespace gptpolicy::sim {
 namespace {
@@ -128,6 +129,7 @@ const std::map<std::string, TaskFactory>& task_kinds() {
   // A new kind of task adds its line here; nothing else outside sim/ changes.
   static const std::map<std::string, TaskFactory> kinds = {
       {"blocks", &make_blocks},
+      {"fruit", &tasks::make_arrange_fruit},
   };
   return kinds;
 }
