@@ -38,7 +38,8 @@ Outcome run_oracle(std::uint32_t seed) {
   const auto r = EpisodeRunner(robot, p, obs, {.instruction = task->instruction()}).run();
   EXPECT_LT(r.decisions, 60);
   for (const auto& res : obs.results) EXPECT_NE(res.value("status", ""), "rejected") << res.dump();
-  Outcome o{std::string(to_string(r.model_outcome)), task->check(robot),
+  Outcome o{std::string(to_string(r.model_outcome)),
+            task->check(robot),
             {robot.data()->qpos, robot.data()->qpos + robot.model()->nq}};
   return o;
 }

@@ -1,10 +1,10 @@
 #include "gptpolicy/sim/tasks/arrange_fruit.hpp"
 
-#include <cmath>
-#include <fstream>
+#include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
-#include <gtest/gtest.h>
+#include <cmath>
+#include <fstream>
 
 namespace gptpolicy::sim::tasks {
 namespace {
@@ -16,9 +16,7 @@ const FruitArrangementTask& fruit_task() {
   return dynamic_cast<const FruitArrangementTask&>(*any);
 }
 
-std::vector<double> qpos(SimRobot& r) {
-  return {r.data()->qpos, r.data()->qpos + r.model()->nq};
-}
+std::vector<double> qpos(SimRobot& r) { return {r.data()->qpos, r.data()->qpos + r.model()->nq}; }
 
 // A fruit's pose on the table, as check() sees it; set without stepping the physics.
 void put(SimRobot& robot, const std::string& name, double x, double y, double z, double yaw,
@@ -121,6 +119,12 @@ TEST(ArrangeFruit, GoalLayoutsComeFromTheSeedAndStartsAreClearOfThem) {
       EXPECT_LE(goal[i].x(), 0.40);
       EXPECT_LE(std::abs(goal[i].y()), 0.15);
       EXPECT_LE(std::abs(start[i].y()), 0.25);
+      // One arm base (y = +-0.25) reaches both places within 0.44 m: no handover needed.
+      bool one_arm = false;
+      for (const double base_y : {0.25, -0.25})
+        one_arm = one_arm || (std::hypot(start[i].x(), start[i].y() - base_y) <= 0.44 &&
+                              std::hypot(goal[i].x(), goal[i].y() - base_y) <= 0.44);
+      EXPECT_TRUE(one_arm) << seed << " " << fruits[i].name;
       for (std::size_t k = 0; k < 4; ++k) {
         const double reach = fruits[i].footprint_m + fruits[k].footprint_m;
         if (k != i) {
@@ -151,8 +155,9 @@ TEST(ArrangeFruit, CheckPassesOnTheGoalLayoutAndFailsOnTheStart) {
 
 // The noop policy: nothing moves, the arms hold, the check fails on every seed tried.
 TEST(ArrangeFruit, NoopFails) {
+  Scene s(0);
   for (std::uint32_t seed : {0u, 5u}) {
-    Scene s(seed);
+    s.task.reset(s.robot, seed);
     s.robot.hold(2.0);
     const auto c = s.task.check(s.robot);
     EXPECT_FALSE(c.success) << seed;
@@ -169,23 +174,27 @@ TEST(ArrangeFruit, HalfTheLayoutIsHalfTheProgress) {
   EXPECT_FALSE(c.success);
   EXPECT_DOUBLE_EQ(c.progress, 0.5) << c.details.dump(1);
   // One fruit alone has no relative position.
-  Scene t(4);
-  put(t.robot, "apple", goal[0].x(), goal[0].y(), 1e-4, goal[0].z());
-  EXPECT_EQ(t.task.check(t.robot).progress, 0.0);
+  s.task.reset(s.robot, 4);
+  put(s.robot, "apple", goal[0].x(), goal[0].y(), 1e-4, goal[0].z());
+  EXPECT_EQ(s.task.check(s.robot).progress, 0.0);
 }
 
 // A near miss just outside each threshold fails; just inside it passes (set without physics,
 // so the numbers are exact).
 class NearMiss : public ::testing::Test {
  protected:
-  Scene s{6};
+  static Scene& scene() {
+    static Scene shared(6);  // one simulator for every near miss; SetUp puts the goal back
+    return shared;
+  }
+  Scene& s = scene();
   FruitLayout goal = s.goal();
   const FruitRule& rule = s.task.rule();
   void SetUp() override { put_layout({0, 0}); }
   void put_layout(const Eigen::Vector2d& shift) {
     for (std::size_t i = 0; i < goal.size(); ++i)
-      put(s.robot, s.task.fruits()[i].name, goal[i].x() + shift.x(), goal[i].y() + shift.y(),
-          1e-4, goal[i].z());
+      put(s.robot, s.task.fruits()[i].name, goal[i].x() + shift.x(), goal[i].y() + shift.y(), 1e-4,
+          goal[i].z());
   }
   bool success() { return s.task.check(s.robot).success; }
 };
@@ -246,7 +255,8 @@ TEST_F(NearMiss, Tilt) {
 }
 
 TEST_F(NearMiss, IdentitySwapped) {
-  // The apple on the lemon's place and the lemon on the apple's: the layout is right, the fruit not.
+  // The apple on the lemon's place and the lemon on the apple's: the layout is right, the fruit
+  // not.
   put(s.robot, "apple", goal[1].x(), goal[1].y(), 1e-4, goal[1].z());
   put(s.robot, "lemon", goal[0].x(), goal[0].y(), 1e-4, goal[0].z());
   const auto c = s.task.check(s.robot);
@@ -265,7 +275,9 @@ TEST(ArrangeFruit, MatchLayoutGroupsOnlyUnderOneShiftWithinTolerance) {
   EXPECT_TRUE(m.success);
   EXPECT_EQ(m.best_group, 4);
   // Two fruits kept their relative position under a shift beyond tolerance: no group.
-  now = {goal[0] + Eigen::Vector2d(0.1, 0), goal[1] + Eigen::Vector2d(0.1, 0), {0.5, 0.3},
+  now = {goal[0] + Eigen::Vector2d(0.1, 0),
+         goal[1] + Eigen::Vector2d(0.1, 0),
+         {0.5, 0.3},
          {0.5, -0.3}};
   m = match_layout(now, goal, rest, rule);
   EXPECT_FALSE(m.success);
@@ -321,6 +333,9 @@ TEST(ArrangeFruit, ABrokenSpecNamesTheFieldThatIsWrong) {
   bad = good;
   bad["fruits"][0]["geoms"][0]["fromto"] = {0, 0, 0, 0, 0, 0.01};  // a sphere has no fromto
   EXPECT_NE(message(bad).find("is only for capsules"), std::string::npos) << message(bad);
+  bad = good;
+  bad["layout"]["workspace"]["reach_m"] = "far";
+  EXPECT_NE(message(bad).find("layout.workspace.reach_m"), std::string::npos) << message(bad);
   bad = good;
   bad.erase("fruits");
   EXPECT_NE(message(bad).find("\"fruits\": is missing"), std::string::npos) << message(bad);

@@ -1,12 +1,11 @@
 #include "gptpolicy/sim/tasks/arrange_fruit.hpp"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <random>
 #include <sstream>
 #include <stdexcept>
-
-#include <Eigen/Geometry>
 
 namespace gptpolicy::sim::tasks {
 namespace {
@@ -16,11 +15,12 @@ using nlohmann::json;
 //! The task mark that keeps the episode's seed (the goal layout is a function of it).
 constexpr const char* kSeedMark = "arrange_fruit.seed";
 
-constexpr double kCruiseZ = 0.12;    //!< TCP height for transport (above every fruit)
+constexpr double kCruiseZ =
+    0.08;  //!< TCP height for transport: fingers clear every fruit, reach 0.47 m
 constexpr double kPlaceDrop = 0.004;  //!< released this far above the grasp height
-constexpr double kPregrasp = 0.8;    //!< opening before a grasp and at release
-constexpr double kHeldMin = 0.15;    //!< a closed gripper above this holds a fruit
-constexpr double kInPlaceM = 0.01;   //!< the oracle leaves a fruit this close to its goal
+constexpr double kPregrasp = 0.8;     //!< opening before a grasp and at release
+constexpr double kHeldMin = 0.15;     //!< a closed gripper above this holds a fruit
+constexpr double kInPlaceM = 0.01;    //!< the oracle leaves a fruit this close to its goal
 //! Tool-down pose in an arm's base frame, reachable from home, off the table's middle.
 const Eigen::Vector3d kPark(0.3, 0.0, 0.15);
 
@@ -180,7 +180,8 @@ FruitArrangementTask::FruitArrangementTask(const json& spec, TaskInfo info)
         f.geoms.push_back(std::move(g));
       }
       field = where + "geoms";
-      if (std::none_of(f.geoms.begin(), f.geoms.end(), [](const FruitGeom& g) { return g.collide; }))
+      if (std::none_of(f.geoms.begin(), f.geoms.end(),
+                       [](const FruitGeom& g) { return g.collide; }))
         throw std::runtime_error("has no geom that collides");
       fruits_.push_back(std::move(f));
     }
@@ -190,7 +191,15 @@ FruitArrangementTask::FruitArrangementTask(const json& spec, TaskInfo info)
     start_x_ = range_of(at(at(layout, "layout.", "start"), "layout.start.", "x"));
     start_y_ = range_of(at(layout["start"], "layout.start.", "y"));
     yaw_ = range_of(at(layout, "layout.", "yaw"));
-    if (layout.contains("clearance_m")) clearance_m_ = positive(at(layout, "layout.", "clearance_m"));
+    if (layout.contains("clearance_m"))
+      clearance_m_ = positive(at(layout, "layout.", "clearance_m"));
+    const json& bases = at(at(layout, "layout.", "workspace"), "layout.workspace.", "bases");
+    if (!bases.is_array() || bases.empty()) throw std::runtime_error("is not a non-empty array");
+    for (const auto& b : bases) {
+      const auto v = finite_numbers(b, 2);
+      bases_.emplace_back(v[0], v[1]);
+    }
+    reach_m_ = positive(at(layout["workspace"], "layout.workspace.", "reach_m"));
     const json& r = at(spec, "", "success");
     for (auto [key, value] : {std::pair{"relative_tolerance_m", &rule_.relative_tolerance_m},
                               {"shift_tolerance_m", &rule_.shift_tolerance_m},
@@ -226,9 +235,10 @@ struct Layouts {
 
 // Both layouts come from one generator so the goal image and the check can never disagree.
 Layouts draw_layouts(const std::vector<FruitSpec>& fruits, const Eigen::Vector2d& gx,
-                            const Eigen::Vector2d& gy, const Eigen::Vector2d& sx,
-                            const Eigen::Vector2d& sy, const Eigen::Vector2d& yaw,
-                            double clearance, const FruitRule& rule, std::uint32_t seed) {
+                     const Eigen::Vector2d& gy, const Eigen::Vector2d& sx,
+                     const Eigen::Vector2d& sy, const Eigen::Vector2d& yaw, double clearance,
+                     const std::vector<Eigen::Vector2d>& bases, double reach, const FruitRule& rule,
+                     std::uint32_t seed) {
   std::seed_seq seq{seed, 0x66727569u};  // "frui": this task's own stream
   std::mt19937 rng(seq);
   std::uniform_real_distribution<double> ugx(gx[0], gx[1]), ugy(gy[0], gy[1]);
@@ -242,14 +252,21 @@ Layouts draw_layouts(const std::vector<FruitSpec>& fruits, const Eigen::Vector2d
         return false;
     return true;
   };
-  // Places fruits one by one, each within `tries` draws; false when one does not fit.
+  // One arm base must reach both places of a fruit: no handover between the arms.
+  const auto reachable = [&](const Eigen::Vector2d& xy, const Eigen::Vector2d* goal) {
+    for (const auto& b : bases)
+      if ((xy - b).norm() <= reach && (!goal || (*goal - b).norm() <= reach)) return true;
+    return false;
+  };
+  // Places fruits one by one, each within 200 draws; false when one does not fit.
   const auto fill = [&](FruitLayout& out, auto& ux, auto& uy, const FruitLayout* avoid) {
     out.clear();
     for (std::size_t i = 0; i < n; ++i) {
       bool placed = false;
       for (int t = 0; t < 200 && !placed; ++t) {
         const Eigen::Vector2d xy(ux(rng), uy(rng));
-        if (!apart(out, i, xy)) continue;
+        const Eigen::Vector2d own_goal = avoid ? avoid->at(i).head<2>() : Eigen::Vector2d();
+        if (!apart(out, i, xy) || !reachable(xy, avoid ? &own_goal : nullptr)) continue;
         if (avoid) {  // clear of every goal place
           bool clear = true;
           for (std::size_t k = 0; k < n && clear; ++k)
@@ -278,21 +295,22 @@ Layouts draw_layouts(const std::vector<FruitSpec>& fruits, const Eigen::Vector2d
       if (match_layout(a, b, std::vector<bool>(n, true), rule).best_group == 0) return l;
     }
   }
-  throw std::runtime_error("the regions cannot hold a goal and a start layout of the fruits (seed " +
-                           std::to_string(seed) + ")");
+  throw std::runtime_error(
+      "the regions cannot hold a goal and a start layout of the fruits (seed " +
+      std::to_string(seed) + ")");
 }
 
 }  // namespace
 
 FruitLayout FruitArrangementTask::goal_layout(std::uint32_t seed) const {
-  return draw_layouts(fruits_, goal_x_, goal_y_, start_x_, start_y_, yaw_, clearance_m_, rule_,
-                      seed)
+  return draw_layouts(fruits_, goal_x_, goal_y_, start_x_, start_y_, yaw_, clearance_m_, bases_,
+                      reach_m_, rule_, seed)
       .goal;
 }
 
 FruitLayout FruitArrangementTask::start_layout(std::uint32_t seed) const {
-  return draw_layouts(fruits_, goal_x_, goal_y_, start_x_, start_y_, yaw_, clearance_m_, rule_,
-                      seed)
+  return draw_layouts(fruits_, goal_x_, goal_y_, start_x_, start_y_, yaw_, clearance_m_, bases_,
+                      reach_m_, rule_, seed)
       .start;
 }
 
@@ -311,11 +329,14 @@ std::string FruitArrangementTask::objects_xml() const {
       const auto& g = f.geoms[k];
       xml += "<geom name=\"" + f.name + "_" + std::to_string(k) + "\" type=\"" + g.type +
              "\" size=\"" + numbers(g.size.data(), g.size.size()) + "\"";
-      if (!g.fromto.empty()) xml += " fromto=\"" + numbers(g.fromto.data(), 6) + "\"";
-      else xml += " pos=\"" + numbers(g.pos.data(), 3) + "\"";
+      if (!g.fromto.empty())
+        xml += " fromto=\"" + numbers(g.fromto.data(), 6) + "\"";
+      else
+        xml += " pos=\"" + numbers(g.pos.data(), 3) + "\"";
       xml += " rgba=\"" + numbers(g.rgba.data(), 4) + "\" mass=\"" + numbers(&g.mass, 1) + "\"";
       // Torsional friction (condim 4) keeps a fruit from spinning away on its base.
-      xml += g.collide ? " friction=\"1 0.01 0.001\" condim=\"4\"" : " contype=\"0\" conaffinity=\"0\"";
+      xml += g.collide ? " friction=\"1 0.01 0.001\" condim=\"4\""
+                       : " contype=\"0\" conaffinity=\"0\"";
       xml += "/>";
     }
     xml += "</body>\n";
@@ -353,8 +374,7 @@ TaskCheck FruitArrangementTask::check(SimRobot& robot) const {
     const double tilt = std::acos(std::clamp(up, -1.0, 1.0));
     bool touched = false;
     for (const auto& other : robot.contacts_of(fruits_[i].name))
-      for (const auto& arm : robot.arm_names())
-        touched = touched || other.rfind(arm + "_", 0) == 0;
+      for (const auto& arm : robot.arm_names()) touched = touched || other.rfind(arm + "_", 0) == 0;
     const bool on_table = std::abs(p.z()) <= rule_.rest_height_tolerance_m;
     const bool upright = tilt <= rule_.tilt_tolerance_rad;
     now.push_back(p.head<2>());
@@ -416,11 +436,6 @@ Eigen::Vector3d FruitPickPlaceOracle::in_base(const Eigen::Vector3d& world) cons
       world);
 }
 
-double FruitPickPlaceOracle::azimuth(const Eigen::Vector3d& world) const {
-  const Eigen::Vector3d b = in_base(world);
-  return std::atan2(b.y(), b.x());
-}
-
 bool FruitPickPlaceOracle::in_place(int fruit) const {
   const auto i = static_cast<std::size_t>(fruit);
   const auto p = robot_.body(task_.fruits()[i].name).pose.position;
@@ -432,15 +447,14 @@ bool FruitPickPlaceOracle::pick_next_fruit() {
     if (in_place(static_cast<int>(i)) || attempts_[i] >= 3) continue;
     ++attempts_[i];
     fruit_ = static_cast<int>(i);
-    // The arm that sees start and goal at the smaller azimuths from its base (its wrist turns
-    // least); a repeated attempt takes the other arm.
+    // The arm whose base is nearer the farther of start and goal (the generator made one reach
+    // both); a repeated attempt takes the other arm.
     const auto pos = robot_.body(task_.fruits()[i].name).pose.position;
     const std::size_t arms = robot_.profile().arms.size();
     std::vector<double> reach(arms);
     for (std::size_t a = 0; a < arms; ++a) {
-      arm_ = static_cast<int>(a);
-      reach[a] = std::max(std::abs(azimuth(pos)),
-                          std::abs(azimuth({goal_[i].x(), goal_[i].y(), 0.0})));
+      const Eigen::Vector2d base = robot_.profile().arms[a].base_in_world.position.head<2>();
+      reach[a] = std::max((pos.head<2>() - base).norm(), (goal_[i].head<2>() - base).norm());
     }
     std::vector<std::size_t> order(arms);
     for (std::size_t a = 0; a < arms; ++a) order[a] = a;
@@ -482,10 +496,11 @@ std::string FruitPickPlaceOracle::gripper(double opening, const std::string& not
 }
 
 std::string FruitPickPlaceOracle::done() const {
-  return json{{"name", "done"},
-              {"arguments",
-               {{"summary", "every fruit is at its place in the layout of the reference image"},
-                {"hindsight", "picked each fruit across its narrow side with the arm on its side"}}}}
+  return json{
+      {"name", "done"},
+      {"arguments",
+       {{"summary", "every fruit is at its place in the layout of the reference image"},
+        {"hindsight", "picked each fruit across its narrow side with the arm on its side"}}}}
       .dump();
 }
 
@@ -499,8 +514,8 @@ std::string FruitPickPlaceOracle::next_reply() {
   const double base_yaw =
       block_yaw(robot_.profile().arms[static_cast<std::size_t>(arm_)].base_in_world.orientation);
   const double fruit_yaw = block_yaw(truth.pose.orientation);
-  const Eigen::Vector3d f = in_base({truth.pose.position.x(), truth.pose.position.y(),
-                                     spec.grasp_height_m});
+  const Eigen::Vector3d f =
+      in_base({truth.pose.position.x(), truth.pose.position.y(), spec.grasp_height_m});
   switch (phase_) {
     case Phase::approach: {
       // Close across the fruit's narrow side (its body y), at the equivalent yaw nearest the
@@ -508,8 +523,10 @@ std::string FruitPickPlaceOracle::next_reply() {
       const double az = std::atan2(f.y(), f.x());
       yaw_ = grasp_yaw_ = az + wrap_half(fruit_yaw - base_yaw - az);
       std::vector<Eigen::Vector4d> path;
-      if (tcp.z() > 0.25) path.push_back({kPark.x(), kPark.y(), kPark.z(), 0.0});  // from home
-      else if (tcp.z() < kCruiseZ - 0.01) path.push_back({tcp.x(), tcp.y(), kCruiseZ, yaw_});
+      if (tcp.z() > 0.25)
+        path.push_back({kPark.x(), kPark.y(), kPark.z(), 0.0});  // from home
+      else if (tcp.z() < kCruiseZ - 0.01)
+        path.push_back({tcp.x(), tcp.y(), kCruiseZ, yaw_});
       path.push_back({f.x(), f.y(), kCruiseZ, yaw_});
       phase_ = Phase::open;
       return move(path, "above the " + name + ", fingers across it");

@@ -3,13 +3,12 @@
 // clear of it, and the scripted pick-and-place oracle that builds the layout.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <nlohmann/json.hpp>
 
 #include "gptpolicy/sim/task.hpp"
 
@@ -17,7 +16,7 @@ namespace gptpolicy::sim::tasks {
 
 //! One primitive of a fruit, in the fruit's body frame (origin at its base on the table).
 struct FruitGeom {
-  std::string type;        //!< sphere, ellipsoid, capsule, box or cylinder
+  std::string type;          //!< sphere, ellipsoid, capsule, box or cylinder
   std::vector<double> size;  //!< MuJoCo's size for the type
   Eigen::Vector3d pos = Eigen::Vector3d::Zero();
   std::vector<double> fromto;  //!< capsules: six numbers instead of pos
@@ -47,9 +46,9 @@ struct FruitRule {
 //! The layout comparison of check(): positions and "resting and released" per fruit against the
 //! goal. Pure, so tests and tools compute it on made-up layouts.
 struct LayoutMatch {
-  std::vector<double> residual_m;  //!< per fruit, after the centroid alignment
+  std::vector<double> residual_m;                   //!< per fruit, after the centroid alignment
   Eigen::Vector2d shift = Eigen::Vector2d::Zero();  //!< mean of (current - goal)
-  int best_group = 0;   //!< the most fruits that fit under one shift (0 below min_group)
+  int best_group = 0;  //!< the most fruits that fit under one shift (0 below min_group)
   bool success = false;
   double progress = 0.0;
 };
@@ -86,6 +85,8 @@ class FruitArrangementTask : public Task {
   std::vector<FruitSpec> fruits_;
   Eigen::Vector2d goal_x_, goal_y_, start_x_, start_y_, yaw_;
   double clearance_m_ = 0.02;
+  std::vector<Eigen::Vector2d> bases_;  //!< world x, y of the arm bases the layouts are made for
+  double reach_m_ = 0.44;               //!< from a base, for both places of a fruit
   FruitRule rule_;
 };
 
@@ -106,15 +107,13 @@ class FruitPickPlaceOracle : public Oracle {
   int arm_ = 0;
   Phase phase_ = Phase::approach;
   int retries_ = 0;
-  double yaw_ = 0.0;        //!< the tool's yaw now (grasp, then place)
-  double grasp_yaw_ = 0.0;  //!< the tool's yaw at the grasp
+  double yaw_ = 0.0;          //!< the tool's yaw now (grasp, then place)
+  double grasp_yaw_ = 0.0;    //!< the tool's yaw at the grasp
   bool plain_carry_ = false;  //!< the carry with a turn was refused: carry without one
 
   bool pick_next_fruit();
   bool in_place(int fruit) const;
   Eigen::Vector3d in_base(const Eigen::Vector3d& world) const;
-  //! Heading of a world point from the current arm's base (rad).
-  double azimuth(const Eigen::Vector3d& world) const;
   std::string move(const std::vector<Eigen::Vector4d>& poses, const std::string& note) const;
   std::string gripper(double opening, const std::string& note) const;
   std::string done() const;
