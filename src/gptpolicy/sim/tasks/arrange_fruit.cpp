@@ -21,6 +21,7 @@ constexpr double kPlaceDrop = 0.004;  //!< released this far above the grasp hei
 constexpr double kPregrasp = 0.8;     //!< opening before a grasp and at release
 constexpr double kHeldMin = 0.15;     //!< a closed gripper above this holds a fruit
 constexpr double kInPlaceM = 0.01;    //!< the oracle leaves a fruit this close to its goal
+constexpr double kPadClearance = 0.003;  //!< finger pads above the table at the grasp
 //! Tool-down pose in an arm's base frame, reachable from home, off the table's middle.
 const Eigen::Vector3d kPark(0.3, 0.0, 0.15);
 
@@ -429,7 +430,35 @@ FruitPickPlaceOracle::FruitPickPlaceOracle(const FruitArrangementTask& task, Sim
     : task_(task),
       robot_(robot),
       goal_(task.goal_layout(FruitArrangementTask::seed_of(robot))),
-      attempts_(task.fruits().size(), 0) {}
+      attempts_(task.fruits().size(), 0) {
+  // How far each arm's finger pads reach past the TCP along the tool axis (model geometry).
+  const mjModel* m = robot.model();
+  const mjData* d = robot.data();
+  for (const auto& arm : robot.arm_names()) {
+    const int pad = mj_name2id(m, mjOBJ_GEOM, (arm + "_pad_a").c_str());
+    const int tcp = mj_name2id(m, mjOBJ_SITE, (arm + "_tcp").c_str());
+    double below = 0.02;  // a pad 4 cm long centred on the TCP when the model names neither
+    if (pad >= 0 && tcp >= 0) {
+      const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> pr(d->geom_xmat + 9 * pad);
+      const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> tr(d->site_xmat + 9 * tcp);
+      const Eigen::Vector3d pc(d->geom_xpos + 3 * pad), tc(d->site_xpos + 3 * tcp);
+      const Eigen::Vector3d half(m->geom_size + 3 * pad);
+      below = -1.0;
+      for (int c = 0; c < 8; ++c) {
+        const Eigen::Vector3d corner(c & 1 ? half.x() : -half.x(), c & 2 ? half.y() : -half.y(),
+                                     c & 4 ? half.z() : -half.z());
+        below = std::max(below, (tr.transpose() * (pc + pr * corner - tc)).z());
+      }
+    }
+    pad_below_tcp_.push_back(below);
+  }
+}
+
+double FruitPickPlaceOracle::grasp_z(int fruit) const {
+  // The pads close at the fruit's widest section unless they would then touch the table.
+  return std::max(task_.fruits()[static_cast<std::size_t>(fruit)].grasp_height_m,
+                  pad_below_tcp_[static_cast<std::size_t>(arm_)] + kPadClearance);
+}
 
 Eigen::Vector3d FruitPickPlaceOracle::in_base(const Eigen::Vector3d& world) const {
   return robot_.profile().arms[static_cast<std::size_t>(arm_)].base_in_world.inverse().transform(
@@ -515,7 +544,7 @@ std::string FruitPickPlaceOracle::next_reply() {
       block_yaw(robot_.profile().arms[static_cast<std::size_t>(arm_)].base_in_world.orientation);
   const double fruit_yaw = block_yaw(truth.pose.orientation);
   const Eigen::Vector3d f =
-      in_base({truth.pose.position.x(), truth.pose.position.y(), spec.grasp_height_m});
+      in_base({truth.pose.position.x(), truth.pose.position.y(), grasp_z(fruit_)});
   switch (phase_) {
     case Phase::approach: {
       // Close across the fruit's narrow side (its body y), at the equivalent yaw nearest the
@@ -554,7 +583,7 @@ std::string FruitPickPlaceOracle::next_reply() {
         phase_ = Phase::approach;
         return gripper(kPregrasp, "missed the " + name + "; open and retry");
       }
-      const Eigen::Vector3d t = in_base({goal_[i].x(), goal_[i].y(), spec.grasp_height_m});
+      const Eigen::Vector3d t = in_base({goal_[i].x(), goal_[i].y(), grasp_z(fruit_)});
       // Turn the fruit to its goal heading, modulo a half turn (orientation is not judged), at
       // the equivalent yaw nearest the goal's azimuth; after a refused carry, without turning.
       const double grasp_yaw = grasp_yaw_;
@@ -570,7 +599,7 @@ std::string FruitPickPlaceOracle::next_reply() {
     case Phase::release: {
       // A carry the planner refused leaves the fruit in the fingers away from its goal: carry
       // it again without turning it, else set it down here and let the next attempt retry.
-      const Eigen::Vector3d t = in_base({goal_[i].x(), goal_[i].y(), spec.grasp_height_m});
+      const Eigen::Vector3d t = in_base({goal_[i].x(), goal_[i].y(), grasp_z(fruit_)});
       if ((tcp.head<2>() - t.head<2>()).norm() > 0.015 && !plain_carry_) {
         plain_carry_ = true;
         phase_ = Phase::transport;

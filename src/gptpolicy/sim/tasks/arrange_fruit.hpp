@@ -28,7 +28,7 @@ struct FruitGeom {
 struct FruitSpec {
   std::string name;  //!< body name and identity
   std::vector<FruitGeom> geoms;
-  double grasp_height_m = 0.023;  //!< TCP height above the table for the grasp
+  double grasp_height_m = 0.02;  //!< height of the widest section, where the pads close
   double footprint_m = 0.0;       //!< horizontal reach of the geoms from the origin (computed)
 };
 
@@ -109,11 +109,14 @@ class FruitPickPlaceOracle : public Oracle {
   int retries_ = 0;
   double yaw_ = 0.0;          //!< the tool's yaw now (grasp, then place)
   double grasp_yaw_ = 0.0;    //!< the tool's yaw at the grasp
+  std::vector<double> pad_below_tcp_;  //!< per arm: the pads' reach past the TCP (m)
   bool plain_carry_ = false;  //!< the carry with a turn was refused: carry without one
 
   bool pick_next_fruit();
   bool in_place(int fruit) const;
   Eigen::Vector3d in_base(const Eigen::Vector3d& world) const;
+  //! TCP height above the table for grasping and setting down a fruit with the current arm.
+  double grasp_z(int fruit) const;
   std::string move(const std::vector<Eigen::Vector4d>& poses, const std::string& note) const;
   std::string gripper(double opening, const std::string& note) const;
   std::string done() const;
