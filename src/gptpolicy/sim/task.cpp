@@ -9,6 +9,7 @@
 #include "gptpolicy/sim/block_task.hpp"
 #include "gptpolicy/sim/tasks/unscrew_bottle_cap.hpp"
 #include "gptpolicy/sim/tasks/remove_reinsert_plug.hpp"
+#include "gptpolicy/sim/tasks/arrange_fruit.hpp"
 
 namespace gptpolicy::sim {
 namespace {
@@ -132,6 +133,7 @@ const std::map<std::string, TaskFactory>& task_kinds() {
       {"blocks", &make_blocks},
       {"bottle_cap", &tasks::make_unscrew_bottle_cap},
       {"plug", &tasks::make_plug_task},
+      {"fruit", &tasks::make_arrange_fruit},
   };
   return kinds;
 }
