@@ -17,10 +17,10 @@ constexpr const char* kSeedMark = "arrange_fruit.seed";
 
 constexpr double kCruiseZ =
     0.08;  //!< TCP height for transport: fingers clear every fruit, reach 0.47 m
-constexpr double kPlaceDrop = 0.004;  //!< released this far above the grasp height
-constexpr double kPregrasp = 0.8;     //!< opening before a grasp and at release
-constexpr double kHeldMin = 0.15;     //!< a closed gripper above this holds a fruit
-constexpr double kInPlaceM = 0.01;    //!< the oracle leaves a fruit this close to its goal
+constexpr double kPlaceDrop = 0.004;     //!< released this far above the grasp height
+constexpr double kPregrasp = 0.8;        //!< opening before a grasp and at release
+constexpr double kHeldMin = 0.15;        //!< a closed gripper above this holds a fruit
+constexpr double kInPlaceM = 0.01;       //!< the oracle leaves a fruit this close to its goal
 constexpr double kPadClearance = 0.003;  //!< finger pads above the table at the grasp
 //! Tool-down pose in an arm's base frame, reachable from home, off the table's middle.
 const Eigen::Vector3d kPark(0.3, 0.0, 0.15);
@@ -439,8 +439,10 @@ FruitPickPlaceOracle::FruitPickPlaceOracle(const FruitArrangementTask& task, Sim
     const int tcp = mj_name2id(m, mjOBJ_SITE, (arm + "_tcp").c_str());
     double below = 0.02;  // a pad 4 cm long centred on the TCP when the model names neither
     if (pad >= 0 && tcp >= 0) {
-      const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> pr(d->geom_xmat + 9 * pad);
-      const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> tr(d->site_xmat + 9 * tcp);
+      const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> pr(d->geom_xmat +
+                                                                              9 * pad);
+      const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> tr(d->site_xmat +
+                                                                              9 * tcp);
       const Eigen::Vector3d pc(d->geom_xpos + 3 * pad), tc(d->site_xpos + 3 * tcp);
       const Eigen::Vector3d half(m->geom_size + 3 * pad);
       below = -1.0;

@@ -29,7 +29,7 @@ struct FruitSpec {
   std::string name;  //!< body name and identity
   std::vector<FruitGeom> geoms;
   double grasp_height_m = 0.02;  //!< height of the widest section, where the pads close
-  double footprint_m = 0.0;       //!< horizontal reach of the geoms from the origin (computed)
+  double footprint_m = 0.0;      //!< horizontal reach of the geoms from the origin (computed)
 };
 
 //! Where each fruit lies, in the order of fruits(): world x, y (m) and yaw (rad).
@@ -107,10 +107,10 @@ class FruitPickPlaceOracle : public Oracle {
   int arm_ = 0;
   Phase phase_ = Phase::approach;
   int retries_ = 0;
-  double yaw_ = 0.0;          //!< the tool's yaw now (grasp, then place)
-  double grasp_yaw_ = 0.0;    //!< the tool's yaw at the grasp
+  double yaw_ = 0.0;                   //!< the tool's yaw now (grasp, then place)
+  double grasp_yaw_ = 0.0;             //!< the tool's yaw at the grasp
   std::vector<double> pad_below_tcp_;  //!< per arm: the pads' reach past the TCP (m)
-  bool plain_carry_ = false;  //!< the carry with a turn was refused: carry without one
+  bool plain_carry_ = false;           //!< the carry with a turn was refused: carry without one
 
   bool pick_next_fruit();
   bool in_place(int fruit) const;
