@@ -1,5 +1,7 @@
 #include "gptpolicy/sim/oracle.hpp"
 
+#include "gptpolicy/sim/oracle_calls.hpp"
+
 #include <cmath>
 
 namespace gptpolicy::sim {
@@ -14,13 +16,6 @@ constexpr double kPregrasp = 0.8;      //!< opening before a grasp
 constexpr double kRelease = 0.7;       //!< opening at release: clears neighbours 6 cm away
 //! Tool-down pose in an arm's base frame, reachable from home, away from the table's middle.
 const Eigen::Vector3d kPark(0.3, 0.0, 0.15);
-
-// Tool down (tool +z along base -z), turned about the vertical by yaw.
-std::array<double, 4> down_quat(double yaw) {
-  const Eigen::Quaterniond q =
-      Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::Quaterniond(0, 0, 1, 0);
-  return {q.x(), q.y(), q.z(), q.w()};
-}
 
 }  // namespace
 
@@ -64,27 +59,11 @@ bool PickPlaceOracle::pick_next_block() {
 
 std::string PickPlaceOracle::move(const std::vector<Eigen::Vector4d>& poses,
                                   const std::string& note) const {
-  json seq = json::array();
-  for (const auto& p : poses) {
-    const auto q = down_quat(p.w());
-    json entry = json::object();
-    for (size_t a = 0; a < robot_.arm_names().size(); ++a)
-      entry[robot_.arm_names()[a]] = static_cast<int>(a) == arm_
-                                         ? json{{"pose_xyzquat", {p.x(), p.y(), p.z(), q[0], q[1], q[2], q[3]}}}
-                                         : json(nullptr);
-    seq.push_back(entry);
-  }
-  if (seq.size() == 1)
-    return json{{"name", "move_to"}, {"arguments", {{"target", seq[0]}, {"note", note}}}}.dump();
-  return json{{"name", "move_eef_chunk"}, {"arguments", {{"poses", seq}, {"note", note}}}}.dump();
+  return single_arm_move_call(robot_.arm_names(), arm_, poses, note);
 }
 
 std::string PickPlaceOracle::gripper(double opening, const std::string& note) const {
-  json positions = json::object();
-  for (size_t a = 0; a < robot_.arm_names().size(); ++a)
-    positions[robot_.arm_names()[a]] = static_cast<int>(a) == arm_ ? json(opening) : json(nullptr);
-  return json{{"name", "set_gripper"}, {"arguments", {{"positions", positions}, {"note", note}}}}
-      .dump();
+  return single_arm_gripper_call(robot_.arm_names(), arm_, opening, note);
 }
 
 std::string PickPlaceOracle::done() const {

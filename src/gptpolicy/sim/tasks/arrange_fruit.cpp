@@ -1,5 +1,7 @@
 #include "gptpolicy/sim/tasks/arrange_fruit.hpp"
 
+#include "gptpolicy/sim/oracle_calls.hpp"
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -83,12 +85,6 @@ double wrap_half(double a) { return a - M_PI * std::floor((a + M_PI / 2) / M_PI)
 
 Eigen::Quaterniond yaw_quat(double yaw) {
   return Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()));
-}
-
-// Tool down (tool +z along base -z), turned about the vertical by yaw.
-std::array<double, 4> down_quat(double yaw) {
-  const Eigen::Quaterniond q = yaw_quat(yaw) * Eigen::Quaterniond(0, 0, 1, 0);
-  return {q.x(), q.y(), q.z(), q.w()};
 }
 
 }  // namespace
@@ -502,28 +498,11 @@ bool FruitPickPlaceOracle::pick_next_fruit() {
 
 std::string FruitPickPlaceOracle::move(const std::vector<Eigen::Vector4d>& poses,
                                        const std::string& note) const {
-  json seq = json::array();
-  for (const auto& p : poses) {
-    const auto q = down_quat(p.w());
-    json entry = json::object();
-    for (std::size_t a = 0; a < robot_.arm_names().size(); ++a)
-      entry[robot_.arm_names()[a]] =
-          static_cast<int>(a) == arm_
-              ? json{{"pose_xyzquat", {p.x(), p.y(), p.z(), q[0], q[1], q[2], q[3]}}}
-              : json(nullptr);
-    seq.push_back(entry);
-  }
-  if (seq.size() == 1)
-    return json{{"name", "move_to"}, {"arguments", {{"target", seq[0]}, {"note", note}}}}.dump();
-  return json{{"name", "move_eef_chunk"}, {"arguments", {{"poses", seq}, {"note", note}}}}.dump();
+  return single_arm_move_call(robot_.arm_names(), arm_, poses, note);
 }
 
 std::string FruitPickPlaceOracle::gripper(double opening, const std::string& note) const {
-  json positions = json::object();
-  for (std::size_t a = 0; a < robot_.arm_names().size(); ++a)
-    positions[robot_.arm_names()[a]] = static_cast<int>(a) == arm_ ? json(opening) : json(nullptr);
-  return json{{"name", "set_gripper"}, {"arguments", {{"positions", positions}, {"note", note}}}}
-      .dump();
+  return single_arm_gripper_call(robot_.arm_names(), arm_, opening, note);
 }
 
 std::string FruitPickPlaceOracle::done() const {

@@ -1,5 +1,7 @@
 #include "gptpolicy/sim/tasks/remove_reinsert_plug.hpp"
 
+#include "gptpolicy/sim/oracle_calls.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -135,12 +137,6 @@ constexpr double kAlignLateral = 0.0007;  //!< accepted lateral error before ins
 constexpr double kAlignYaw = 0.02;
 constexpr int kAlignTries = 5, kAttempts = 3, kGraspTries = 4;
 const Eigen::Vector3d kPark(0.3, 0.0, 0.15);  //!< tool-down pose in an arm's base frame
-
-std::array<double, 4> down_quat(double yaw) {
-  const Eigen::Quaterniond q =
-      Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::Quaterniond(0, 0, 1, 0);
-  return {q.x(), q.y(), q.z(), q.w()};
-}
 
 }  // namespace
 
@@ -386,30 +382,13 @@ double PlugOracle::plug_yaw() const {
 }
 
 std::string PlugOracle::move(const std::vector<Eigen::Vector4d>& poses, const std::string& note) {
-  json seq = json::array();
-  for (const auto& p : poses) {
-    const auto q = down_quat(p.w());
-    json entry = json::object();
-    for (size_t a = 0; a < robot_.arm_names().size(); ++a)
-      entry[robot_.arm_names()[a]] =
-          static_cast<int>(a) == arm_
-              ? json{{"pose_xyzquat", {p.x(), p.y(), p.z(), q[0], q[1], q[2], q[3]}}}
-              : json(nullptr);
-    seq.push_back(entry);
-  }
   target_ = poses.back().head<3>();
   yaw_ = poses.back().w();
-  if (seq.size() == 1)
-    return json{{"name", "move_to"}, {"arguments", {{"target", seq[0]}, {"note", note}}}}.dump();
-  return json{{"name", "move_eef_chunk"}, {"arguments", {{"poses", seq}, {"note", note}}}}.dump();
+  return single_arm_move_call(robot_.arm_names(), arm_, poses, note);
 }
 
 std::string PlugOracle::gripper(double opening, const std::string& note) const {
-  json positions = json::object();
-  for (size_t a = 0; a < robot_.arm_names().size(); ++a)
-    positions[robot_.arm_names()[a]] = static_cast<int>(a) == arm_ ? json(opening) : json(nullptr);
-  return json{{"name", "set_gripper"}, {"arguments", {{"positions", positions}, {"note", note}}}}
-      .dump();
+  return single_arm_gripper_call(robot_.arm_names(), arm_, opening, note);
 }
 
 std::string PlugOracle::finish(bool success) const {

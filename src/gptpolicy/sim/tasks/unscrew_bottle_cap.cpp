@@ -1,5 +1,7 @@
 #include "gptpolicy/sim/tasks/unscrew_bottle_cap.hpp"
 
+#include "gptpolicy/sim/oracle_calls.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -26,13 +28,6 @@ int id_of(const mjModel* m, mjtObj type, const char* name) {
   const int id = mj_name2id(m, type, name);
   if (id < 0) throw std::runtime_error(std::string("bottle_cap: the scene has no ") + name);
   return id;
-}
-
-// Tool down (tool +z along base -z), turned about the vertical by yaw; x y z w.
-std::array<double, 4> down_quat(double yaw) {
-  const Eigen::Quaterniond q =
-      Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::Quaterniond(0, 0, 1, 0);
-  return {q.x(), q.y(), q.z(), q.w()};
 }
 
 // The tilt (rad) of a body's z axis from the world vertical.
@@ -177,29 +172,11 @@ class UnscrewCapOracle : public Oracle {
   }
 
   std::string move(const std::vector<Eigen::Vector4d>& poses, const std::string& note) const {
-    json seq = json::array();
-    for (const auto& p : poses) {
-      const auto q = down_quat(p.w());
-      json entry = json::object();
-      for (size_t a = 0; a < robot_.arm_names().size(); ++a)
-        entry[robot_.arm_names()[a]] =
-            static_cast<int>(a) == arm_
-                ? json{{"pose_xyzquat", {p.x(), p.y(), p.z(), q[0], q[1], q[2], q[3]}}}
-                : json(nullptr);
-      seq.push_back(entry);
-    }
-    if (seq.size() == 1)
-      return json{{"name", "move_to"}, {"arguments", {{"target", seq[0]}, {"note", note}}}}.dump();
-    return json{{"name", "move_eef_chunk"}, {"arguments", {{"poses", seq}, {"note", note}}}}.dump();
+    return single_arm_move_call(robot_.arm_names(), arm_, poses, note);
   }
 
   std::string gripper(double opening, const std::string& note) const {
-    json positions = json::object();
-    for (size_t a = 0; a < robot_.arm_names().size(); ++a)
-      positions[robot_.arm_names()[a]] =
-          static_cast<int>(a) == arm_ ? json(opening) : json(nullptr);
-    return json{{"name", "set_gripper"}, {"arguments", {{"positions", positions}, {"note", note}}}}
-        .dump();
+    return single_arm_gripper_call(robot_.arm_names(), arm_, opening, note);
   }
 
   std::string finish(const std::string& problem) {
