@@ -316,6 +316,23 @@ std::vector<std::vector<std::uint8_t>> wire_jpegs(const std::string& raw) {
   return out;
 }
 
+// A demonstration header and 42 pinned 640 x 480 reference images (a three-view demonstration's
+// count), more than half the default budget.
+std::vector<context::Block> three_view_sized_references() {
+  perception::Image frame;
+  frame.width = 640;
+  frame.height = 480;
+  for (int y = 0; y < 480; ++y)
+    for (int x = 0; x < 640; ++x)
+      for (int c = 0; c < 3; ++c) frame.rgb.push_back(static_cast<std::uint8_t>((x + c * y) % 251));
+  const auto jpeg = perception::encode_jpeg(frame, 85);
+  std::vector<context::Block> refs = {context::Block::make_text("HISTORICAL DEMONSTRATION.", true)};
+  for (int i = 1; i <= 42; ++i)
+    refs.push_back(context::Block::make_image(jpeg, "image_" + std::to_string(i), "demonstration",
+                                              "top", true, 640, 480));
+  return refs;
+}
+
 // A three-view demonstration of 42 large images under the default policy: the first request
 // carries every reference image, smaller, within half the budget, and the run says so.
 TEST_F(ContextRequest, TheDefaultPolicyShowsALargeReferenceSetSmallerWithinItsShare) {
@@ -323,19 +340,9 @@ TEST_F(ContextRequest, TheDefaultPolicyShowsALargeReferenceSetSmallerWithinItsSh
   server.push_json(reply("anthropic", true, "check_path", kCheck, "0"));
   server.push_json(reply("anthropic", true, "done", kDone, "end"));
   auto provider = provider_for(server, "anthropic", true);
-  perception::Image frame;
-  frame.width = 640;
-  frame.height = 480;
-  for (int y = 0; y < 480; ++y)
-    for (int x = 0; x < 640; ++x)
-      for (int c = 0; c < 3; ++c) frame.rgb.push_back(static_cast<std::uint8_t>((x + c * y) % 251));
   EpisodeOptions eo;
   eo.instruction = task->instruction();
-  eo.references = {context::Block::make_text("HISTORICAL DEMONSTRATION.", true)};
-  for (int i = 1; i <= 42; ++i)
-    eo.references.push_back(context::Block::make_image(perception::encode_jpeg(frame, 85),
-                                                       "image_" + std::to_string(i),
-                                                       "demonstration", "top", true, 640, 480));
+  eo.references = three_view_sized_references();
   Recorder rec;
   const auto result = EpisodeRunner(robot, *provider, rec, eo).run();
   ASSERT_EQ(result.decisions, 2) << result.message;
@@ -366,19 +373,9 @@ TEST_P(ReferenceDetail, FittedReferenceImagesGoAtLowDetailLiveOnesAtTheConfigure
   server.push_json(reply(api, true, "check_path", kCheck, "0"));
   server.push_json(reply(api, true, "done", kDone, "end"));
   auto provider = provider_for(server, api, true);
-  perception::Image frame;
-  frame.width = 640;
-  frame.height = 480;
-  for (int y = 0; y < 480; ++y)
-    for (int x = 0; x < 640; ++x)
-      for (int c = 0; c < 3; ++c) frame.rgb.push_back(static_cast<std::uint8_t>((x + c * y) % 251));
   EpisodeOptions eo;
   eo.instruction = task->instruction();
-  eo.references = {context::Block::make_text("HISTORICAL DEMONSTRATION.", true)};
-  for (int i = 1; i <= 42; ++i)
-    eo.references.push_back(context::Block::make_image(perception::encode_jpeg(frame, 85),
-                                                       "image_" + std::to_string(i),
-                                                       "demonstration", "top", true, 640, 480));
+  eo.references = three_view_sized_references();
   Recorder rec;
   ASSERT_EQ(EpisodeRunner(robot, *provider, rec, eo).run().decisions, 2);
   // Every image part of the first request in order, with its detail and its decoded size.
