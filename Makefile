@@ -62,9 +62,9 @@ oracle: build
 	  GPTPOLICY_BIN=$(BUILD_DIR)/bin/gptpolicy ./scripts/oracle_success.sh --robot $$r || status=1; \
 	done; exit $$status
 
-# libFuzzer targets (clang, built only here): the reply parser and the three API response
-# parsers, FUZZ_RUNS executions each, each from its seed corpus in fuzz/corpus/<name>.
-FUZZERS := reply openai_responses openai_chat anthropic keyframe_reply demo_json action_log_jsonl action_log_csv task_input
+# libFuzzer targets (clang, built only here): the parsers of untrusted input (replies, the three
+# API responses, context files, task files), FUZZ_RUNS executions each, from fuzz/corpus/<name>.
+FUZZERS := reply openai_responses openai_chat anthropic keyframe_reply demo_json action_log_jsonl action_log_csv task_input task_spec
 fuzz: fuzz-deps deps
 	CC=clang CXX=clang++ cmake -S . -B $(FUZZ_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGPTPOLICY_FUZZ=ON
 	cmake --build $(FUZZ_DIR) -j $(JOBS) --target $(addprefix fuzz_,$(FUZZERS))

@@ -26,3 +26,8 @@ endforeach()
 add_executable(fuzz_task_input task_input_fuzzer.cpp)
 target_link_libraries(fuzz_task_input PRIVATE gptpolicy_context)
 target_link_options(fuzz_task_input PRIVATE -fsanitize=fuzzer,address,undefined)
+
+# The task files (assets/tasks/*.json) of every task kind.
+add_executable(fuzz_task_spec task_spec_fuzzer.cpp)
+target_link_libraries(fuzz_task_spec PRIVATE gptpolicy_sim)
+target_link_options(fuzz_task_spec PRIVATE -fsanitize=fuzzer,address,undefined)

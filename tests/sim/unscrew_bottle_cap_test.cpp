@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <optional>
 
 #include "gptpolicy/agent/episode.hpp"
 #include "gptpolicy/providers/offline.hpp"
@@ -35,15 +36,15 @@ struct CapScene {
     return robot.body("cap").pose.position.z() - cap.spec().seated_cap_z() - 1e-4;
   }
   //! The scripted end state: the thread run out, the cap on the table at distance d (m) from the
-  //! bottle's axis, on the side towards the robot.
-  void unscrewed_with_cap_at(double d) {
+  //! bottle's axis, on the side towards the robot, its centre at `height` (default: resting).
+  void unscrewed_with_cap_at(double d, std::optional<double> height = std::nullopt) {
     const auto& s = cap.spec();
     qpos("cap_thread_turn") = s.thread_end_rad();
     qpos("cap_thread_rise") = s.pitch_m * s.turns;
     UnscrewBottleCapTask::set_cap_on_thread(robot, false);
     const auto b = robot.body("bottle").pose.position;
     geometry::Pose p;
-    p.position = {b.x() - d, b.y(), s.cap_half_height};
+    p.position = {b.x() - d, b.y(), height.value_or(s.cap_half_height - 2e-4)};
     robot.set_body_pose("cap", p);
   }
   void tilt_bottle(double angle) {
@@ -152,6 +153,31 @@ TEST(UnscrewBottleCap, NearMissesJustOutsideEachThresholdFail) {
     s.robot.set_body_pose("bottle", p);
     EXPECT_FALSE(s.task->check(s.robot).success);
   }
+  {  // the cap off but not put down on the table: just above the rest height, on the floor
+    CapScene s(8);
+    const auto& cs = s.cap.spec();
+    const double tol = spec["cap_rest_height_tolerance_m"].get<double>();
+    const double highest = std::max(cs.cap_half_height, cs.cap_radius) + tol;
+    s.unscrewed_with_cap_at(0.1, highest - 0.001);
+    EXPECT_TRUE(s.task->check(s.robot).success) << s.task->check(s.robot).details.dump();
+    s.unscrewed_with_cap_at(0.1, highest + 0.001);
+    EXPECT_FALSE(s.task->check(s.robot).success);
+    EXPECT_FALSE(s.task->check(s.robot).details["cap_on_table"]);
+    s.unscrewed_with_cap_at(0.1, -0.5);  // off the table's edge, below its top
+    EXPECT_FALSE(s.task->check(s.robot).success);
+  }
+  {  // the cap in a finger's grip: touching a pad is not put down
+    CapScene s(9);
+    s.unscrewed_with_cap_at(0.1);
+    const int pad = mj_name2id(s.m(), mjOBJ_GEOM, "left_pad_a");
+    ASSERT_GE(pad, 0);
+    geometry::Pose p;
+    p.position = Eigen::Vector3d(s.robot.data()->geom_xpos + 3 * pad);
+    s.robot.set_body_pose("cap", p);
+    const auto c = s.task->check(s.robot);
+    EXPECT_FALSE(c.success);
+    EXPECT_TRUE(c.details["cap_held"]) << c.details.dump();
+  }
   {  // far from the bottle but still on the thread (not run out): not separated
     CapScene s(7);
     s.unscrewed_with_cap_at(0.1);
@@ -227,8 +253,28 @@ struct NullObserver : agent::EpisodeObserver {
   void usage(const json&) override {}
 };
 
+TEST(UnscrewBottleCap, TheSceneTurnsOnMultiPointContactAndKeepsTheTabletopOptions) {
+  CapScene s(0);
+  EXPECT_TRUE(s.m()->opt.enableflags & mjENBL_MULTICCD);
+  // The task's <option> section adds a flag; the scene's own options stay (assets/scenes).
+  EXPECT_EQ(s.m()->opt.timestep, 0.002);
+  EXPECT_EQ(s.m()->opt.cone, mjCONE_ELLIPTIC);
+  EXPECT_EQ(s.m()->opt.integrator, mjINT_IMPLICIT);
+  // Resting on its flat base the bottle has several contacts and does not sink into the table.
+  s.robot.hold(0.5);
+  int base_contacts = 0;
+  const int body = mj_name2id(s.m(), mjOBJ_GEOM, "bottle_body");
+  for (int i = 0; i < s.robot.data()->ncon; ++i)
+    base_contacts +=
+        s.robot.data()->contact[i].geom1 == body || s.robot.data()->contact[i].geom2 == body;
+  EXPECT_GE(base_contacts, 3);
+  EXPECT_GT(s.robot.body("bottle").pose.position.z(), -0.0005);
+}
+
 TEST(UnscrewBottleCap, TheScriptedOracleUnscrewsTheCapThroughTheRunner) {
-  CapScene s(1, "yam", true);
+  // Seed 9 flung the cap off the table at its release before the grasp was raised and the
+  // scene got multi-point contact.
+  CapScene s(9, "yam", true);
   const auto oracle = s.task->make_oracle(s.robot);
   ASSERT_NE(oracle, nullptr);
   providers::ScriptedProvider p([&] { return oracle->next_reply(); });
@@ -240,6 +286,10 @@ TEST(UnscrewBottleCap, TheScriptedOracleUnscrewsTheCapThroughTheRunner) {
   EXPECT_TRUE(c.success) << c.details.dump(1);
   // Several twists with regrasps: the wrist cannot turn the 2.25 turns in one motion.
   EXPECT_GE(s.robot.task_marks().at("max_turns"), s.cap.spec().turns - 0.01);
+  // Put down, not dropped: upright on the table beside the bottle (from the scene).
+  const auto cap = s.robot.body("cap").pose;
+  EXPECT_NEAR(cap.position.z(), s.cap.spec().cap_half_height, 0.002);
+  EXPECT_GT((cap.orientation * Eigen::Vector3d::UnitZ()).z(), std::cos(0.1));
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "gptpolicy/sim/oracle.hpp"
+#include "gptpolicy/sim/task_spec_reader.hpp"
 
 namespace gptpolicy::sim {
 namespace {
@@ -20,86 +21,57 @@ std::string vec(const Eigen::VectorXd& v) {
   return ss.str();
 }
 
-// n finite numbers: the fixed-size vectors of a block spec.
-Eigen::VectorXd to_vec(const json& j, size_t n) {
-  const auto v = j.get<std::vector<double>>();
-  if (v.size() != n) throw std::runtime_error("needs " + std::to_string(n) + " numbers");
-  for (double x : v)
-    if (!std::isfinite(x)) throw std::runtime_error("holds a number that is not finite");
-  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
-}
-
-// A placement range [low, high], low <= high, both finite.
-void check_range(const json& j) {
-  const auto r = j.get<std::vector<double>>();
-  if (r.size() != 2 || !std::isfinite(r[0]) || !std::isfinite(r[1]) || r[0] > r[1])
-    throw std::runtime_error("must be [low, high] with low <= high");
-}
-
 }  // namespace
 
 BlockArrangementTask::BlockArrangementTask(const json& spec, TaskInfo info)
     : Task(std::move(info), false) {
-  std::string field;  // the field being read, named in the error
-  auto at = [&](const json& obj, const std::string& path, const char* key) -> const json& {
-    field = path + key;
-    if (!obj.is_object() || !obj.contains(key)) throw std::runtime_error("is missing");
-    return obj[key];
-  };
+  TaskSpecReader r;
   try {
-    const json& blocks = at(spec, "", "blocks");
+    const json& blocks = r.member(spec, "", "blocks");
     if (!blocks.is_array()) throw std::runtime_error("is not an array");
     for (size_t i = 0; i < blocks.size(); ++i) {
       const json& b = blocks[i];
       const std::string where = "blocks[" + std::to_string(i) + "].";
       BlockSpec s;
-      s.name = at(b, where, "name").get<std::string>();
-      s.half_size = to_vec(at(b, where, "half_size"), 3);
-      s.rgba = to_vec(at(b, where, "rgba"), 4);
-      field = where + "mass";
-      s.mass = b.value("mass", 0.05);
-      if (b.contains("target")) s.target = to_vec(at(b, where, "target"), 3);
-      field = where + "start";
-      s.start = b.value("start", json());
-      if (!s.start.is_null() && !s.start.is_object()) throw std::runtime_error("is not an object");
+      s.name = r.text(b, where, "name");
+      s.half_size = r.numbers(b, where, "half_size", 3);
+      s.rgba = r.numbers(b, where, "rgba", 4);
+      s.mass = r.positive_or(b, where, "mass", 0.05);
+      if (b.contains("target")) s.target = r.numbers(b, where, "target", 3);
+      if (b.contains("start")) s.start = r.object(b, where, "start");
       for (const char* key : {"x", "y"})
-        if (s.start.contains(key)) check_range(at(s.start, where + "start.", key));
+        if (s.start.contains(key)) r.range(s.start, where + "start.", key);
       blocks_.push_back(s);
     }
-    placement_ = at(spec, "", "placement");
-    if (!placement_.is_object()) throw std::runtime_error("is not an object");
+    placement_ = r.object(spec, "", "placement");
     for (const char* key : {"x", "y", "yaw"})
-      if (placement_.contains(key)) check_range(at(placement_, "placement.", key));
-    field = "placement.min_separation_m";
-    if (placement_.contains("min_separation_m") && !placement_["min_separation_m"].is_number())
-      throw std::runtime_error("is not a number");
+      if (placement_.contains(key)) r.range(placement_, "placement.", key);
+    r.number_or(placement_, "placement.", "min_separation_m", 0.0);
     // reset() draws from these: each block needs x and y (its own or the placement's), and yaw.
     for (size_t i = 0; i < blocks_.size(); ++i)
       for (const char* key : {"x", "y"})
         if (!blocks_[i].start.contains(key) && !placement_.contains(key)) {
-          field = "blocks[" + std::to_string(i) + "].start." + key;
+          r.field = "blocks[" + std::to_string(i) + "].start." + key;
           throw std::runtime_error("is missing (and placement has none)");
         }
-    at(placement_, "placement.", "yaw");
+    r.member(placement_, "placement.", "yaw");
     if (spec.contains("success")) {
-      const json& r = at(spec, "", "success");
+      const json& rule_spec = r.object(spec, "", "success");
       SuccessRule rule;
       for (auto [key, value] : {std::pair{"position_tolerance_m", &rule.position_tolerance_m},
                                 {"yaw_tolerance_rad", &rule.yaw_tolerance_rad},
                                 {"rest_height_tolerance_m", &rule.rest_height_tolerance_m},
-                                {"gripper_open_min", &rule.gripper_open_min}}) {
-        field = std::string("success.") + key;
-        *value = r.value(key, *value);
-      }
+                                {"gripper_open_min", &rule.gripper_open_min}})
+        *value = r.number_or(rule_spec, "success.", key, *value);
       success_ = rule;
       for (size_t i = 0; i < blocks_.size(); ++i)
         if (!blocks_[i].target) {
-          field = "blocks[" + std::to_string(i) + "].target";
+          r.field = "blocks[" + std::to_string(i) + "].target";
           throw std::runtime_error("is missing (a task with a success rule needs every target)");
         }
     }
   } catch (const std::exception& e) {
-    throw std::runtime_error("task: field \"" + field + "\": " + e.what());
+    r.fail(e);
   }
   has_oracle_ = success_.has_value();
 }
@@ -133,7 +105,8 @@ void BlockArrangementTask::reset(SimRobot& robot, std::uint32_t seed) const {
     int tries = 0;
     do {
       xy = {ux(rng), uy(rng)};
-      if (++tries > 10000) throw std::runtime_error("task " + info_.id + ": cannot place " + b.name);
+      if (++tries > 10000)
+        throw std::runtime_error("task " + info_.id + ": cannot place " + b.name);
     } while (std::any_of(placed.begin(), placed.end(),
                          [&](const Eigen::Vector2d& p) { return (p - xy).norm() < sep; }));
     placed.push_back(xy);
@@ -156,21 +129,25 @@ TaskCheck BlockArrangementTask::check(SimRobot& robot) const {
     const auto truth = robot.body(b.name);
     const Eigen::Vector3d& p = truth.pose.position;
     const double err = (p.head<2>() - b.target->head<2>()).norm();
-    const double yaw_err = std::abs(quarter_turn_wrap(block_yaw(truth.pose.orientation) - b.target->z()));
+    const double yaw_err =
+        std::abs(quarter_turn_wrap(block_yaw(truth.pose.orientation) - b.target->z()));
     // Upright: the block's z axis stays vertical.
-    const double tilt = std::acos(std::clamp((truth.pose.orientation * Eigen::Vector3d::UnitZ()).z(), -1.0, 1.0));
+    const double tilt =
+        std::acos(std::clamp((truth.pose.orientation * Eigen::Vector3d::UnitZ()).z(), -1.0, 1.0));
     const double tilt_err = std::min(tilt, std::abs(M_PI / 2 - tilt));
     const bool resting = std::abs(p.z() - b.half_size.z()) <= success_->rest_height_tolerance_m;
     bool touched = false;
     for (const auto& other : robot.contacts_of(b.name))
       touched = touched || other.rfind("left_", 0) == 0 || other.rfind("right_", 0) == 0;
     const bool ok = err <= success_->position_tolerance_m &&
-                    yaw_err <= success_->yaw_tolerance_rad && resting && !touched &&
-                    tilt_err < 0.2;
+                    yaw_err <= success_->yaw_tolerance_rad && resting && !touched && tilt_err < 0.2;
     c.success = c.success && ok;
     in_place += ok;
-    blocks[b.name] = {{"position_error_m", err}, {"yaw_error_rad", yaw_err},
-                      {"resting", resting}, {"touched_by_robot", touched}, {"ok", ok}};
+    blocks[b.name] = {{"position_error_m", err},
+                      {"yaw_error_rad", yaw_err},
+                      {"resting", resting},
+                      {"touched_by_robot", touched},
+                      {"ok", ok}};
   }
   json grippers = json::object();
   for (const auto& m : robot.measure()) {
@@ -180,9 +157,10 @@ TaskCheck BlockArrangementTask::check(SimRobot& robot) const {
   }
   c.details = {{"blocks", blocks}, {"grippers", grippers}};
   // Progress: the share of blocks in place; 1 only with the grippers open too.
-  c.progress = c.success ? 1.0
-                         : std::min(static_cast<double>(in_place) / std::max<size_t>(1, blocks_.size()),
-                                    1.0 - 1e-9);
+  c.progress = c.success
+                   ? 1.0
+                   : std::min(static_cast<double>(in_place) / std::max<size_t>(1, blocks_.size()),
+                              1.0 - 1e-9);
   return c;
 }
 
@@ -197,7 +175,8 @@ perception::Image BlockArrangementTask::render_goal(const robot::RobotProfile& p
     if (!b.target) continue;
     geometry::Pose pose;
     pose.position = {b.target->x(), b.target->y(), b.half_size.z()};
-    pose.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(b.target->z(), Eigen::Vector3d::UnitZ()));
+    pose.orientation =
+        Eigen::Quaterniond(Eigen::AngleAxisd(b.target->z(), Eigen::Vector3d::UnitZ()));
     robot.set_body_pose(b.name, pose);
   }
   for (const auto& f : robot.capture())

@@ -3,6 +3,8 @@
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
+#include "gptpolicy/sim/sim_robot.hpp"
+
 namespace gptpolicy::sim {
 
 using nlohmann::json;
@@ -21,9 +23,10 @@ std::string single_arm_move_call(const std::vector<std::string>& arm_names, int 
     const auto q = tool_down_quat(p.w());
     json entry = json::object();
     for (std::size_t a = 0; a < arm_names.size(); ++a)
-      entry[arm_names[a]] = static_cast<int>(a) == arm
-                                ? json{{"pose_xyzquat", {p.x(), p.y(), p.z(), q[0], q[1], q[2], q[3]}}}
-                                : json(nullptr);
+      entry[arm_names[a]] =
+          static_cast<int>(a) == arm
+              ? json{{"pose_xyzquat", {p.x(), p.y(), p.z(), q[0], q[1], q[2], q[3]}}}
+              : json(nullptr);
     seq.push_back(entry);
   }
   if (seq.size() == 1)
@@ -38,6 +41,25 @@ std::string single_arm_gripper_call(const std::vector<std::string>& arm_names, i
     positions[arm_names[a]] = static_cast<int>(a) == arm ? json(opening) : json(nullptr);
   return json{{"name", "set_gripper"}, {"arguments", {{"positions", positions}, {"note", note}}}}
       .dump();
+}
+
+double pad_reach_below_tcp(const SimRobot& robot, const std::string& arm) {
+  const mjModel* m = robot.model();
+  const mjData* d = const_cast<SimRobot&>(robot).data();
+  const int pad = mj_name2id(m, mjOBJ_GEOM, (arm + "_pad_a").c_str());
+  const int tcp = mj_name2id(m, mjOBJ_SITE, (arm + "_tcp").c_str());
+  if (pad < 0 || tcp < 0) return 0.02;
+  using Rotation = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>;
+  const Rotation pr(d->geom_xmat + 9 * pad), tr(d->site_xmat + 9 * tcp);
+  const Eigen::Vector3d pc(d->geom_xpos + 3 * pad), tc(d->site_xpos + 3 * tcp);
+  const Eigen::Vector3d half(m->geom_size + 3 * pad);
+  double below = -1.0;
+  for (int c = 0; c < 8; ++c) {
+    const Eigen::Vector3d corner(c & 1 ? half.x() : -half.x(), c & 2 ? half.y() : -half.y(),
+                                 c & 4 ? half.z() : -half.z());
+    below = std::max(below, (tr.transpose() * (pc + pr * corner - tc)).z());
+  }
+  return below;
 }
 
 }  // namespace gptpolicy::sim

@@ -2,13 +2,14 @@
 // gripper, the others are null. Shared by every task's oracle so they speak the same protocol.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
-
 namespace gptpolicy::sim {
+
+class SimRobot;
 
 //! Tool down (tool +z along base -z), turned about the vertical by yaw: quaternion x, y, z, w.
 std::array<double, 4> tool_down_quat(double yaw);
@@ -22,5 +23,10 @@ std::string single_arm_move_call(const std::vector<std::string>& arm_names, int 
 //! set_gripper for one arm (opening normalized, 1 open); the others null.
 std::string single_arm_gripper_call(const std::vector<std::string>& arm_names, int arm,
                                     double opening, const std::string& note);
+
+//! How far an arm's finger pads reach past its TCP along the tool axis (m), from the model's
+//! geometry in the current scene; 0.02 (a 4 cm pad centred on the TCP) when the model names
+//! neither `<arm>_pad_a` nor `<arm>_tcp`. Oracles keep the pads off the table with it.
+double pad_reach_below_tcp(const SimRobot& robot, const std::string& arm);
 
 }  // namespace gptpolicy::sim

@@ -1,13 +1,14 @@
 #include "gptpolicy/sim/tasks/arrange_fruit.hpp"
 
-#include "gptpolicy/sim/oracle_calls.hpp"
-
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <random>
 #include <sstream>
 #include <stdexcept>
+
+#include "gptpolicy/sim/oracle_calls.hpp"
+#include "gptpolicy/sim/task_spec_reader.hpp"
 
 namespace gptpolicy::sim::tasks {
 namespace {
@@ -36,28 +37,14 @@ std::string numbers(const double* v, std::size_t n) {
 
 // n finite numbers (n = 0: any count >= 1).
 std::vector<double> finite_numbers(const json& j, std::size_t n) {
-  if (!j.is_array()) throw std::runtime_error("is not an array of numbers");
-  std::vector<double> v;
-  for (const auto& x : j) {
-    if (!x.is_number()) throw std::runtime_error("holds a value that is not a number");
-    v.push_back(x.get<double>());
-    if (!std::isfinite(v.back())) throw std::runtime_error("holds a number that is not finite");
-  }
-  if (n ? v.size() != n : v.empty())
-    throw std::runtime_error(n ? "needs " + std::to_string(n) + " numbers" : "is empty");
-  return v;
+  const Eigen::VectorXd v = TaskSpecReader::numbers_in(j, n);
+  return {v.data(), v.data() + v.size()};
 }
 
 Eigen::Vector2d range_of(const json& j) {
   const auto r = finite_numbers(j, 2);
   if (r[0] > r[1]) throw std::runtime_error("must be [low, high] with low <= high");
   return {r[0], r[1]};
-}
-
-double positive(const json& j) {
-  if (!j.is_number() || !std::isfinite(j.get<double>()) || j.get<double>() <= 0.0)
-    throw std::runtime_error("is not a positive number");
-  return j.get<double>();
 }
 
 // The horizontal reach of a primitive from the body origin.
@@ -123,97 +110,92 @@ LayoutMatch match_layout(const std::vector<Eigen::Vector2d>& current,
 
 FruitArrangementTask::FruitArrangementTask(const json& spec, TaskInfo info)
     : Task(std::move(info), true) {
-  std::string field;  // the field being read, named in the error
-  auto at = [&](const json& obj, const std::string& path, const char* key) -> const json& {
-    field = path + key;
-    if (!obj.is_object() || !obj.contains(key)) throw std::runtime_error("is missing");
-    return obj[key];
-  };
+  TaskSpecReader r;
   try {
-    const json& fruits = at(spec, "", "fruits");
+    const json& fruits = r.member(spec, "", "fruits");
     if (!fruits.is_array() || fruits.empty()) throw std::runtime_error("is not a non-empty array");
     for (std::size_t i = 0; i < fruits.size(); ++i) {
       const std::string where = "fruits[" + std::to_string(i) + "].";
       FruitSpec f;
-      const json& name = at(fruits[i], where, "name");
+      const json& name = r.member(fruits[i], where, "name");
       if (!name.is_string() || name.get<std::string>().empty())
         throw std::runtime_error("is not a non-empty string");
       f.name = name.get<std::string>();
       for (const auto& other : fruits_)
         if (other.name == f.name) throw std::runtime_error("repeats \"" + f.name + "\"");
       if (fruits[i].contains("grasp_height_m"))
-        f.grasp_height_m = positive(at(fruits[i], where, "grasp_height_m"));
-      const json& geoms = at(fruits[i], where, "geoms");
+        f.grasp_height_m = r.positive(fruits[i], where, "grasp_height_m");
+      const json& geoms = r.member(fruits[i], where, "geoms");
       if (!geoms.is_array() || geoms.empty()) throw std::runtime_error("is not a non-empty array");
       for (std::size_t k = 0; k < geoms.size(); ++k) {
         const std::string gw = where + "geoms[" + std::to_string(k) + "].";
         FruitGeom g;
-        const json& type = at(geoms[k], gw, "type");
+        const json& type = r.member(geoms[k], gw, "type");
         if (!type.is_string()) throw std::runtime_error("is not a string");
         g.type = type.get<std::string>();
         const std::size_t count = size_count(g.type);
         if (geoms[k].contains("fromto")) {
-          g.fromto = finite_numbers(at(geoms[k], gw, "fromto"), 6);
+          g.fromto = finite_numbers(r.member(geoms[k], gw, "fromto"), 6);
           if (g.type != "capsule") throw std::runtime_error("is only for capsules");
         }
-        g.size = finite_numbers(at(geoms[k], gw, "size"), g.fromto.empty() ? count : 1);
+        g.size = finite_numbers(r.member(geoms[k], gw, "size"), g.fromto.empty() ? count : 1);
         for (double s : g.size)
           if (s <= 0.0) throw std::runtime_error("holds a size that is not positive");
         if (geoms[k].contains("pos")) {
-          const auto p = finite_numbers(at(geoms[k], gw, "pos"), 3);
+          const auto p = finite_numbers(r.member(geoms[k], gw, "pos"), 3);
           g.pos = {p[0], p[1], p[2]};
         }
         if (geoms[k].contains("rgba")) {
-          const auto c = finite_numbers(at(geoms[k], gw, "rgba"), 4);
+          const auto c = finite_numbers(r.member(geoms[k], gw, "rgba"), 4);
           g.rgba = {c[0], c[1], c[2], c[3]};
         }
-        if (geoms[k].contains("mass")) g.mass = positive(at(geoms[k], gw, "mass"));
+        if (geoms[k].contains("mass")) g.mass = r.positive(geoms[k], gw, "mass");
         if (geoms[k].contains("collide")) {
-          const json& c = at(geoms[k], gw, "collide");
+          const json& c = r.member(geoms[k], gw, "collide");
           if (!c.is_boolean()) throw std::runtime_error("is not true or false");
           g.collide = c.get<bool>();
         }
         f.footprint_m = std::max(f.footprint_m, footprint(g));
         f.geoms.push_back(std::move(g));
       }
-      field = where + "geoms";
+      r.field = where + "geoms";
       if (std::none_of(f.geoms.begin(), f.geoms.end(),
                        [](const FruitGeom& g) { return g.collide; }))
         throw std::runtime_error("has no geom that collides");
       fruits_.push_back(std::move(f));
     }
-    const json& layout = at(spec, "", "layout");
-    goal_x_ = range_of(at(at(layout, "layout.", "goal"), "layout.goal.", "x"));
-    goal_y_ = range_of(at(layout["goal"], "layout.goal.", "y"));
-    start_x_ = range_of(at(at(layout, "layout.", "start"), "layout.start.", "x"));
-    start_y_ = range_of(at(layout["start"], "layout.start.", "y"));
-    yaw_ = range_of(at(layout, "layout.", "yaw"));
-    if (layout.contains("clearance_m"))
-      clearance_m_ = positive(at(layout, "layout.", "clearance_m"));
-    const json& bases = at(at(layout, "layout.", "workspace"), "layout.workspace.", "bases");
+    const json& layout = r.member(spec, "", "layout");
+    goal_x_ = range_of(r.member(r.member(layout, "layout.", "goal"), "layout.goal.", "x"));
+    goal_y_ = range_of(r.member(layout["goal"], "layout.goal.", "y"));
+    start_x_ = range_of(r.member(r.member(layout, "layout.", "start"), "layout.start.", "x"));
+    start_y_ = range_of(r.member(layout["start"], "layout.start.", "y"));
+    yaw_ = range_of(r.member(layout, "layout.", "yaw"));
+    if (layout.contains("clearance_m")) clearance_m_ = r.positive(layout, "layout.", "clearance_m");
+    const json& bases =
+        r.member(r.member(layout, "layout.", "workspace"), "layout.workspace.", "bases");
     if (!bases.is_array() || bases.empty()) throw std::runtime_error("is not a non-empty array");
     for (const auto& b : bases) {
       const auto v = finite_numbers(b, 2);
       bases_.emplace_back(v[0], v[1]);
     }
-    reach_m_ = positive(at(layout["workspace"], "layout.workspace.", "reach_m"));
-    const json& r = at(spec, "", "success");
+    reach_m_ = r.positive(layout["workspace"], "layout.workspace.", "reach_m");
+    const json& rule = r.member(spec, "", "success");
     for (auto [key, value] : {std::pair{"relative_tolerance_m", &rule_.relative_tolerance_m},
                               {"shift_tolerance_m", &rule_.shift_tolerance_m},
                               {"rest_height_tolerance_m", &rule_.rest_height_tolerance_m},
                               {"tilt_tolerance_rad", &rule_.tilt_tolerance_rad}})
-      if (r.is_object() && r.contains(key)) *value = positive(at(r, "success.", key));
-    if (r.is_object() && r.contains("min_group")) {
-      const json& g = at(r, "success.", "min_group");
+      if (rule.is_object() && rule.contains(key)) *value = r.positive(rule, "success.", key);
+    if (rule.is_object() && rule.contains("min_group")) {
+      const json& g = r.member(rule, "success.", "min_group");
       if (!g.is_number_integer() || g.get<long long>() < 1 ||
           g.get<long long>() > static_cast<long long>(fruits_.size()))
         throw std::runtime_error("is not a whole number from 1 to the number of fruits");
       rule_.min_group = g.get<int>();
     }
-    field = "success";
-    if (!r.is_object()) throw std::runtime_error("is not an object");
+    r.field = "success";
+    if (!rule.is_object()) throw std::runtime_error("is not an object");
   } catch (const std::exception& e) {
-    throw std::runtime_error("task: field \"" + field + "\": " + e.what());
+    r.fail(e);
   }
   // A spec whose regions cannot hold the layouts is broken: find out now, not at an episode.
   try {
@@ -427,29 +409,8 @@ FruitPickPlaceOracle::FruitPickPlaceOracle(const FruitArrangementTask& task, Sim
       robot_(robot),
       goal_(task.goal_layout(FruitArrangementTask::seed_of(robot))),
       attempts_(task.fruits().size(), 0) {
-  // How far each arm's finger pads reach past the TCP along the tool axis (model geometry).
-  const mjModel* m = robot.model();
-  const mjData* d = robot.data();
-  for (const auto& arm : robot.arm_names()) {
-    const int pad = mj_name2id(m, mjOBJ_GEOM, (arm + "_pad_a").c_str());
-    const int tcp = mj_name2id(m, mjOBJ_SITE, (arm + "_tcp").c_str());
-    double below = 0.02;  // a pad 4 cm long centred on the TCP when the model names neither
-    if (pad >= 0 && tcp >= 0) {
-      const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> pr(d->geom_xmat +
-                                                                              9 * pad);
-      const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> tr(d->site_xmat +
-                                                                              9 * tcp);
-      const Eigen::Vector3d pc(d->geom_xpos + 3 * pad), tc(d->site_xpos + 3 * tcp);
-      const Eigen::Vector3d half(m->geom_size + 3 * pad);
-      below = -1.0;
-      for (int c = 0; c < 8; ++c) {
-        const Eigen::Vector3d corner(c & 1 ? half.x() : -half.x(), c & 2 ? half.y() : -half.y(),
-                                     c & 4 ? half.z() : -half.z());
-        below = std::max(below, (tr.transpose() * (pc + pr * corner - tc)).z());
-      }
-    }
-    pad_below_tcp_.push_back(below);
-  }
+  for (const auto& arm : robot.arm_names())
+    pad_below_tcp_.push_back(pad_reach_below_tcp(robot, arm));
 }
 
 double FruitPickPlaceOracle::grasp_z(int fruit) const {

@@ -1,12 +1,13 @@
 #include "gptpolicy/sim/tasks/remove_reinsert_plug.hpp"
 
-#include "gptpolicy/sim/oracle_calls.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <random>
 #include <sstream>
 #include <stdexcept>
+
+#include "gptpolicy/sim/oracle_calls.hpp"
+#include "gptpolicy/sim/task_spec_reader.hpp"
 
 namespace gptpolicy::sim::tasks {
 namespace {
@@ -50,39 +51,6 @@ double wrap_pi(double a) { return std::atan2(std::sin(a), std::cos(a)); }
 Eigen::Quaterniond yaw_quat(double yaw) {
   return Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()));
 }
-
-// Readers of the task file that throw with the field's path.
-struct Reader {
-  std::string field;
-  const json& member(const json& obj, const std::string& path, const char* key) {
-    field = path + key;
-    if (!obj.is_object() || !obj.contains(key)) throw std::runtime_error("is missing");
-    return obj[key];
-  }
-  double positive(const json& obj, const std::string& path, const char* key) {
-    const json& v = member(obj, path, key);
-    if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() <= 0.0)
-      throw std::runtime_error("is not a positive number");
-    return v.get<double>();
-  }
-  Eigen::VectorXd numbers(const json& obj, const std::string& path, const char* key, size_t n) {
-    const json& v = member(obj, path, key);
-    if (!v.is_array() || v.size() != n)
-      throw std::runtime_error("needs " + std::to_string(n) + " numbers");
-    Eigen::VectorXd out(static_cast<Eigen::Index>(n));
-    for (size_t i = 0; i < n; ++i) {
-      if (!v[i].is_number() || !std::isfinite(v[i].get<double>()))
-        throw std::runtime_error("holds something that is not a finite number");
-      out[static_cast<Eigen::Index>(i)] = v[i].get<double>();
-    }
-    return out;
-  }
-  std::array<double, 2> range(const json& obj, const std::string& path, const char* key) {
-    const auto r = numbers(obj, path, key, 2);
-    if (r[0] > r[1]) throw std::runtime_error("must be [low, high] with low <= high");
-    return {r[0], r[1]};
-  }
-};
 
 // The plug relative to the strip; socket < 0 picks the nearest.
 PlugState plug_state(const PlugGeometry& g, const geometry::Pose& strip, const geometry::Pose& plug,
@@ -145,7 +113,7 @@ Eigen::Vector3d PlugGeometry::socket_in_strip(int i) const {
 }
 
 PlugTask::PlugTask(const json& spec, TaskInfo info) : Task(std::move(info), true) {
-  Reader r;
+  TaskSpecReader r;
   try {
     const json& strip = r.member(spec, "", "strip");
     auto& g = geometry_;
@@ -199,7 +167,7 @@ PlugTask::PlugTask(const json& spec, TaskInfo info) : Task(std::move(info), true
                               {"aligned_height_m", &t.aligned_height}})
       *value = r.positive(r.member(spec, "", "thresholds"), "thresholds.", key);
   } catch (const std::exception& e) {
-    throw std::runtime_error("task: field \"" + r.field + "\": " + e.what());
+    r.fail(e);
   }
 }
 

@@ -1,12 +1,13 @@
 #include "gptpolicy/sim/tasks/unscrew_bottle_cap.hpp"
 
-#include "gptpolicy/sim/oracle_calls.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <random>
 #include <sstream>
 #include <stdexcept>
+
+#include "gptpolicy/sim/oracle_calls.hpp"
+#include "gptpolicy/sim/task_spec_reader.hpp"
 
 namespace gptpolicy::sim::tasks {
 namespace {
@@ -51,6 +52,10 @@ class UnscrewCapOracle : public Oracle {
     const auto b = robot_.body("bottle").pose.position;
     arm_ = (b.y() >= 0.0 || robot_.profile().arms.size() < 2) ? 0 : 1;
     side_ = arm_ == 0 ? 1.0 : -1.0;
+    // Grasp high enough that the pads end level with the cap's bottom: they reach past the
+    // TCP further than the cap's half height, and would otherwise meet the table first.
+    grasp_lift_ = std::max(kGraspLift, pad_reach_below_tcp(robot_, robot_.arm_names()[arm_]) -
+                                           task_.spec().cap_half_height - 0.001);
     planned_ = static_cast<int>(std::ceil(task_.spec().thread_end_rad() / stroke_));
   }
 
@@ -71,7 +76,7 @@ class UnscrewCapOracle : public Oracle {
         return gripper(0.8, "open the gripper above the cap");
       case Phase::descend:
         phase_ = Phase::grasp;
-        return move({{cap.x(), cap.y(), cap.z() + kGraspLift, start_yaw_}},
+        return move({{cap.x(), cap.y(), cap.z() + grasp_lift_, start_yaw_}},
                     "lower the fingers around the cap");
       case Phase::grasp:
         phase_ = Phase::twist;
@@ -107,7 +112,7 @@ class UnscrewCapOracle : public Oracle {
         return gripper(0.8, "let go of the cap");
       case Phase::turn_back:
         phase_ = Phase::grasp;
-        return move({{cap.x(), cap.y(), cap.z() + kGraspLift, start_yaw_}},
+        return move({{cap.x(), cap.y(), cap.z() + grasp_lift_, start_yaw_}},
                     "turn the wrist back around the cap");
       case Phase::carry: {
         const Eigen::Vector3d b = robot_.body("bottle").pose.position;
@@ -119,8 +124,10 @@ class UnscrewCapOracle : public Oracle {
           return move({{tcp.x(), tcp.y(), tcp.z() + 0.012, start_yaw_ + stroke_}},
                       "lift the cap a little higher off the bottle");
         }
+        // Set down 2 mm above the table, the pads level with the cap's bottom: released from
+        // higher the cap was flung and rolled (seed 9).
         const Eigen::Vector3d place_world(b.x() + place_dx_, b.y() + side_ * place_dy_,
-                                          s.cap_half_height + kGraspLift + 0.004);
+                                          s.cap_half_height + grasp_lift_ + 0.002);
         const Eigen::Vector3d p = in_base(place_world);
         phase_ = Phase::release;
         return move({{p.x(), p.y(), tcp.z(), start_yaw_ + stroke_},
@@ -130,11 +137,17 @@ class UnscrewCapOracle : public Oracle {
       case Phase::release:
         phase_ = Phase::retreat;
         return gripper(0.8, "release the cap");
-      case Phase::retreat:
+      case Phase::retreat: {
         phase_ = Phase::finished;
-        return move(
-            {{tcp.x(), tcp.y(), tcp.z() + 0.05, start_yaw_ + stroke_}, {0.3, 0.0, 0.15, 0.0}},
-            "lift clear and park");
+        // Straight up above the bottle's top first: a park swept at cap height knocked the
+        // bottle off the table (seed 9).
+        const Eigen::Vector3d b = robot_.body("bottle").pose.position;
+        const double safe_z =
+            std::max(tcp.z() + 0.05, in_base({b.x(), b.y(), b.z() + s.neck_top_z() + 0.08}).z());
+        return move({{tcp.x(), tcp.y(), safe_z, start_yaw_ + stroke_},
+                     {0.3, 0.0, std::max(0.15, safe_z), 0.0}},
+                    "lift clear and park");
+      }
       case Phase::finished:
         break;
     }
@@ -155,7 +168,8 @@ class UnscrewCapOracle : public Oracle {
     retreat,
     finished
   };
-  static constexpr double kGraspLift = 0.002;  //!< TCP above the cap's centre at a grasp
+  static constexpr double kGraspLift = 0.002;  //!< least TCP height above the cap's centre
+  double grasp_lift_ = kGraspLift;             //!< TCP above the cap's centre at a grasp
   static constexpr double kLift = 0.025;       //!< the cap's bottom then clears the neck by ~3 cm
   static constexpr double place_dx_ = -0.09, place_dy_ = 0.05;
   const UnscrewBottleCapTask& task_;
@@ -192,34 +206,16 @@ class UnscrewCapOracle : public Oracle {
   }
 };
 
-// A finite number at obj[key], or fallback when absent; throws naming the field otherwise.
-double number_at(const json& obj, const std::string& where, const char* key, double fallback,
-                 std::string& field) {
-  field = where + key;
-  if (!obj.is_object()) throw std::runtime_error("is not an object");
-  const auto it = obj.find(key);
-  if (it == obj.end()) return fallback;
-  if (!it->is_number() || !std::isfinite(it->get<double>()))
-    throw std::runtime_error("is not a finite number");
-  return it->get<double>();
-}
-
 }  // namespace
 
 UnscrewBottleCapTask::UnscrewBottleCapTask(const json& spec, TaskInfo info)
     : Task(std::move(info), true) {
-  std::string field;
+  TaskSpecReader r;
   try {
-    const auto section = [&](const char* key) -> json {
-      field = key;
-      const auto it = spec.find(key);
-      if (it == spec.end()) throw std::runtime_error("is missing");
-      if (!it->is_object()) throw std::runtime_error("is not an object");
-      return *it;
-    };
     auto& s = spec_;
-    const json bottle = section("bottle"), cap = section("cap"), thread = section("thread"),
-               place = section("placement"), rule = section("success");
+    const json &bottle = r.object(spec, "", "bottle"), &cap = r.object(spec, "", "cap"),
+               &thread = r.object(spec, "", "thread"), &place = r.object(spec, "", "placement"),
+               &rule = r.object(spec, "", "success");
     for (auto [key, value] : {std::pair{"radius_m", &s.bottle_radius},
                               {"height_m", &s.bottle_height},
                               {"mass_kg", &s.bottle_mass},
@@ -227,43 +223,43 @@ UnscrewBottleCapTask::UnscrewBottleCapTask(const json& spec, TaskInfo info)
                               {"neck_height_m", &s.neck_height},
                               {"shoulder_radius_m", &s.shoulder_radius},
                               {"shoulder_height_m", &s.shoulder_height}})
-      *value = number_at(bottle, "bottle.", key, *value, field);
+      *value = r.number_or(bottle, "bottle.", key, *value);
     for (auto [key, value] : {std::pair{"radius_m", &s.cap_radius},
                               {"half_height_m", &s.cap_half_height},
                               {"mass_kg", &s.cap_mass},
                               {"seated_gap_m", &s.cap_gap_m}})
-      *value = number_at(cap, "cap.", key, *value, field);
+      *value = r.number_or(cap, "cap.", key, *value);
     for (auto [key, value] : {std::pair{"pitch_m", &s.pitch_m},
                               {"turns", &s.turns},
                               {"frictionloss_nm", &s.frictionloss_nm},
                               {"damping_nms", &s.damping_nms},
                               {"end_tolerance_rad", &s.thread_end_tolerance_rad}})
-      *value = number_at(thread, "thread.", key, *value, field);
+      *value = r.number_or(thread, "thread.", key, *value);
     for (auto [key, value] : {std::pair{"x_low_m", &s.x_low},
                               {"x_high_m", &s.x_high},
                               {"y_abs_low_m", &s.y_abs_low},
                               {"y_abs_high_m", &s.y_abs_high}})
-      *value = number_at(place, "placement.", key, *value, field);
-    for (auto [key, value] :
-         {std::pair{"separation_min_m", &s.separation_min_m},
-          {"bottle_tilt_max_rad", &s.bottle_tilt_max_rad},
-          {"bottle_rest_height_tolerance_m", &s.bottle_rest_height_tolerance_m}})
-      *value = number_at(rule, "success.", key, *value, field);
-    field = "bottle";
+      *value = r.number_or(place, "placement.", key, *value);
+    for (auto [key, value] : {std::pair{"separation_min_m", &s.separation_min_m},
+                              {"bottle_tilt_max_rad", &s.bottle_tilt_max_rad},
+                              {"bottle_rest_height_tolerance_m", &s.bottle_rest_height_tolerance_m},
+                              {"cap_rest_height_tolerance_m", &s.cap_rest_height_tolerance_m}})
+      *value = r.number_or(rule, "success.", key, *value);
+    r.field = "bottle";
     for (double v : {s.bottle_radius, s.bottle_height, s.bottle_mass, s.neck_radius, s.neck_height,
                      s.shoulder_radius, s.shoulder_height, s.cap_radius, s.cap_half_height,
                      s.cap_mass, s.pitch_m, s.turns})
       if (v <= 0.0) throw std::runtime_error("sizes, masses, pitch and turns must be positive");
-    field = "cap.radius_m";
+    r.field = "cap.radius_m";
     if (s.cap_radius <= s.neck_radius) throw std::runtime_error("must exceed the neck's radius");
-    field = "placement";
+    r.field = "placement";
     if (s.x_low > s.x_high || s.y_abs_low > s.y_abs_high)
       throw std::runtime_error("needs low <= high");
-    field = "oracle";
+    r.field = "oracle";
     oracle_ = spec.contains("oracle") ? spec["oracle"] : json::object();
     if (!oracle_.is_object()) throw std::runtime_error("is not an object");
   } catch (const std::exception& e) {
-    throw std::runtime_error("task: field \"" + field + "\": " + e.what());
+    r.fail(e);
   }
 }
 
@@ -305,7 +301,9 @@ std::string UnscrewBottleCapTask::objects_xml() const {
        "\" rgba=\"0.15 0.3 0.8 1\" contype=\"0\" conaffinity=\"0\" mass=\"0.0001\"/>";
   x += "</body>\n";
   // MuJoCo accepts several worldbody sections: close this one for the cap's constraints.
-  x += "</worldbody><equality>";
+  // Multi-point convex contact: MuJoCo's cylinder-on-box contact is one point otherwise, and the
+  // cap and bottle rock, sink and creep on their flat faces (seed 9 flung the cap).
+  x += "</worldbody><option><flag multiccd=\"enable\"/></option><equality>";
   x += "<weld name=\"" + std::string(kWeld) +
        "\" body1=\"cap\" body2=\"cap_nut\" relpose=\"0 0 0 1 0 0 0\" solref=\"0.005 1\"/>";
   // Written as turn = rise / k: with the small k on the other side MuJoCo's soft equality barely
@@ -373,27 +371,32 @@ TaskCheck UnscrewBottleCapTask::check(SimRobot& robot) const {
   // The cap's distance from the bottle's axis line, measured horizontally at the neck top.
   const Eigen::Vector3d neck_top = bottle.transform({0, 0, s.neck_top_z()});
   const double separation = (cap.position - neck_top).head<2>().norm();
-  bool touching = false;
-  for (const auto& other : robot.contacts_of("cap")) touching = touching || other == "bottle";
+  bool touching = false, held = false;  // the world body is the table (and the floor)
+  for (const auto& other : robot.contacts_of("cap")) {
+    touching = touching || other == "bottle";
+    held = held || (other != "bottle" && other != "world");
+  }
+  // On the table, not the floor: upright its centre is a half height above the top, on its side
+  // a radius.
+  const double cap_height = cap.position.z();
+  const bool cap_on_table =
+      cap_height >= std::min(s.cap_half_height, s.cap_radius) - s.cap_rest_height_tolerance_m &&
+      cap_height <= std::max(s.cap_half_height, s.cap_radius) + s.cap_rest_height_tolerance_m;
   const double tilt = tilt_of(bottle.orientation);
   const double base_height = bottle.position.z();
   const bool separated = released && separation >= s.separation_min_m && !touching;
   const bool upright = tilt <= s.bottle_tilt_max_rad;
   const bool on_table = std::abs(base_height) <= s.bottle_rest_height_tolerance_m;
-  c.success = separated && upright && on_table;
+  c.success = separated && cap_on_table && !held && upright && on_table;
   const double unwound = std::clamp(turns / s.turns, 0.0, 1.0);
   c.progress = c.success ? 1.0 : std::min(0.9 * unwound + (separated ? 0.1 : 0.0), 1.0 - 1e-9);
-  c.details = {{"turns_unscrewed", turns},
-               {"turns_needed", s.turns},
-               {"thread_released", released},
-               {"cap_separation_m", separation},
-               {"cap_touches_bottle", touching},
-               {"cap_separated", separated},
-               {"bottle_tilt_rad", tilt},
-               {"bottle_axis_z", axis.z()},
-               {"bottle_base_height_m", base_height},
-               {"bottle_upright", upright},
-               {"bottle_on_table", on_table}};
+  c.details = {{"turns_unscrewed", turns},       {"turns_needed", s.turns},
+               {"thread_released", released},    {"cap_separation_m", separation},
+               {"cap_touches_bottle", touching}, {"cap_height_m", cap_height},
+               {"cap_on_table", cap_on_table},   {"cap_held", held},
+               {"cap_separated", separated},     {"bottle_tilt_rad", tilt},
+               {"bottle_axis_z", axis.z()},      {"bottle_base_height_m", base_height},
+               {"bottle_upright", upright},      {"bottle_on_table", on_table}};
   return c;
 }
 

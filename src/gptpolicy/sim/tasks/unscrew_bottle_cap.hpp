@@ -29,6 +29,9 @@ struct BottleCapSpec {
   double separation_min_m = 0.06;  //!< cap's horizontal distance from the bottle axis
   double bottle_tilt_max_rad = 0.174533;
   double bottle_rest_height_tolerance_m = 0.005;
+  //! The cap rests on the table: its centre between min and max of (half height, radius)
+  //! above the table top, give or take this (upright, on its side or tilted between).
+  double cap_rest_height_tolerance_m = 0.005;
   double thread_end_tolerance_rad = 0.01;  //!< the weld is released this close to the end
   //! World height of the cap's centre when seated (bottle base at z = 0).
   double seated_cap_z() const {
@@ -47,8 +50,9 @@ class UnscrewBottleCapTask : public Task {
   std::string objects_xml() const override;
   //! Bottle at a seeded spot on one side (seeded), cap seated, weld on, thread at 0.
   void reset(SimRobot& robot, std::uint32_t seed) const override;
-  //! Success: thread run out, cap at least separation_min_m from the bottle axis and not
-  //! touching it, bottle upright and resting on the table. Progress: 0.9 x the thread share
+  //! Success: thread run out, cap at least separation_min_m from the bottle axis, resting on
+  //! the table and touching nothing else (not the bottle, not a finger), bottle upright and
+  //! resting on the table. Progress: 0.9 x the thread share
   //! unwound + 0.1 when the cap is separated; 1 only on success.
   TaskCheck check(SimRobot& robot) const override;
   std::unique_ptr<Oracle> make_oracle(SimRobot& robot) const override;
