@@ -11,6 +11,7 @@
 
 #include "gptpolicy/agent/demo_recording.hpp"
 #include "gptpolicy/cli/recorded_demo.hpp"
+#include "gptpolicy/cli/reference_inputs_digest.hpp"
 #include "gptpolicy/context/keyframe_cache.hpp"
 #include "gptpolicy/data_paths.hpp"
 #include "gptpolicy/interrupt.hpp"
@@ -133,6 +134,7 @@ std::string task_reference_key(const sim::Task& task, const robot::RobotProfile&
                                const ReferenceSpec& spec) {
   const fs::path file = asset_dir() / "tasks" / (task.id() + ".json");
   const json identity = {{"version", kTaskReferenceVersion},
+                         {"code_sha256", kReferenceInputsDigest},
                          {"task", task.id()},
                          {"task_file_sha256", context::file_content_hash(file)},
                          {"robot", profile.name},
@@ -229,6 +231,7 @@ TaskReference ensure_task_reference(const sim::Task& task, const robot::RobotPro
                          agent::recording_manifest(rec, videos, prepared["video_action"]));
   agent::write_json_file(tmp.path() / "reference.json",
                          {{"version", kTaskReferenceVersion},
+                          {"code_sha256", kReferenceInputsDigest},
                           {"task", task.id()},
                           {"robot", profile.name},
                           {"spec", spec.to_json()},

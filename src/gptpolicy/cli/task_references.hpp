@@ -2,7 +2,8 @@
 // oracle recorded with `demo record` from the seed its file names (references.<condition>:
 // {"seed", "cameras", "keyframes", "fps", "max_decisions"}), prepared in Video and in
 // Video + Action from the same keyframes, and cached by content (task file, robot profile,
-// reference spec, kTaskReferenceVersion) so that it is made once and reproducibly.
+// reference spec, kTaskReferenceVersion, and the digest of the code and assets that make a
+// recording: kReferenceInputsDigest) so that it is made once and reproducibly.
 #pragma once
 
 #include <filesystem>
