@@ -275,6 +275,7 @@ TEST(UnscrewBottleCap, TheScriptedOracleUnscrewsTheCapThroughTheRunner) {
   // Seed 9 flung the cap off the table at its release before the grasp was raised and the
   // scene got multi-point contact.
   CapScene s(9, "yam", true);
+  const auto bottle_at_start = s.robot.body("bottle").pose;
   const auto oracle = s.task->make_oracle(s.robot);
   ASSERT_NE(oracle, nullptr);
   providers::ScriptedProvider p([&] { return oracle->next_reply(); });
@@ -286,6 +287,13 @@ TEST(UnscrewBottleCap, TheScriptedOracleUnscrewsTheCapThroughTheRunner) {
   EXPECT_TRUE(c.success) << c.details.dump(1);
   // Several twists with regrasps: the wrist cannot turn the 2.25 turns in one motion.
   EXPECT_GE(s.robot.task_marks().at("max_turns"), s.cap.spec().turns - 0.01);
+  // The bottle is held by its weight and base friction: twisting the cap off neither turned it
+  // nor slid it.
+  const auto bottle = s.robot.body("bottle").pose;
+  const Eigen::Vector3d heading0 = bottle_at_start.orientation * Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d heading1 = bottle.orientation * Eigen::Vector3d::UnitX();
+  EXPECT_LT(std::acos(std::clamp(heading0.dot(heading1), -1.0, 1.0)), 5.0 * M_PI / 180.0);
+  EXPECT_LT((bottle.position - bottle_at_start.position).head<2>().norm(), 0.01);
   // Put down, not dropped: upright on the table beside the bottle (from the scene).
   const auto cap = s.robot.body("cap").pose;
   EXPECT_NEAR(cap.position.z(), s.cap.spec().cap_half_height, 0.002);
