@@ -165,6 +165,14 @@ TEST(UnscrewBottleCap, NearMissesJustOutsideEachThresholdFail) {
     EXPECT_FALSE(s.task->check(s.robot).details["cap_on_table"]);
     s.unscrewed_with_cap_at(0.1, -0.5);  // off the table's edge, below its top
     EXPECT_FALSE(s.task->check(s.robot).success);
+    // At the rest height but beyond the table's near edge (x = -0.15; the plane the cap rests
+    // on is unbounded).
+    const double bottle_x = s.robot.body("bottle").pose.position.x();
+    s.unscrewed_with_cap_at(bottle_x + 0.15 - 0.01);
+    EXPECT_TRUE(s.task->check(s.robot).details["cap_on_table"]);
+    s.unscrewed_with_cap_at(bottle_x + 0.15 + 0.01);
+    EXPECT_FALSE(s.task->check(s.robot).details["cap_on_table"]);
+    EXPECT_FALSE(s.task->check(s.robot).success);
   }
   {  // the cap in a finger's grip: touching a pad is not put down
     CapScene s(9);

@@ -17,6 +17,18 @@ using nlohmann::json;
 constexpr double kTwoPi = 2.0 * M_PI;
 constexpr const char* kWeld = "cap_on_thread";
 constexpr const char* kTurnJoint = "cap_thread_turn";
+constexpr const char* kTableTop = "table_top";  //!< the plane the cap and bottle rest on
+
+// Whether a point is above the scene's table box (assets/scenes: geom "table") in x and y: the
+// plane they rest on is unbounded, the table is not.
+bool over_table(const SimRobot& robot, const Eigen::Vector3d& p) {
+  const mjModel* m = robot.model();
+  const int g = mj_name2id(m, mjOBJ_GEOM, "table");
+  if (g < 0) return true;
+  const mjData* d = const_cast<SimRobot&>(robot).data();
+  return std::abs(p.x() - d->geom_xpos[3 * g]) <= m->geom_size[3 * g] &&
+         std::abs(p.y() - d->geom_xpos[3 * g + 1]) <= m->geom_size[3 * g + 1];
+}
 
 std::string num(double v) {
   std::ostringstream ss;
@@ -311,7 +323,15 @@ std::string UnscrewBottleCapTask::objects_xml() const {
   x += "<joint name=\"cap_thread\" joint1=\"cap_thread_turn\" joint2=\"cap_thread_rise\" "
        "polycoef=\"0 " +
        num(1.0 / k) + " 0 0 0\"/>";
-  x += "</equality><worldbody>\n";
+  x += "</equality><contact><exclude body1=\"cap\" body2=\"world\"/>"
+       "<exclude body1=\"bottle\" body2=\"world\"/></contact><worldbody>\n";
+  // The table's top as a plane for the cap and the bottle (the exclusions above keep them off
+  // the box): MuJoCo 2.2.2's convex collision of a small cylinder with the large table box gave
+  // horizontal normals and let the cap sink 14 mm into it (measured, ARX X5 seed 7); a plane's
+  // collision with a cylinder is exact.
+  x += "<body name=\"" + std::string(kTableTop) + "\" pos=\"0.3 0 0\"><geom name=\"" + kTableTop +
+       "\" type=\"plane\" "
+       "size=\"0.45 0.65 0.01\" rgba=\"0 0 0 0\" friction=\"0.8 0.01 0.001\"/></body>\n";
   return x;
 }
 
@@ -374,19 +394,21 @@ TaskCheck UnscrewBottleCapTask::check(SimRobot& robot) const {
   bool touching = false, held = false;  // the world body is the table (and the floor)
   for (const auto& other : robot.contacts_of("cap")) {
     touching = touching || other == "bottle";
-    held = held || (other != "bottle" && other != "world");
+    held = held || (other != "bottle" && other != "world" && other != kTableTop);
   }
   // On the table, not the floor: upright its centre is a half height above the top, on its side
   // a radius.
   const double cap_height = cap.position.z();
   const bool cap_on_table =
+      over_table(robot, cap.position) &&
       cap_height >= std::min(s.cap_half_height, s.cap_radius) - s.cap_rest_height_tolerance_m &&
       cap_height <= std::max(s.cap_half_height, s.cap_radius) + s.cap_rest_height_tolerance_m;
   const double tilt = tilt_of(bottle.orientation);
   const double base_height = bottle.position.z();
   const bool separated = released && separation >= s.separation_min_m && !touching;
   const bool upright = tilt <= s.bottle_tilt_max_rad;
-  const bool on_table = std::abs(base_height) <= s.bottle_rest_height_tolerance_m;
+  const bool on_table = over_table(robot, bottle.position) &&
+                        std::abs(base_height) <= s.bottle_rest_height_tolerance_m;
   c.success = separated && cap_on_table && !held && upright && on_table;
   const double unwound = std::clamp(turns / s.turns, 0.0, 1.0);
   c.progress = c.success ? 1.0 : std::min(0.9 * unwound + (separated ? 0.1 : 0.0), 1.0 - 1e-9);
