@@ -310,3 +310,31 @@ TEST(UnscrewBottleCap, TheScriptedOracleUnscrewsTheCapThroughTheRunner) {
 
 }  // namespace
 }  // namespace gptpolicy::sim::tasks
+
+namespace gptpolicy::sim::tasks {
+namespace {
+
+// The first twists of seed 3 through the runner; the whole state after them.
+std::vector<double> state_after_twists(int decisions) {
+  CapScene s(3);
+  const auto oracle = s.task->make_oracle(s.robot);
+  providers::ScriptedProvider p([&] { return oracle->next_reply(); });
+  NullObserver obs;
+  agent::EpisodeRunner(s.robot, p, obs,
+                       {.instruction = s.task->instruction(), .max_decisions = decisions})
+      .run();
+  const mjData* d = s.robot.data();
+  std::vector<double> state(d->qpos, d->qpos + s.m()->nq);
+  state.insert(state.end(), d->qvel, d->qvel + s.m()->nv);
+  state.push_back(UnscrewBottleCapTask::turns_unscrewed(s.robot));
+  return state;
+}
+
+TEST(UnscrewBottleCap, TheSameSeedGivesTheSameScriptedRun) {
+  const auto a = state_after_twists(12);
+  EXPECT_GT(a.back(), 0.5);  // two twists or so have turned the thread
+  EXPECT_EQ(state_after_twists(12), a);
+}
+
+}  // namespace
+}  // namespace gptpolicy::sim::tasks
