@@ -32,7 +32,9 @@ struct MemoryObserver : EpisodeObserver {
 
 struct Fixture {
   std::unique_ptr<sim::Task> task = sim::make_task("arrange_t_shape");
-  sim::SimRobot robot{robot::load_robot_profile("yam"), task->objects_xml(), {.image_width = 160, .image_height = 120}};
+  sim::SimRobot robot{robot::load_robot_profile("yam"),
+                      task->objects_xml(),
+                      {.image_width = 160, .image_height = 120}};
   Fixture(unsigned seed = 0) { task->reset(robot, seed); }
 };
 
@@ -43,7 +45,9 @@ class ListProvider : public providers::Provider {
   Expected<providers::Reply, providers::ProviderError> decide(
       const context::Conversation& c) override {
     conversations.push_back(c);
-    if (next_ >= replies_.size()) return unexpected(providers::ProviderError{providers::ProviderErrorCode::replay_exhausted, "end", false});
+    if (next_ >= replies_.size())
+      return unexpected(
+          providers::ProviderError{providers::ProviderErrorCode::replay_exhausted, "end", false});
     providers::Reply r;
     r.text = replies_[next_++];
     return r;
@@ -159,6 +163,38 @@ TEST(Episode, ScriptedOracleCompletesTheTShape) {
   const auto check = f.task->check(f.robot);
   EXPECT_TRUE(check.success) << check.details.dump(1);
   EXPECT_EQ(r.host_overhead_s.size(), static_cast<size_t>(r.decisions));
+}
+
+TEST(Episode, StopOnSuccessEndsAtTheFirstDecisionAfterWhichTheCheckPasses) {
+  Fixture f(5);
+  const auto oracle = f.task->make_oracle(f.robot);
+  providers::ScriptedProvider p([&] { return oracle->next_reply(); });
+  // The observer checks the scene itself after every executed decision.
+  struct CheckingObserver : MemoryObserver {
+    Fixture* f = nullptr;
+    std::vector<bool> success_after;
+    void event(json e) override {
+      if (e["type"] == "tool_result") success_after.push_back(f->task->check(f->robot).success);
+      MemoryObserver::event(std::move(e));
+    }
+  } obs;
+  obs.f = &f;
+  EpisodeOptions o{.instruction = f.task->instruction()};
+  int asked = 0;
+  o.task_succeeded = [&] {
+    ++asked;
+    return f.task->check(f.robot).success;
+  };
+  const auto r = EpisodeRunner(f.robot, p, obs, o).run();
+  EXPECT_EQ(to_string(r.model_outcome), "task_success") << r.message;
+  ASSERT_FALSE(obs.success_after.empty());
+  // Success only after the last decision; the oracle's own done never came.
+  EXPECT_TRUE(obs.success_after.back());
+  for (size_t i = 0; i + 1 < obs.success_after.size(); ++i) EXPECT_FALSE(obs.success_after[i]) << i;
+  EXPECT_EQ(static_cast<size_t>(r.decisions), obs.success_after.size());
+  EXPECT_EQ(asked, r.decisions);
+  for (const auto& d : obs.of("decision"))
+    EXPECT_EQ(d.value("raw", "").find("\"name\":\"done\""), std::string::npos) << d.dump();
 }
 
 TEST(Episode, CompletionReviewSendsAnUnconfirmedDoneBackToTheLoop) {

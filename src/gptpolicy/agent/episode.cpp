@@ -5,9 +5,9 @@
 #include <cmath>
 
 #include "gptpolicy/context/goal_image.hpp"
+#include "gptpolicy/context/reference_budget.hpp"
 #include "gptpolicy/data_paths.hpp"
 #include "gptpolicy/interrupt.hpp"
-#include "gptpolicy/context/reference_budget.hpp"
 #include "gptpolicy/perception/image.hpp"
 #include "gptpolicy/protocol/envelope.hpp"
 
@@ -351,6 +351,8 @@ void EpisodeRunner::judge(Loop& loop, const Action& action) {
   if (action.fault)
     return end(loop, ModelOutcome::fault, action.fault->code + ": " + action.fault->message);
   if (action.ends && action.outcome) return end(loop, *action.outcome, action.message);
+  if (options_.task_succeeded && options_.task_succeeded())
+    return end(loop, ModelOutcome::task_success, "the task's check passed after this decision");
   if (loop.consecutive_errors >= options_.max_consecutive_protocol_errors)
     end(loop, ModelOutcome::protocol_error,
         std::to_string(loop.consecutive_errors) + " consecutive replies were refused");

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <random>
@@ -37,6 +38,9 @@ struct EpisodeOptions {
   //! Live operator messages and human cues, polled before every observation (hri).
   context::OperatorChannel* operator_channel = nullptr;
   providers::RetryPolicy retry{};  //!< retries of retryable provider failures
+  //! Asked after every decision: true ends the episode as task_success (the simulator's check
+  //! passed; the paper's trials end there). Empty: the model decides when to stop.
+  std::function<bool()> task_succeeded{};
   //! What of the interaction each request carries.
   context::HistoryPolicy history = context::default_history_policy();
   providers::Provider* reviewer = nullptr;  //!< completion review of done (paper), optional

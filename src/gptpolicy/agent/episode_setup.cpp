@@ -675,6 +675,7 @@ json EpisodeSetup::config_json() const {
           {"label", o.label},
           {"video_fps", o.video_fps},
           {"return_home", o.return_home},
+          {"stop_on_success", o.stop_on_success},
           {"instruction", config_.instruction},
           {"tool_mode", o.tool_mode},
           {"history", o.history},
@@ -710,6 +711,11 @@ EpisodeOptions EpisodeSetup::options() const {
   eo.max_decisions = o.max_decisions;
   eo.max_consecutive_protocol_errors = o.max_protocol_errors;
   eo.return_home = o.return_home;
+  if (o.stop_on_success)
+    eo.task_succeeded = [this] {
+      const auto c = config_.task->check(*robot_);
+      return c.has_criterion && c.success;
+    };
   eo.references = references_;
   if (config_.prior) eo.prior_turns = config_.prior->turns;
   eo.operator_channel = messages_.empty() ? nullptr : &messages_;

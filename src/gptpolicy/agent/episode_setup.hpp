@@ -22,7 +22,6 @@
 #include "gptpolicy/context/task_input.hpp"
 #include "gptpolicy/perception/image.hpp"
 #include "gptpolicy/providers/model_api.hpp"
-#include "gptpolicy/sim/task.hpp"
 #include "gptpolicy/sim/sim_robot.hpp"
 #include "gptpolicy/sim/task.hpp"
 
@@ -56,6 +55,7 @@ struct EpisodeConfig {
   std::string label = "auto";
   double video_fps = 10.0;
   bool return_home = false;
+  bool stop_on_success = false;  //!< end when the simulator's check passes (eval: on)
   std::string tool_mode = "native";
   std::string history = "bounded 8";
   std::string key_file;

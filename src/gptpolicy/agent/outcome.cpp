@@ -6,7 +6,7 @@
 namespace gptpolicy::agent {
 namespace {
 
-constexpr std::array<std::pair<ModelOutcome, std::string_view>, 8> kNames{{
+constexpr std::array<std::pair<ModelOutcome, std::string_view>, 9> kNames{{
     {ModelOutcome::done, "done"},
     {ModelOutcome::give_up, "give_up"},
     {ModelOutcome::budget, "budget"},
@@ -15,6 +15,7 @@ constexpr std::array<std::pair<ModelOutcome, std::string_view>, 8> kNames{{
     {ModelOutcome::safety_stop, "safety_stop"},
     {ModelOutcome::interrupted, "interrupted"},
     {ModelOutcome::replay_exhausted, "replay_exhausted"},
+    {ModelOutcome::task_success, "task_success"},
 }};
 
 }  // namespace

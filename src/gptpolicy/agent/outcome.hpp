@@ -15,6 +15,7 @@ enum class ModelOutcome {
   safety_stop,       //!< a safety monitor stopped the robot
   interrupted,       //!< the operator interrupted (Ctrl+C)
   replay_exhausted,  //!< the replay file has no more replies
+  task_success,      //!< the simulator's check passed (stop on success), the paper's trial end
 };
 
 //! The wire name ("done", "give_up", ...).

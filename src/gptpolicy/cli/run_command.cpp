@@ -4,6 +4,7 @@
 #include <csignal>
 #include <iomanip>
 #include <iostream>
+#include <map>
 #include <optional>
 #include <sstream>
 
@@ -51,7 +52,6 @@ class RecorderObserver : public agent::EpisodeObserver {
   record::RunRecorder& rec_;
   bool tty_;
 };
-
 
 // Video frames at fps of simulated time, from the simulator's own observer hook.
 void record_video(agent::EpisodeSetup& setup, record::RunRecorder& recorder, double fps) {
@@ -159,11 +159,20 @@ void add_run_commands(CLI::App& app) {
   run->add_option("--video-fps", o->video_fps, "Video frames per simulated second (0: none)")
       ->capture_default_str();
   run->add_flag("--return-home", o->return_home, "Move both arms home at the end");
+  run->add_option("--stop-on-success", o->stop_on_success,
+                  "on: end the episode as soon as the simulator's check passes (as the paper's "
+                  "trials end); off: the model decides")
+      ->transform(
+          CLI::CheckedTransformer(std::map<std::string, bool>{{"on", true}, {"off", false}}))
+      ->default_str("off");
   run->add_option("--tool-mode", o->tool_mode,
                   "native tool calls, or json (one JSON object in text)")
       ->check(CLI::IsMember({"native", "json"}))
       ->capture_default_str();
-  run->add_option("--history", o->history, "bounded K [TOKENS] (default: pinned references, K recent exchanges, older ones summarized, within a token budget), full, \"live-window K\", \"summarize N\" or stateless")
+  run->add_option("--history", o->history,
+                  "bounded K [TOKENS] (default: pinned references, K recent exchanges, older ones "
+                  "summarized, within a token budget), full, \"live-window K\", \"summarize N\" or "
+                  "stateless")
       ->capture_default_str();
   run->add_option("--key-file", o->key_file, "API key file (mode 0600) instead of the environment");
   run->add_option("--timeout", o->timeout_s, "Request timeout (s)")->capture_default_str();
@@ -174,8 +183,9 @@ void add_run_commands(CLI::App& app) {
       ->capture_default_str();
   run->add_option("--max-output-tokens", o->max_output_tokens, "Output token limit per call")
       ->capture_default_str();
-  run->add_option("--max-tokens-field", o->max_tokens_field,
-                  "openai-chat output limit field (max_tokens for servers that lack max_completion_tokens)")
+  run->add_option(
+         "--max-tokens-field", o->max_tokens_field,
+         "openai-chat output limit field (max_tokens for servers that lack max_completion_tokens)")
       ->check(CLI::IsMember({"max_completion_tokens", "max_tokens"}))
       ->capture_default_str();
   run->add_option("--review-policy", o->review_policy,
@@ -240,7 +250,8 @@ void add_run_commands(CLI::App& app) {
     conv.turns.push_back(t);
     const auto r = provider->decide(conv);
     if (!r) {
-      std::cout << "ping: failed: " << providers::to_string(r.error().code) << ": " << r.error().message << "\n";
+      std::cout << "ping: failed: " << providers::to_string(r.error().code) << ": "
+                << r.error().message << "\n";
       throw CLI::RuntimeError(1);
     }
     std::cout << "ping: ok (" << std::fixed << std::setprecision(2)
