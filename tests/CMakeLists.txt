@@ -26,6 +26,7 @@ gptpolicy_room_tests(agent gptpolicy_agent gptpolicy_sim gptpolicy_record PkgCon
 target_include_directories(test_agent PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gptpolicy_room_tests(record gptpolicy_record gptpolicy_perception PkgConfig::HTTPLIB)
 target_include_directories(test_record PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+gptpolicy_room_tests(eval gptpolicy_eval)
 gptpolicy_room_tests(cli gptpolicy_protocol gptpolicy_context PkgConfig::HTTPLIB)
 target_include_directories(test_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(test_cli gptpolicy)

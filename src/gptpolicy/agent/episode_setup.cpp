@@ -53,7 +53,7 @@ void require_non_negative(const std::string& option, double value) {
     throw ConfigError(option, "must be zero or a positive number, not " + std::to_string(value));
 }
 
-const std::vector<std::string> kModelPolicies = {"openai-responses", "openai-chat", "anthropic"};
+const std::vector<std::string> kModelPolicies(kModelPolicyNames.begin(), kModelPolicyNames.end());
 
 // The review answers with a verdict object in text; its API, model and server default to the
 // policy's.
@@ -379,8 +379,7 @@ const std::vector<std::string>& context_names() {
 }
 
 const std::vector<std::string>& policy_names() {
-  static const std::vector<std::string> names = {
-      "scripted", "noop", "replay", "human", "openai-responses", "openai-chat", "anthropic"};
+  static const std::vector<std::string> names(kPolicyNames.begin(), kPolicyNames.end());
   return names;
 }
 

@@ -5,6 +5,7 @@
 // into the robot, the providers and the options.
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <functional>
 #include <iosfwd>
@@ -13,6 +14,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "gptpolicy/agent/episode.hpp"
@@ -86,6 +88,13 @@ class ConfigError : public std::invalid_argument {
  private:
   std::string option_;
 };
+
+//! The policies `run` accepts (header-only: campaign plans check them in the fuzz build too).
+inline constexpr std::array<std::string_view, 7> kPolicyNames = {
+    "scripted", "noop", "replay", "human", "openai-responses", "openai-chat", "anthropic"};
+//! The policies among them that call a model API (they need --model).
+inline constexpr std::array<std::string_view, 3> kModelPolicyNames = {
+    "openai-responses", "openai-chat", "anthropic"};
 
 //! Context conditions and policies the command line accepts.
 const std::vector<std::string>& context_names();

@@ -50,4 +50,8 @@ struct Plan {
 Plan parse_plan(const std::string& text, const std::string& path);
 Plan read_plan(const std::string& path);
 
+//! The `run` flags (without dashes) a policy's options may set: every flag of `run` except those
+//! the plan itself sets per trial (task, context, policy, model, base-url, seed, out, ...).
+const std::vector<std::string>& plan_option_names();
+
 }  // namespace gptpolicy::eval
