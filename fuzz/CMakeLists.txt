@@ -31,3 +31,8 @@ target_link_options(fuzz_task_input PRIVATE -fsanitize=fuzzer,address,undefined)
 add_executable(fuzz_task_spec task_spec_fuzzer.cpp)
 target_link_libraries(fuzz_task_spec PRIVATE gptpolicy_sim)
 target_link_options(fuzz_task_spec PRIVATE -fsanitize=fuzzer,address,undefined)
+
+# Campaign plans (gptpolicy eval PLAN); the eval room's SQLite part is not in the fuzz build.
+add_executable(fuzz_plan plan_fuzzer.cpp ${CMAKE_SOURCE_DIR}/src/gptpolicy/eval/plan.cpp ${CMAKE_SOURCE_DIR}/src/gptpolicy/eval/trial.cpp)
+target_link_libraries(fuzz_plan PRIVATE gptpolicy_sim gptpolicy_context)
+target_link_options(fuzz_plan PRIVATE -fsanitize=fuzzer,address,undefined)

@@ -22,7 +22,9 @@ json read_json(const fs::path& p) {
   return json::parse(in);
 }
 
-void write(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
+void write(const fs::path& p, const std::string& text) {
+  std::ofstream(p, std::ios::binary) << text;
+}
 
 // Rejections by reason counted here from events.jsonl, independently of the code under test.
 std::map<std::string, int> count_rejections(const fs::path& run) {
@@ -45,21 +47,29 @@ class RunDirs : public ::testing::Test {
     scripted_ = root_ / "scripted";
     const auto r = testing::run_binary(
         "run --task arrange_t_shape --context none --policy scripted --seed 0 --max-decisions 3 "
-        "--video-fps 0 --out " + scripted_.string(), "", true);
+        "--video-fps 0 --out " +
+            scripted_.string(),
+        "", true);
     ASSERT_EQ(r.exit_code, 0) << r.out;
     // Replies the protocol refuses (no JSON, an unknown tool), then one it runs.
     replayed_ = root_ / "replayed";
     const auto replies = root_ / "replies.txt";
-    write(replies,
-          "this is not json\n"
-          R"({"name": "juggle", "arguments": {}})" "\n"
-          "still not json\n"
-          R"({"name": "check_path", "arguments": {"poses": [{"left": null, "right": {"pose_xyzquat": [0.3, 0, 0.15, 0, 1, 0, 0]}}], "note": "probe"}})" "\n");
-    const auto q = testing::run_binary("run --task arrange_t_shape --context none --policy replay "
-                                       "--replay " + replies.string() +
-                                           " --seed 0 --max-decisions 10 --video-fps 0 "
-                                           "--max-protocol-errors 5 --out " + replayed_.string(),
-                                       "", true);
+    write(
+        replies,
+        "this is not json\n"
+        R"({"name": "juggle", "arguments": {}})"
+        "\n"
+        "still not json\n"
+        R"({"name": "check_path", "arguments": {"poses": [{"left": null, "right": {"pose_xyzquat": [0.3, 0, 0.15, 0, 1, 0, 0]}}], "note": "probe"}})"
+        "\n");
+    const auto q = testing::run_binary(
+        "run --task arrange_t_shape --context none --policy replay "
+        "--replay " +
+            replies.string() +
+            " --seed 0 --max-decisions 10 --video-fps 0 "
+            "--max-protocol-errors 5 --out " +
+            replayed_.string(),
+        "", true);
     ASSERT_EQ(q.exit_code, 0) << q.out;
   }
   static void TearDownTestSuite() { fs::remove_all(root_); }
@@ -146,13 +156,18 @@ json edited(const fs::path& file, const std::function<void(json&)>& edit) {
 
 TEST_F(RunDirs, DamagedFilesGiveAFaultNeverAThrow) {
   const auto status = [](const std::function<void(json&)>& e) {
-    return [e](const fs::path& run) { write(run / "status.json", edited(run / "status.json", e).dump()); };
+    return [e](const fs::path& run) {
+      write(run / "status.json", edited(run / "status.json", e).dump());
+    };
   };
   const auto usage = [](const std::function<void(json&)>& e) {
-    return [e](const fs::path& run) { write(run / "usage.json", edited(run / "usage.json", e).dump()); };
+    return [e](const fs::path& run) {
+      write(run / "usage.json", edited(run / "usage.json", e).dump());
+    };
   };
   const std::vector<Damage> cases = {
-      {"no status", [](const fs::path& r) { fs::remove(r / "status.json"); }, "status.json: missing"},
+      {"no status", [](const fs::path& r) { fs::remove(r / "status.json"); },
+       "status.json: missing"},
       {"truncated status",
        [](const fs::path& r) {
          const auto text = read_json(r / "status.json").dump();
@@ -161,37 +176,53 @@ TEST_F(RunDirs, DamagedFilesGiveAFaultNeverAThrow) {
        "status.json: not valid JSON"},
       {"status an array", [](const fs::path& r) { write(r / "status.json", "[1]"); },
        "status.json: not a JSON object"},
-      {"status empty", [](const fs::path& r) { write(r / "status.json", ""); }, "status.json: not valid JSON"},
-      {"decisions as text", status([](json& j) { j["decisions"] = "3"; }), "\"decisions\" is not a number"},
-      {"decisions negative", status([](json& j) { j["decisions"] = -1; }), "\"decisions\" is out of range"},
+      {"status empty", [](const fs::path& r) { write(r / "status.json", ""); },
+       "status.json: not valid JSON"},
+      {"decisions as text", status([](json& j) { j["decisions"] = "3"; }),
+       "\"decisions\" is not a number"},
+      {"decisions negative", status([](json& j) { j["decisions"] = -1; }),
+       "\"decisions\" is out of range"},
       {"decisions fractional", status([](json& j) { j["decisions"] = 2.5; }), "not a whole number"},
-      {"outcome null", status([](json& j) { j["outcome"] = nullptr; }), "\"outcome\" is not a string"},
-      {"outcome unknown", status([](json& j) { j["outcome"] = "maybe"; }), "unknown value \"maybe\""},
-      {"model outcome missing", status([](json& j) { j.erase("model_outcome"); }), "\"model_outcome\" missing"},
+      {"outcome null", status([](json& j) { j["outcome"] = nullptr; }),
+       "\"outcome\" is not a string"},
+      {"outcome unknown", status([](json& j) { j["outcome"] = "maybe"; }),
+       "unknown value \"maybe\""},
+      {"model outcome missing", status([](json& j) { j.erase("model_outcome"); }),
+       "\"model_outcome\" missing"},
       {"progress above one", status([](json& j) { j["task_progress"] = 1.5; }), "not in [0, 1]"},
-      {"progress as text", status([](json& j) { j["task_progress"] = "half"; }), "\"task_progress\" is not a number"},
+      {"progress as text", status([](json& j) { j["task_progress"] = "half"; }),
+       "\"task_progress\" is not a number"},
       {"elapsed missing", status([](json& j) { j.erase("elapsed_s"); }), "\"elapsed_s\" missing"},
-      {"safety not an object", status([](json& j) { j["safety"] = 3; }), "\"safety\" is not an object"},
-      {"a crashed run", status([](json& j) { j["state"] = "crashed"; }), "did not finish (state \"crashed\")"},
+      {"safety not an object", status([](json& j) { j["safety"] = 3; }),
+       "\"safety\" is not an object"},
+      {"a crashed run", status([](json& j) { j["state"] = "crashed"; }),
+       "did not finish (state \"crashed\")"},
       {"no usage", [](const fs::path& r) { fs::remove(r / "usage.json"); }, "usage.json: missing"},
-      {"usage totals null", usage([](json& j) { j["totals"] = nullptr; }), "\"totals\" is not an object"},
+      {"usage totals null", usage([](json& j) { j["totals"] = nullptr; }),
+       "\"totals\" is not an object"},
       {"input tokens null", usage([](json& j) { j["totals"]["input_tokens"] = nullptr; }),
        "\"input_tokens\" is not a number"},
       {"calls disagree", usage([](json& j) { j["totals"]["calls"] = 99; }), "does not match"},
       {"a call not an object", usage([](json& j) { j["calls"][0] = 1; }), "holds a non-object"},
-      {"no events", [](const fs::path& r) { fs::remove(r / "events.jsonl"); }, "events.jsonl: missing"},
+      {"no events", [](const fs::path& r) { fs::remove(r / "events.jsonl"); },
+       "events.jsonl: missing"},
       {"a cut tool result",
-       [](const fs::path& r) { std::ofstream(r / "events.jsonl", std::ios::app) << "{\"type\": \"tool_result\", \"res"; },
+       [](const fs::path& r) {
+         std::ofstream(r / "events.jsonl", std::ios::app) << "{\"type\": \"tool_result\", \"res";
+       },
        "events.jsonl line"},
       {"a refusal without a reason",
        [](const fs::path& r) {
          std::ofstream(r / "events.jsonl", std::ios::app)
-             << R"({"type": "tool_result", "result": {"status": "rejected", "reason": null}})" << "\n";
+             << R"({"type": "tool_result", "result": {"status": "rejected", "reason": null}})"
+             << "\n";
        },
        "without a reason code"},
       {"a result that is null",
        [](const fs::path& r) {
-         std::ofstream(r / "events.jsonl", std::ios::app) << R"({"type": "tool_result", "result": null})" << "\n";
+         std::ofstream(r / "events.jsonl", std::ios::app)
+             << R"({"type": "tool_result", "result": null})"
+             << "\n";
        },
        "\"result\" is not an object"},
       {"no directory", [](const fs::path& r) { fs::remove_all(r); }, "status.json: missing"},
@@ -203,7 +234,8 @@ TEST_F(RunDirs, DamagedFilesGiveAFaultNeverAThrow) {
     TrialMetrics m;
     ASSERT_NO_THROW(m = TrialMetrics::from_run_dir(run)) << c.what;
     EXPECT_EQ(m.outcome, "fault") << c.what;
-    EXPECT_NE(m.error.find(c.expected), std::string::npos) << c.what << ": got \"" << m.error << "\"";
+    EXPECT_NE(m.error.find(c.expected), std::string::npos)
+        << c.what << ": got \"" << m.error << "\"";
   }
 }
 
@@ -247,8 +279,9 @@ TEST(TrialMetrics, FromJsonToleratesAnyShape) {
     EXPECT_EQ(m.input_tokens, 0) << text;
   }
   EXPECT_EQ(TrialMetrics::from_json(json::parse("null")).outcome, "fault");
-  EXPECT_EQ(TrialMetrics::from_json(json::parse(R"({"rejections": {"a": "b", "d": 4}})")).rejections,
-            (std::map<std::string, int>{{"d", 4}}));
+  EXPECT_EQ(
+      TrialMetrics::from_json(json::parse(R"({"rejections": {"a": "b", "d": 4}})")).rejections,
+      (std::map<std::string, int>{{"d", 4}}));
 }
 
 }  // namespace

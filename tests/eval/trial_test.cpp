@@ -103,8 +103,8 @@ TEST(Shards, ParsesIOverN) {
   clear_env();
   EXPECT_EQ(parse_shard("0/1"), (Shard{0, 1}));
   EXPECT_EQ(parse_shard("3/4"), (Shard{3, 4}));
-  for (const std::string bad : {"4/4", "1/0", "-1/2", "1/", "/2", "1", "a/b", "1/2/3", " 1/2",
-                                "1/2 ", "", "99999999999/2"})
+  for (const std::string bad :
+       {"4/4", "1/0", "-1/2", "1/", "/2", "1", "a/b", "1/2/3", " 1/2", "1/2 ", "", "99999999999/2"})
     EXPECT_NE(shard_error(bad).find("--shard"), std::string::npos) << bad;
 }
 

@@ -93,8 +93,8 @@ class ConfigError : public std::invalid_argument {
 inline constexpr std::array<std::string_view, 7> kPolicyNames = {
     "scripted", "noop", "replay", "human", "openai-responses", "openai-chat", "anthropic"};
 //! The policies among them that call a model API (they need --model).
-inline constexpr std::array<std::string_view, 3> kModelPolicyNames = {
-    "openai-responses", "openai-chat", "anthropic"};
+inline constexpr std::array<std::string_view, 3> kModelPolicyNames = {"openai-responses",
+                                                                      "openai-chat", "anthropic"};
 
 //! Context conditions and policies the command line accepts.
 const std::vector<std::string>& context_names();

@@ -160,8 +160,8 @@ TrialRecord record_from(const Statement& s) {
   r.state = state_from(s.text(8));
   r.attempts = static_cast<int>(s.integer(9));
   if (r.state == TrialRecord::State::finished)
-    r.metrics = TrialMetrics::from_json(
-        s.is_null(10) ? json() : json::parse(s.text(10), nullptr, false));
+    r.metrics =
+        TrialMetrics::from_json(s.is_null(10) ? json() : json::parse(s.text(10), nullptr, false));
   r.run_dir = s.text(11);
   return r;
 }
@@ -383,10 +383,11 @@ void Ledger::merge_from(const std::vector<fs::path>& campaign_dirs) {
     std::error_code ec;
     const fs::path base = fs::weakly_canonical(dir, ec);
     const fs::path target = fs::weakly_canonical(here, ec);
-    Statement rows(raw,
-                   "SELECT key, idx, task, condition, policy, model, repetition, seed, "
-                   "plan_sha256, code_commit, references_sha256, state, attempts, outcome, "
-                   "metrics, run_dir, created_at, started_at, finished_at FROM trials ORDER BY idx");
+    Statement rows(
+        raw,
+        "SELECT key, idx, task, condition, policy, model, repetition, seed, "
+        "plan_sha256, code_commit, references_sha256, state, attempts, outcome, "
+        "metrics, run_dir, created_at, started_at, finished_at FROM trials ORDER BY idx");
     Statement add(db_,
                   "INSERT OR IGNORE INTO trials (key, idx, task, condition, policy, model, "
                   "repetition, seed, plan_sha256, code_commit, references_sha256, state, "
@@ -408,12 +409,13 @@ void Ledger::merge_from(const std::vector<fs::path>& campaign_dirs) {
       add.reset();
       if (rows.text(11) != "finished") continue;
       if (const auto it = finished_by.find(key); it != finished_by.end())
-        throw LedgerError("ledger: trial " + key + " is finished in both " + it->second +
-                          " and " + dir.string() + "; refusing to count it twice");
+        throw LedgerError("ledger: trial " + key + " is finished in both " + it->second + " and " +
+                          dir.string() + "; refusing to count it twice");
       finished_by[key] = dir.string();
       const std::string run_dir = rows.text(15);
-      const fs::path moved =
-          run_dir.empty() ? fs::path() : (base / run_dir).lexically_normal().lexically_relative(target);
+      const fs::path moved = run_dir.empty()
+                                 ? fs::path()
+                                 : (base / run_dir).lexically_normal().lexically_relative(target);
       done.bind(1, rows.integer(12));
       rows.is_null(13) ? done.bind_null(2) : done.bind(2, rows.text(13));
       rows.is_null(14) ? done.bind_null(3) : done.bind(3, rows.text(14));

@@ -39,12 +39,12 @@ class Checker {
                     why);
   }
 
-  void only_keys(const json& j, const std::string& field, const std::set<std::string>& known) const {
+  void only_keys(const json& j, const std::string& field,
+                 const std::set<std::string>& known) const {
     for (const auto& [k, v] : j.items()) {
       if (known.count(k)) continue;
       std::vector<std::string> names(known.begin(), known.end());
-      fail(field.empty() ? k : field + "." + k,
-           "unknown key (known: " + joined(names) + ")");
+      fail(field.empty() ? k : field + "." + k, "unknown key (known: " + joined(names) + ")");
     }
   }
 
@@ -85,8 +85,7 @@ class Checker {
   }
 
   void object(const json& v, const std::string& field) const {
-    if (!v.is_object())
-      fail(field, std::string("must be an object, not ") + v.type_name());
+    if (!v.is_object()) fail(field, std::string("must be an object, not ") + v.type_name());
   }
 
  private:
@@ -160,9 +159,8 @@ PlanPolicy parse_policy(const Checker& c, const json& j, const std::string& fiel
   p.policy = c.string(c.member(j, field, "policy"), field + ".policy");
   const auto& all = agent::kPolicyNames;
   if (std::find(all.begin(), all.end(), p.policy) == all.end())
-    c.fail(field + ".policy",
-           quoted(p.policy) + " is not a policy (" +
-               joined(std::vector<std::string>(all.begin(), all.end())) + ")");
+    c.fail(field + ".policy", quoted(p.policy) + " is not a policy (" +
+                                  joined(std::vector<std::string>(all.begin(), all.end())) + ")");
   const auto& model_policies = agent::kModelPolicyNames;
   const bool calls_model =
       std::find(model_policies.begin(), model_policies.end(), p.policy) != model_policies.end();
@@ -189,13 +187,27 @@ PlanPolicy parse_policy(const Checker& c, const json& j, const std::string& fiel
 
 const std::vector<std::string>& plan_option_names() {
   // `run`'s flags (cli/run_command.cpp) less those every trial gets from the plan.
-  static const std::vector<std::string> names = {
-      "max-protocol-errors", "replay",         "label",           "video-fps",
-      "return-home",         "tool-mode",      "history",         "key-file",
-      "timeout",             "retries",        "retry-deadline",  "max-output-tokens",
-      "max-tokens-field",    "review-policy",  "review-model",    "review-base-url",
-      "max-reviews",         "demo",           "input",           "history-from",
-      "operator-messages"};
+  static const std::vector<std::string> names = {"max-protocol-errors",
+                                                 "replay",
+                                                 "label",
+                                                 "video-fps",
+                                                 "return-home",
+                                                 "tool-mode",
+                                                 "history",
+                                                 "key-file",
+                                                 "timeout",
+                                                 "retries",
+                                                 "retry-deadline",
+                                                 "max-output-tokens",
+                                                 "max-tokens-field",
+                                                 "review-policy",
+                                                 "review-model",
+                                                 "review-base-url",
+                                                 "max-reviews",
+                                                 "demo",
+                                                 "input",
+                                                 "history-from",
+                                                 "operator-messages"};
   return names;
 }
 
@@ -204,8 +216,9 @@ Plan parse_plan(const std::string& text, const std::string& path) {
   json source = json::parse(text, nullptr, false);
   if (source.is_discarded()) c.fail("", "not valid JSON");
   c.object(source, "");
-  c.only_keys(source, "", {"name", "tasks", "policies", "repetitions", "seed", "max_decisions",
-                           "robot", "stop_on_success"});
+  c.only_keys(source, "",
+              {"name", "tasks", "policies", "repetitions", "seed", "max_decisions", "robot",
+               "stop_on_success"});
   Plan plan;
   plan.name = c.string(c.member(source, "", "name"), "name");
 
@@ -233,8 +246,7 @@ Plan parse_plan(const std::string& text, const std::string& path) {
   plan.seed = static_cast<unsigned>(c.integer(c.member(source, "", "seed"), "seed", 0, max_seed));
   plan.max_decisions = static_cast<int>(
       c.integer(c.member(source, "", "max_decisions"), "max_decisions", 1, 100000));
-  if (const auto it = source.find("robot"); it != source.end())
-    plan.robot = c.string(*it, "robot");
+  if (const auto it = source.find("robot"); it != source.end()) plan.robot = c.string(*it, "robot");
   if (const auto it = source.find("stop_on_success"); it != source.end()) {
     if (!it->is_boolean())
       c.fail("stop_on_success", std::string("must be a boolean, not ") + it->type_name());

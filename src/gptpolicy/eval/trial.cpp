@@ -35,8 +35,7 @@ std::optional<long long> env_number(const char* name) {
   if (!v) return std::nullopt;
   const long long n = whole_number(v);
   if (n < 0)
-    throw PlanError(std::string("--shard auto: ") + name + "=\"" + v +
-                    "\" is not a whole number");
+    throw PlanError(std::string("--shard auto: ") + name + "=\"" + v + "\" is not a whole number");
   return n;
 }
 
@@ -73,14 +72,16 @@ Shard parse_shard(const std::string& text) {
     if (const auto id = env_number("SLURM_ARRAY_TASK_ID")) {
       const auto count = env_number("SLURM_ARRAY_TASK_COUNT");
       if (!count)
-        throw PlanError("--shard auto: SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not");
+        throw PlanError(
+            "--shard auto: SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not");
       const long long min = env_number("SLURM_ARRAY_TASK_MIN").value_or(0);
       return checked(*id - min, *count, "SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN");
     }
     if (const auto index = env_number("JOB_COMPLETION_INDEX")) {
       const auto count = env_number("GPTPOLICY_SHARD_COUNT");
       if (!count)
-        throw PlanError("--shard auto: JOB_COMPLETION_INDEX is set but GPTPOLICY_SHARD_COUNT is not");
+        throw PlanError(
+            "--shard auto: JOB_COMPLETION_INDEX is set but GPTPOLICY_SHARD_COUNT is not");
       return checked(*index, *count, "JOB_COMPLETION_INDEX");
     }
     throw PlanError(
