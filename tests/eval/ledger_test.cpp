@@ -155,7 +155,9 @@ TEST(Ledger, TwoConnectionsFinishATrialOnce) {
   EXPECT_EQ(query(dir, "SELECT state, outcome, attempts FROM trials WHERE key = '" + k + "'"),
             "finished|failure|1\n");
   for (const auto& r : a.records())
-    if (r.trial.key() == k) EXPECT_EQ(r.metrics.value().decisions, 5);
+    if (r.trial.key() == k) {
+      EXPECT_EQ(r.metrics.value().decisions, 5);
+    }
   fs::remove_all(dir);
 }
 
@@ -180,12 +182,11 @@ TEST(Ledger, KilledMidTransactionThenRequeued) {
       if (!l.claim(trials[1].key(), "trials/1")) ::_exit(2);
       sqlite3* db = nullptr;
       if (sqlite3_open((dir / "ledger.sqlite").c_str(), &db) != SQLITE_OK) ::_exit(3);
-      if (sqlite3_exec(db,
-                       "BEGIN IMMEDIATE; UPDATE trials SET state = 'finished', outcome = "
-                       "'success' WHERE key = '" +
-                           trials[1].key() + "' AND state = 'running'",
-                       nullptr, nullptr, nullptr) != SQLITE_OK)
-        ::_exit(4);
+      const std::string sql =
+          "BEGIN IMMEDIATE; UPDATE trials SET state = 'finished', outcome = 'success' WHERE key "
+          "= '" +
+          trials[1].key() + "' AND state = 'running'";
+      if (sqlite3_exec(db, sql.c_str(), nullptr, nullptr, nullptr) != SQLITE_OK) ::_exit(4);
       if (::write(ready[1], "x", 1) != 1) ::_exit(5);
       for (;;) ::pause();
     } catch (...) {

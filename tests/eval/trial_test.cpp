@@ -57,7 +57,7 @@ TEST(Trials, ConditionsRotateByRepetition) {
     EXPECT_EQ((order[{r, "unscrew_bottle_cap"}]), want_cap) << "repetition " << r;
     EXPECT_EQ((order[{r, "arrange_t_shape"}]), want_t) << "repetition " << r;
   }
-  EXPECT_EQ(order[{1, "unscrew_bottle_cap"}].front(), "robot_video");
+  EXPECT_EQ((order[{1, "unscrew_bottle_cap"}].front()), "robot_video");
 }
 
 TEST(Trials, SameListEveryTime) {

@@ -21,7 +21,7 @@ constexpr std::size_t kMaxPlanBytes = 4u << 20;
 constexpr long long kMaxTrials = 1000000;
 constexpr std::size_t kMaxIdLength = 64;
 
-std::string quoted(const std::string& s) { return "\"" + s + "\""; }
+std::string in_quotes(const std::string& s) { return "\"" + s + "\""; }
 
 std::string joined(const std::vector<std::string>& items) {
   std::string out;
@@ -35,8 +35,8 @@ class Checker {
   explicit Checker(std::string path) : path_(std::move(path)) {}
 
   [[noreturn]] void fail(const std::string& field, const std::string& why) const {
-    throw PlanError("plan " + quoted(path_) + ": " + (field.empty() ? "" : quoted(field) + ": ") +
-                    why);
+    throw PlanError("plan " + in_quotes(path_) + ": " +
+                    (field.empty() ? "" : in_quotes(field) + ": ") + why);
   }
 
   void only_keys(const json& j, const std::string& field,
@@ -104,7 +104,7 @@ PlanTask parse_task(const Checker& c, const json& j, const std::string& field) {
   t.id = c.string(c.member(j, field, "id"), field + ".id");
   const auto ids = sim::task_ids();
   if (std::find(ids.begin(), ids.end(), t.id) == ids.end())
-    c.fail(field + ".id", quoted(t.id) + " is not a task (" + joined(ids) + ")");
+    c.fail(field + ".id", in_quotes(t.id) + " is not a task (" + joined(ids) + ")");
   std::unique_ptr<sim::Task> task;
   try {
     task = sim::make_task(t.id);
@@ -116,10 +116,10 @@ PlanTask parse_task(const Checker& c, const json& j, const std::string& field) {
     const std::string f = field + ".conditions[" + std::to_string(i) + "]";
     const std::string cond = c.string(conditions[i], f);
     if (!task->supports(cond))
-      c.fail(f, quoted(cond) + " is not a condition of task " + t.id + " (" +
+      c.fail(f, in_quotes(cond) + " is not a condition of task " + t.id + " (" +
                     joined(task->info().conditions) + ")");
     if (std::find(t.conditions.begin(), t.conditions.end(), cond) != t.conditions.end())
-      c.fail(f, quoted(cond) + " is listed twice");
+      c.fail(f, in_quotes(cond) + " is listed twice");
     t.conditions.push_back(cond);
   }
   return t;
@@ -134,7 +134,7 @@ void check_options(const Checker& c, const json& options, const std::string& fie
       std::string dashed = k;
       std::replace(dashed.begin(), dashed.end(), '_', '-');
       const bool near = std::find(names.begin(), names.end(), dashed) != names.end();
-      c.fail(f, near ? "not a run option (did you mean " + quoted(dashed) + "?)"
+      c.fail(f, near ? "not a run option (did you mean " + in_quotes(dashed) + "?)"
                      : "not a run option a plan may set (" + joined(names) + ")");
     }
     if (k == "return-home") {
@@ -154,12 +154,12 @@ PlanPolicy parse_policy(const Checker& c, const json& j, const std::string& fiel
   p.id = c.string(c.member(j, field, "id"), field + ".id");
   if (p.id.size() > kMaxIdLength || p.id == "." || p.id == ".." ||
       !std::all_of(p.id.begin(), p.id.end(), id_char))
-    c.fail(field + ".id", quoted(p.id) + " must be 1 to " + std::to_string(kMaxIdLength) +
+    c.fail(field + ".id", in_quotes(p.id) + " must be 1 to " + std::to_string(kMaxIdLength) +
                               " of [A-Za-z0-9_.-] (it names trial directories)");
   p.policy = c.string(c.member(j, field, "policy"), field + ".policy");
   const auto& all = agent::kPolicyNames;
   if (std::find(all.begin(), all.end(), p.policy) == all.end())
-    c.fail(field + ".policy", quoted(p.policy) + " is not a policy (" +
+    c.fail(field + ".policy", in_quotes(p.policy) + " is not a policy (" +
                                   joined(std::vector<std::string>(all.begin(), all.end())) + ")");
   const auto& model_policies = agent::kModelPolicyNames;
   const bool calls_model =
@@ -174,7 +174,7 @@ PlanPolicy parse_policy(const Checker& c, const json& j, const std::string& fiel
     if (!calls_model) c.fail(field + ".base_url", "policy " + p.policy + " calls no model API");
     p.base_url = c.string(*it, field + ".base_url");
     if (p.base_url->rfind("http://", 0) != 0 && p.base_url->rfind("https://", 0) != 0)
-      c.fail(field + ".base_url", quoted(*p.base_url) + " is not an http(s) URL");
+      c.fail(field + ".base_url", in_quotes(*p.base_url) + " is not an http(s) URL");
   }
   if (const auto it = j.find("options"); it != j.end()) {
     check_options(c, *it, field + ".options");
@@ -227,7 +227,7 @@ Plan parse_plan(const std::string& text, const std::string& path) {
     const std::string f = "tasks[" + std::to_string(i) + "]";
     PlanTask t = parse_task(c, tasks[i], f);
     for (const auto& earlier : plan.tasks)
-      if (earlier.id == t.id) c.fail(f + ".id", quoted(t.id) + " is listed twice");
+      if (earlier.id == t.id) c.fail(f + ".id", in_quotes(t.id) + " is listed twice");
     plan.tasks.push_back(std::move(t));
   }
 
@@ -236,7 +236,7 @@ Plan parse_plan(const std::string& text, const std::string& path) {
     const std::string f = "policies[" + std::to_string(i) + "]";
     PlanPolicy p = parse_policy(c, policies[i], f);
     for (const auto& earlier : plan.policies)
-      if (earlier.id == p.id) c.fail(f + ".id", quoted(p.id) + " is used twice");
+      if (earlier.id == p.id) c.fail(f + ".id", in_quotes(p.id) + " is used twice");
     plan.policies.push_back(std::move(p));
   }
 
@@ -266,12 +266,12 @@ Plan parse_plan(const std::string& text, const std::string& path) {
 
 Plan read_plan(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw PlanError("plan " + quoted(path) + ": cannot be read");
+  if (!in) throw PlanError("plan " + in_quotes(path) + ": cannot be read");
   const auto read = read_bounded(in, kMaxPlanBytes);
   if (read.too_large)
-    throw PlanError("plan " + quoted(path) + ": larger than " + std::to_string(kMaxPlanBytes) +
+    throw PlanError("plan " + in_quotes(path) + ": larger than " + std::to_string(kMaxPlanBytes) +
                     " bytes");
-  if (in.bad()) throw PlanError("plan " + quoted(path) + ": read failed");
+  if (in.bad()) throw PlanError("plan " + in_quotes(path) + ": read failed");
   return parse_plan(read.bytes, path);
 }
 
