@@ -234,11 +234,11 @@ TEST(Ledger, ReopenAfterKillNineKeepsEveryCommit) {
         if (!l.finish(trials[i].key(), metrics("success", static_cast<int>(i)))) ::_exit(3);
       }
       if (!l.claim(trials[1].key(), "trials/x")) ::_exit(4);
+      // The connection still open, no checkpoint: the WAL holds the commits.
+      ::raise(SIGKILL);
     } catch (...) {
       ::_exit(5);
     }
-    // No close, no checkpoint: the WAL holds the commits.
-    ::raise(SIGKILL);
     ::_exit(6);
   }
   int status = 0;
