@@ -493,6 +493,7 @@ TEST(Report, HtmlInHeadlessChromiumHasTheTablesThePlotsAndLinksToEveryViewer) {
   std::set<std::string> linked;
   for (const auto& link : r["links"]) {
     std::string url = link.get<std::string>();
+    url = url.substr(0, url.find_first_of("#?"));  // a fragment or query is not the file
     ASSERT_EQ(url.rfind(base, 0), 0u) << url;
     std::string rel;
     for (size_t i = base.size(); i < url.size(); ++i)
