@@ -186,10 +186,10 @@ PlanPolicy parse_policy(const Checker& c, const json& j, const std::string& fiel
 }  // namespace
 
 const std::vector<std::string>& plan_option_names() {
-  // `run`'s flags (cli/run_command.cpp) less those every trial gets from the plan.
+  // `run`'s flags (cli/run_command.cpp) less those every trial gets from the plan or the
+  // campaign (--label); test_cli checks each against `run --help`.
   static const std::vector<std::string> names = {"max-protocol-errors",
                                                  "replay",
-                                                 "label",
                                                  "video-fps",
                                                  "return-home",
                                                  "tool-mode",
