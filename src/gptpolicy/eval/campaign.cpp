@@ -275,7 +275,7 @@ CampaignResult run_campaign(const Plan& plan, const CampaignOptions& o, std::ost
              << m.outcome << " (" << m.model_outcome << ", " << m.decisions << " decisions, "
              << std::fixed << std::setprecision(1) << m.sim_time_s << " s simulated)  success "
              << successes << "/" << finished_total << "  ETA "
-             << format_eta(elapsed / std::max(done_here, 1) * left / 1.0) << "\n"
+             << format_eta(elapsed / std::max(done_here, 1) * left) << "\n"
              << std::defaultfloat;
   }
   result.finished = done_here;

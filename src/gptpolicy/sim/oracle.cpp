@@ -1,19 +1,19 @@
 #include "gptpolicy/sim/oracle.hpp"
 
-#include "gptpolicy/sim/oracle_calls.hpp"
-
 #include <cmath>
+
+#include "gptpolicy/sim/oracle_calls.hpp"
 
 namespace gptpolicy::sim {
 namespace {
 
 using nlohmann::json;
 
-constexpr double kCruiseZ = 0.12;      //!< TCP height for transport
+constexpr double kCruiseZ = 0.12;  //!< TCP height for transport
 constexpr double kGraspClearance = 0.003;
-constexpr double kPlaceDrop = 0.005;   //!< released this far above the table
-constexpr double kPregrasp = 0.8;      //!< opening before a grasp
-constexpr double kRelease = 0.7;       //!< opening at release: clears neighbours 6 cm away
+constexpr double kPlaceDrop = 0.005;  //!< released this far above the table
+constexpr double kPregrasp = 0.8;     //!< opening before a grasp
+constexpr double kRelease = 0.7;      //!< opening at release: clears neighbours 6 cm away
 //! Tool-down pose in an arm's base frame, reachable from home, away from the table's middle.
 const Eigen::Vector3d kPark(0.3, 0.0, 0.15);
 
@@ -67,11 +67,8 @@ std::string PickPlaceOracle::gripper(double opening, const std::string& note) co
 }
 
 std::string PickPlaceOracle::done() const {
-  return json{{"name", "done"},
-              {"arguments",
-               {{"summary", "every block is at its place in the target layout"},
-                {"hindsight", "picked each block with the arm on its side"}}}}
-      .dump();
+  return done_call("every block is at its place in the target layout",
+                   "picked each block with the arm on its side");
 }
 
 std::string PickPlaceOracle::next_reply() {
@@ -85,8 +82,10 @@ std::string PickPlaceOracle::next_reply() {
       // Grasp at the smallest equivalent yaw of the cube.
       yaw_ = quarter_turn_wrap(block_yaw(robot_.body(name).pose.orientation));
       std::vector<Eigen::Vector4d> path;
-      if (tcp.z() > 0.25) path.push_back({kPark.x(), kPark.y(), kPark.z(), 0.0});  // from home
-      else if (tcp.z() < kCruiseZ - 0.01) path.push_back({tcp.x(), tcp.y(), kCruiseZ, yaw_});
+      if (tcp.z() > 0.25)
+        path.push_back({kPark.x(), kPark.y(), kPark.z(), 0.0});  // from home
+      else if (tcp.z() < kCruiseZ - 0.01)
+        path.push_back({tcp.x(), tcp.y(), kCruiseZ, yaw_});
       path.push_back({b.x(), b.y(), kCruiseZ, yaw_});
       phase_ = Phase::open;
       return move(path, "above the " + name + ", gripper aligned with its faces");

@@ -43,6 +43,17 @@ std::string single_arm_gripper_call(const std::vector<std::string>& arm_names, i
       .dump();
 }
 
+std::string done_call(const std::string& summary, const std::string& hindsight) {
+  return json{{"name", "done"}, {"arguments", {{"summary", summary}, {"hindsight", hindsight}}}}
+      .dump();
+}
+
+std::string give_up_call(const std::string& reason, const std::string& hindsight) {
+  json arguments = {{"reason", reason}};
+  if (!hindsight.empty()) arguments["hindsight"] = hindsight;
+  return json{{"name", "give_up"}, {"arguments", arguments}}.dump();
+}
+
 double pad_reach_below_tcp(const SimRobot& robot, const std::string& arm) {
   const mjModel* m = robot.model();
   const mjData* d = const_cast<SimRobot&>(robot).data();

@@ -24,6 +24,12 @@ std::string single_arm_move_call(const std::vector<std::string>& arm_names, int 
 std::string single_arm_gripper_call(const std::vector<std::string>& arm_names, int arm,
                                     double opening, const std::string& note);
 
+//! done with its summary and hindsight, as a model ends an episode.
+std::string done_call(const std::string& summary, const std::string& hindsight);
+
+//! give_up with its reason (and a hindsight when not empty).
+std::string give_up_call(const std::string& reason, const std::string& hindsight = "");
+
 //! How far an arm's finger pads reach past its TCP along the tool axis (m), from the model's
 //! geometry in the current scene; 0.02 (a 4 cm pad centred on the TCP) when the model names
 //! neither `<arm>_pad_a` nor `<arm>_tcp`. Oracles keep the pads off the table with it.

@@ -467,12 +467,8 @@ std::string FruitPickPlaceOracle::gripper(double opening, const std::string& not
 }
 
 std::string FruitPickPlaceOracle::done() const {
-  return json{
-      {"name", "done"},
-      {"arguments",
-       {{"summary", "every fruit is at its place in the layout of the reference image"},
-        {"hindsight", "picked each fruit across its narrow side with the arm on its side"}}}}
-      .dump();
+  return done_call("every fruit is at its place in the layout of the reference image",
+                   "picked each fruit across its narrow side with the arm on its side");
 }
 
 std::string FruitPickPlaceOracle::next_reply() {

@@ -361,18 +361,12 @@ std::string PlugOracle::gripper(double opening, const std::string& note) const {
 
 std::string PlugOracle::finish(bool success) const {
   if (success)
-    return json{{"name", "done"},
-                {"arguments",
-                 {{"summary", "the plug was pulled out and is fully seated again in socket " +
-                                  std::to_string(socket_ + 1) + ", released"},
-                  {"hindsight", "aligned the prongs over the holes before pushing down"}}}}
-        .dump();
-  return json{{"name", "give_up"},
-              {"arguments",
-               {{"reason", "the plug did not seat after " + std::to_string(attempts_) +
-                               " insertion attempts"},
-                {"hindsight", "the prongs jammed on the socket's face"}}}}
-      .dump();
+    return done_call("the plug was pulled out and is fully seated again in socket " +
+                         std::to_string(socket_ + 1) + ", released",
+                     "aligned the prongs over the holes before pushing down");
+  return give_up_call(
+      "the plug did not seat after " + std::to_string(attempts_) + " insertion attempts",
+      "the prongs jammed on the socket's face");
 }
 
 std::string PlugOracle::next_reply() {

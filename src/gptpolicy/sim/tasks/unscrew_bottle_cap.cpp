@@ -207,14 +207,10 @@ class UnscrewCapOracle : public Oracle {
 
   std::string finish(const std::string& problem) {
     phase_ = Phase::finished;
-    if (!problem.empty())
-      return json{{"name", "give_up"}, {"arguments", {{"reason", problem}}}}.dump();
-    return json{{"name", "done"},
-                {"arguments",
-                 {{"summary", "the cap is off the bottle and on the table; the bottle stands"},
-                  {"hindsight", "unscrewed in " + std::to_string(twists_) +
-                                    " twists with regrasps, the bottle held by its weight"}}}}
-        .dump();
+    if (!problem.empty()) return give_up_call(problem);
+    return done_call("the cap is off the bottle and on the table; the bottle stands",
+                     "unscrewed in " + std::to_string(twists_) +
+                         " twists with regrasps, the bottle held by its weight");
   }
 };
 
