@@ -12,3 +12,8 @@ add_dependencies(bench_startup gptpolicy)
 # Request sizes per context and history policy (issue 10), then the default policy's host time.
 add_executable(bench_context context_bench.cpp)
 target_link_libraries(bench_context PRIVATE gptpolicy_agent benchmark::benchmark)
+# The campaign ledger's cost per trial (issue 15); reads one real run of the binary.
+add_executable(bench_eval eval_bench.cpp)
+target_link_libraries(bench_eval PRIVATE gptpolicy_eval benchmark::benchmark_main)
+target_compile_definitions(bench_eval PRIVATE GPTPOLICY_BINARY="$<TARGET_FILE:gptpolicy>")
+add_dependencies(bench_eval gptpolicy)

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cstddef>
 #include <fstream>
+#include <optional>
 #include <string>
 
 #include "gptpolicy/interrupt.hpp"
@@ -57,6 +58,22 @@ inline BoundedRead read_bounded(std::istream& in, std::size_t limit) {
   }
   out.too_large = out.bytes.size() > limit;
   return out;
+}
+
+//! One line from fd, read a byte at a time so nothing after the newline is consumed: the
+//! operator's answers on one stdin are shared by a campaign and the runs it starts. Empty
+//! optional at the end of input, on an interrupt or an error; at most limit bytes are kept.
+inline std::optional<std::string> read_line_unbuffered(int fd, std::size_t limit = 4096) {
+  std::string line;
+  for (;;) {
+    if (!interrupt::wait_readable(fd, -1)) return std::nullopt;
+    char c = 0;
+    const ssize_t n = ::read(fd, &c, 1);
+    if (n < 0 && (errno == EINTR || errno == EAGAIN)) continue;
+    if (n <= 0) return line.empty() ? std::nullopt : std::optional<std::string>(line);
+    if (c == '\n') return line;
+    if (line.size() < limit) line.push_back(c);
+  }
 }
 
 }  // namespace gptpolicy

@@ -210,3 +210,51 @@ TEST(CampaignPlan, EveryOptionAPlanMaySetIsARunFlag) {
 }
 
 }  // namespace
+
+TEST_F(Campaign, HumanLabelsAskForAResetBeforeAndTheOutcomeAfterEachTrial) {
+  json small = kPlan;
+  small["repetitions"] = 1;  // oracle then noop, labelled the other way round
+  std::ofstream(plan_) << small.dump();
+  const fs::path out = root_ / "h";
+  // Per trial: Enter for the reset, then the label; one stdin shared by campaign and runs.
+  const auto r = run_binary(eval(out, "--label human"), "\nn\n\ny\n", true);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const auto prompts = [&](const std::string& what) {
+    size_t n = 0;
+    for (size_t at = r.out.find(what); at != std::string::npos; at = r.out.find(what, at + 1)) ++n;
+    return n;
+  };
+  EXPECT_EQ(prompts("reset the scene, then press Enter"), 2u) << r.out;
+  EXPECT_EQ(prompts("Did the episode succeed? [y/n]"), 2u) << r.out;
+  const auto rows = finished(out);
+  ASSERT_EQ(rows.size(), 2u);
+  for (const auto& [key, rec] : rows) {
+    EXPECT_EQ(rec.metrics->outcome_source, "human") << key;
+    // The operator's label, not the simulator's check: the oracle succeeded, noop did not.
+    EXPECT_EQ(rec.metrics->outcome, rec.trial.policy == "oracle" ? "failure" : "success") << key;
+    const json s = read_json(out / rec.run_dir / "status.json");
+    EXPECT_EQ(s["outcome_source"], "human") << key;
+    EXPECT_EQ(s["simulator_check"]["success"], rec.trial.policy == "oracle") << key;
+  }
+}
+
+TEST_F(Campaign, OnATerminalTheProgressLineIsRedrawnInPlaceAndInALogItIsPlainLines) {
+  json small = kPlan;
+  small["repetitions"] = 2;
+  small["policies"] = json::array({kPlan["policies"][1]});  // noop only: instant
+  std::ofstream(plan_) << small.dump();
+  const std::string cmd = std::string(GPTPOLICY_BINARY) + " " + eval(root_ / "tty");
+  // script(1) gives the campaign a pseudo-terminal as its standard error.
+  const auto tty = gptpolicy::testing::run_command(
+      "script -qec '" + cmd + "' /dev/null < /dev/null");
+  ASSERT_EQ(tty.exit_code, 0) << tty.out;
+  EXPECT_NE(tty.out.find("\r\033[Keval: [2/2] success 0/2, 0 running"), std::string::npos)
+      << tty.out;
+  const auto log = run_binary(eval(root_ / "log"), "", true);
+  ASSERT_EQ(log.exit_code, 0) << log.out;
+  EXPECT_EQ(log.out.find('\r'), std::string::npos) << log.out;
+  EXPECT_EQ(log.out.find('\033'), std::string::npos) << log.out;
+  EXPECT_NE(log.out.find("] remove_reinsert_plug.none.noop.r1: failure"), std::string::npos)
+      << log.out;
+  EXPECT_NE(log.out.find("success 0/2  ETA"), std::string::npos) << log.out;
+}

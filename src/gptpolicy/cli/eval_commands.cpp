@@ -67,7 +67,8 @@ void run_eval(const EvalOptions& o) {
   co.shard = eval::parse_shard(o.shard);
   co.human_label = o.label == "human";
   co.binary = self_binary();
-  co.code_commit = kReferenceInputsDigest;
+  co.code_commit = kCodeDigest;
+  co.live_progress = ::isatty(STDERR_FILENO) && !co.human_label;
   co.references_sha256 = prepare_references(plan);
   const auto r = eval::run_campaign(plan, co, std::cerr);
   std::cerr << "eval: " << r.finished << " trials finished now, " << r.already_done << " before; "

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "gptpolicy/agent/episode_setup.hpp"
+#include "gptpolicy/bounded_read.hpp"
 #include "gptpolicy/cli/commands.hpp"
 #include "gptpolicy/cli/task_references.hpp"
 #include "gptpolicy/interrupt.hpp"
@@ -97,8 +98,7 @@ int run_episode(const EpisodeConfig& config) {
   std::optional<std::string> answer;
   if (setup.config().label == agent::LabelMode::human && !interrupt::requested()) {
     std::cerr << "Did the episode succeed? [y/n] " << std::flush;
-    std::string line;
-    if (interrupt::wait_readable(STDIN_FILENO, -1) && std::getline(std::cin, line)) answer = line;
+    answer = read_line_unbuffered(STDIN_FILENO);
   }
   sigint.reset();
   json final_status = setup.final_status(result, answer);

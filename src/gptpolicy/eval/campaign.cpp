@@ -17,6 +17,8 @@
 #include <sstream>
 #include <thread>
 
+#include "gptpolicy/bounded_read.hpp"
+#include "gptpolicy/eval/progress_line.hpp"
 #include "gptpolicy/interrupt.hpp"
 
 namespace gptpolicy::eval {
@@ -203,6 +205,19 @@ CampaignResult run_campaign(const Plan& plan, const CampaignOptions& o, std::ost
   };
   int successes = count_successes();
   int finished_total = result.already_done;
+  ProgressLine line(progress, o.live_progress);
+  const auto eta = [&] {
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return done_here == 0 ? std::string("?")
+                          : format_eta(elapsed / done_here * (result.trials - finished_total));
+  };
+  const auto draw_status = [&] {
+    std::ostringstream s;
+    s << "eval: [" << finished_total << "/" << result.trials << "] success " << successes << "/"
+      << finished_total << ", " << running.size() << " running, ETA " << eta();
+    line.status(s.str());
+  };
   const interrupt::SigintScope sigint;
   while (next < queue.size() || !running.empty()) {
     while (!interrupt::requested() && next < queue.size() &&
@@ -218,10 +233,9 @@ CampaignResult run_campaign(const Plan& plan, const CampaignOptions& o, std::ost
         if (ec) throw LedgerError("cannot move " + run_dir.string() + " aside: " + ec.message());
       }
       if (o.human_label) {
-        progress << "eval: trial " << t.key() << " (seed " << t.seed
-                 << "): reset the scene, then press Enter\n";
-        std::string line;
-        if (!std::getline(std::cin, line)) {
+        line.note("eval: trial " + t.key() + " (seed " + std::to_string(t.seed) +
+                  "): reset the scene, then press Enter");
+        if (!read_line_unbuffered(STDIN_FILENO)) {
           interrupt::request();
           --next;
           break;
@@ -232,6 +246,7 @@ CampaignResult run_campaign(const Plan& plan, const CampaignOptions& o, std::ost
       const pid_t pid = start_worker(o.binary, trial_arguments(plan, t, run_dir, o.human_label),
                                      dir / "run.log", o.human_label);
       running[pid] = {t, run_dir};
+      draw_status();
     }
     if (running.empty()) break;
     int status = 0;
@@ -256,8 +271,8 @@ CampaignResult run_campaign(const Plan& plan, const CampaignOptions& o, std::ost
       continue;
     }
     if (!complete && attempts[key] < o.max_attempts) {
-      progress << "eval: " << key << ": the worker ended (" << describe_exit(status)
-               << ") before its run was complete; it runs again\n";
+      line.note("eval: " + key + ": the worker ended (" + describe_exit(status) +
+                ") before its run was complete; it runs again");
       ledger.release(key);
       queue.push_back(r.trial);
       continue;
@@ -268,16 +283,16 @@ CampaignResult run_campaign(const Plan& plan, const CampaignOptions& o, std::ost
     ++done_here;
     ++finished_total;
     successes += m.outcome == "success";
-    const double elapsed =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    const int left = result.trials - finished_total;
-    progress << "eval: [" << finished_total << "/" << result.trials << "] " << key << ": "
-             << m.outcome << " (" << m.model_outcome << ", " << m.decisions << " decisions, "
-             << std::fixed << std::setprecision(1) << m.sim_time_s << " s simulated)  success "
-             << successes << "/" << finished_total << "  ETA "
-             << format_eta(elapsed / std::max(done_here, 1) * left) << "\n"
-             << std::defaultfloat;
+    std::ostringstream done;
+    done << "eval: [" << finished_total << "/" << result.trials << "] " << key << ": "
+         << m.outcome << " (" << m.model_outcome << ", " << m.decisions << " decisions, "
+         << std::fixed << std::setprecision(1) << m.sim_time_s << " s simulated)";
+    // A log gets the campaign's state on every trial's line; a terminal sees it redrawn below.
+    if (!line.live()) done << "  success " << successes << "/" << finished_total << "  ETA " << eta();
+    line.note(done.str());
+    draw_status();
   }
+  line.finish();
   result.finished = done_here;
   result.successes = count_successes();
   if (interrupt::requested())

@@ -26,6 +26,7 @@ struct CampaignOptions {
   std::string code_commit;       //!< what built the binary (part of the campaign's identity)
   //! The identity of the references the trials use (task reference cache keys), by the CLI.
   std::string references_sha256;
+  bool live_progress = false;  //!< redraw one status line in place (progress is a terminal)
   int max_attempts = 2;  //!< a worker that dies before its run is complete is retried this often
 };
 
