@@ -120,6 +120,59 @@ TEST_F(Campaign, AKilledCampaignResumesWithEveryTrialExactlyOnce) {
   EXPECT_NE(again.out.find("6 already finished, 0 to run"), std::string::npos) << again.out;
 }
 
+TEST_F(Campaign, AWorkerKilledMidTrialRunsAgainAndTheTrialCountsOnce) {
+  json small = kPlan;
+  small["repetitions"] = 2;
+  small["policies"] = json::array({kPlan["policies"][0]});  // the oracle: seconds per trial
+  std::ofstream(plan_) << small.dump();
+  const fs::path out = root_ / "w", log = root_ / "w.log";
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(fd, 2);
+    ::execl(GPTPOLICY_BINARY, GPTPOLICY_BINARY, "eval", plan_.c_str(), "--out", out.c_str(),
+            "--workers", "1", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  // The campaign's only child is the worker: kill it once its run has started recording.
+  pid_t worker = 0;
+  const std::string children =
+      "/proc/" + std::to_string(pid) + "/task/" + std::to_string(pid) + "/children";
+  for (int i = 0; i < 600 && worker == 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    std::ifstream in(children);
+    pid_t child = 0;
+    if (!(in >> child)) continue;
+    std::error_code ec;  // no trials/ yet: nothing to look at
+    for (const auto& e : fs::directory_iterator(out / "trials", ec))
+      if (fs::exists(e.path() / "run" / "events.jsonl")) worker = child;
+  }
+  ASSERT_NE(worker, 0) << "no worker was seen recording";
+  ::kill(worker, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  std::ifstream in(log);
+  const std::string said((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << said;
+  EXPECT_NE(said.find("killed by signal"), std::string::npos) << said;
+  EXPECT_NE(said.find("it runs again"), std::string::npos) << said;
+  const auto rows = gptpolicy::eval::Ledger::open(out).records();
+  ASSERT_EQ(rows.size(), 2u);
+  int retried = 0;
+  for (const auto& r : rows) {
+    EXPECT_EQ(r.state, gptpolicy::eval::TrialRecord::State::finished) << r.trial.key();
+    ASSERT_TRUE(r.metrics) << r.trial.key();
+    EXPECT_EQ(r.metrics->outcome, "success") << r.trial.key();
+    if (r.attempts == 2) {
+      ++retried;
+      // The killed attempt is kept beside the run that counts.
+      EXPECT_TRUE(fs::exists(out / "trials" / r.trial.key() / "attempt-1")) << r.trial.key();
+    }
+  }
+  EXPECT_EQ(retried, 1);
+}
+
 TEST_F(Campaign, AResumeWithAChangedPlanIsRefusedAndANewCampaignNeedsAnEmptyDirectory) {
   json small = kPlan;
   small["repetitions"] = 1;
