@@ -85,7 +85,8 @@ class SingleNodeSlurm {
     host = host.substr(0, host.find('\n'));
     const fs::path conf = dir_ / "slurm.conf";
     std::ofstream(conf) << "ClusterName=gptpolicy-test\n"
-                        << "SlurmctldHost=" << host << "\n"
+                        // Loopback addresses: no name resolution of the host needed.
+                        << "SlurmctldHost=" << host << "(127.0.0.1)\n"
                         << "SlurmctldPort=" << free_port() << "\n"
                         << "SlurmdPort=" << free_port() << "\n"
                         << "SlurmUser=root\nSlurmdUser=root\n"
@@ -103,12 +104,12 @@ class SingleNodeSlurm {
                         << "AccountingStorageType=accounting_storage/none\n"
                         << "SelectType=select/cons_tres\nSelectTypeParameters=CR_CPU\n"
                         << "ReturnToService=2\nMpiDefault=none\n"
-                        << "NodeName=" << host << " CPUs=" << std::thread::hardware_concurrency()
+                        << "NodeName=" << host << " NodeAddr=127.0.0.1 CPUs=" << std::thread::hardware_concurrency()
                         << " State=UNKNOWN\n"
                         << "PartitionName=test Nodes=ALL Default=YES MaxTime=INFINITE State=UP\n";
     ::setenv("SLURM_CONF", conf.c_str(), 1);
     spawn({"slurmctld", "-D", "-i"}, "slurmctld.out");
-    spawn({"slurmd", "-D"}, "slurmd.out");
+    spawn({"slurmd", "-D", "-N", host}, "slurmd.out");
     if (!wait_until([] { return run_command("sinfo -h -o %t 2>/dev/null").out == "idle\n"; },
                     std::chrono::seconds(30)))
       return "no idle node: " + run_command("sinfo 2>&1; tail -5 " +
