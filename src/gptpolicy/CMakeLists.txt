@@ -17,6 +17,7 @@ add_subdirectory(providers)
 # The task files' readers (fuzz_task_spec) are the simulator's task kinds.
 add_subdirectory(kinematics)
 add_subdirectory(motion)
+add_subdirectory(safety)
 add_subdirectory(robot)
 add_subdirectory(sim)
 if(NOT GPTPOLICY_FUZZ)

@@ -79,7 +79,9 @@ ArmModel ArmModel::from_urdf_string(const std::string& xml, const std::string& b
                              "\" to \"" + tip_link + "\"");
   std::vector<double> lo, hi, vel, eff;
   m.kdl_ = kdl;
+  m.link_names_.push_back(base_link);
   for (const auto& seg : kdl->chain.segments) {
+    m.link_names_.push_back(seg.getName());
     const KDL::Joint& j = seg.getJoint();
     Step step;
     step.tip = to_eigen(seg.getFrameToTip());
@@ -138,28 +140,38 @@ ArmModel ArmModel::from_urdf_string(const std::string& xml, const std::string& b
   return m;
 }
 
+// The segment's transform at joint value q (q unused for a fixed joint).
+Eigen::Isometry3d ArmModel::step_transform(const Step& s, double q) {
+  if (s.type == JointType::fixed) return s.tip;
+  Eigen::Isometry3d j = Eigen::Isometry3d::Identity();
+  if (s.type == JointType::revolute) {
+    const Eigen::Matrix3d r = Eigen::AngleAxisd(q, s.axis).toRotationMatrix();
+    j.linear() = r;
+    j.translation() = s.origin - r * s.origin;
+  } else {
+    j.translation() = s.axis * q;
+  }
+  return j * s.tip;
+}
+
 geometry::Pose ArmModel::fk(const Eigen::VectorXd& q) const {
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
   int k = 0;
-  for (const auto& s : steps_) {
-    if (s.type == JointType::revolute) {
-      const Eigen::Matrix3d r = Eigen::AngleAxisd(q[k++], s.axis).toRotationMatrix();
-      Eigen::Isometry3d j = Eigen::Isometry3d::Identity();
-      j.linear() = r;
-      j.translation() = s.origin - r * s.origin;
-      t = t * j * s.tip;
-    } else if (s.type == JointType::prismatic) {
-      Eigen::Isometry3d j = Eigen::Isometry3d::Identity();
-      j.translation() = s.axis * q[k++];
-      t = t * j * s.tip;
-    } else {
-      t = t * s.tip;
-    }
-  }
+  for (const auto& s : steps_) t = t * step_transform(s, s.type == JointType::fixed ? 0.0 : q[k++]);
   geometry::Pose p;
   p.position = t.translation();
   p.orientation = Eigen::Quaterniond(t.linear()).normalized();
   return p;
+}
+
+void ArmModel::link_frames(const Eigen::VectorXd& q, std::vector<Eigen::Isometry3d>& out) const {
+  out.resize(steps_.size() + 1);
+  out[0] = Eigen::Isometry3d::Identity();
+  int k = 0;
+  for (size_t i = 0; i < steps_.size(); ++i) {
+    const auto& s = steps_[i];
+    out[i + 1] = out[i] * step_transform(s, s.type == JointType::fixed ? 0.0 : q[k++]);
+  }
 }
 
 void ArmModel::fk_jacobian(const Eigen::VectorXd& q, geometry::Pose& tip, Jacobian& jac) const {

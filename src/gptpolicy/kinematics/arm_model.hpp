@@ -36,6 +36,11 @@ class ArmModel {
   int dof() const { return static_cast<int>(names_.size()); }
   const std::vector<std::string>& joint_names() const { return names_; }
   const JointLimits& limits() const { return limits_; }
+  //! The chain's links, base first: base_link, then each segment's child link to the tip.
+  const std::vector<std::string>& link_names() const { return link_names_; }
+  //! Each link's frame in the base frame at q, in link_names() order (out[0] is the base,
+  //! the identity); out is resized. Same transforms as fk() (the last entry is the tip).
+  void link_frames(const Eigen::VectorXd& q, std::vector<Eigen::Isometry3d>& out) const;
   //! Largest distance from the first joint axis origin to the tip over any configuration (bound).
   double reach() const { return reach_; }
   const Eigen::Vector3d& shoulder() const { return shoulder_; }
@@ -55,7 +60,9 @@ class ArmModel {
     Eigen::Vector3d axis;    //!< unit axis in the segment's parent frame
     Eigen::Isometry3d tip;   //!< segment frame at q = 0 in the parent frame
   };
+  static Eigen::Isometry3d step_transform(const Step& s, double q);
   std::vector<std::string> names_;
+  std::vector<std::string> link_names_;
   std::vector<Step> steps_;
   JointLimits limits_;
   // KDL stays out of this header (kinematics/kdl_chain.hpp gives access); shared, immutable.

@@ -19,6 +19,9 @@ struct MotionSettings {
   double time_scale_margin = 1.001;
   double progress_rise_time_s = 0.25;  //!< progress profile: time to reach cruise speed
   double progress_jerk_time_s = 0.08;  //!< ... and to reach full acceleration
+  //! Measured joints this far outside a limit (after a contact pushed them) still seed IK,
+  //! clamped into range; farther out, the executor offers a joint-space move back inside.
+  double seed_limit_tolerance_rad = 0.05;
   std::string submission;              //!< "interpolated_streaming" or "timestamped_trajectory"
 };
 

@@ -1,2 +1,2 @@
 add_library(gptpolicy_robot robot.cpp robot_profile.cpp)
-target_link_libraries(gptpolicy_robot PUBLIC gptpolicy_motion gptpolicy_perception)
+target_link_libraries(gptpolicy_robot PUBLIC gptpolicy_motion gptpolicy_perception gptpolicy_safety)

@@ -16,6 +16,7 @@
 #include "gptpolicy/motion/settle.hpp"
 #include "gptpolicy/perception/camera.hpp"
 #include "gptpolicy/perception/image.hpp"
+#include "gptpolicy/safety/runtime_monitor.hpp"
 
 namespace gptpolicy::robot {
 
@@ -70,6 +71,9 @@ struct ExecutionReport {
   double started_s = 0.0;
   double finished_s = 0.0;
   std::vector<ArmExecution> arms;
+  //! Set when the run-time monitor stopped the motion: the arms hold where they stopped, the
+  //! rest of the plan was not sent. Not a fault: the episode goes on.
+  std::optional<safety::Intervention> safety_stop;
   nlohmann::json to_json() const;
 };
 
@@ -110,6 +114,11 @@ class Robot {
   virtual void hold(double seconds) = 0;
   //! Stops motion: every reference becomes the measured position.
   virtual void stop() = 0;
+  //! Run-time protection (issue 16): the backend calls monitor->check at every control tick of
+  //! an execution and stops and holds on an intervention (ExecutionReport::safety_stop), and
+  //! monitor->observe at the other ticks (gripper moves, holds). nullptr: no monitor. The
+  //! monitor must outlive its use.
+  virtual void set_safety_monitor(safety::RuntimeMonitor* monitor) = 0;
 };
 
 }  // namespace gptpolicy::robot

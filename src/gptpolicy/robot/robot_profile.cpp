@@ -192,6 +192,8 @@ RobotProfile load_robot_profile(const std::string& name_or_path) {
   if (!(p.motion.time_scale_margin >= 1.0)) in.fail("motion.time_scale_margin", "must be >= 1");
   p.motion.progress_rise_time_s = in.positive(m, "motion", "progress_rise_time_s", 0.25);
   p.motion.progress_jerk_time_s = in.positive(m, "motion", "progress_jerk_time_s", 0.08);
+  p.motion.seed_limit_tolerance_rad =
+      in.non_negative(m, "motion", "seed_limit_tolerance_rad", 0.05);
   p.motion.submission = in.string(m, "motion", "submission", std::string("interpolated_streaming"));
   if (p.motion.submission != "interpolated_streaming" &&
       p.motion.submission != "timestamped_trajectory")
@@ -237,6 +239,8 @@ RobotProfile load_robot_profile(const std::string& name_or_path) {
     p.gripper_travel_m = in.non_negative(*g, "gripper", "finger_travel_m", 0.0);
     p.gripper_contact_margin_m = in.non_negative(*g, "gripper", "contact_margin_m", 0.0);
   }
+  const json* safety = in.find(j, "", "safety");
+  p.safety = safety::parse_safety_settings(safety ? *safety : json(), "robot profile " + f);
   return p;
 }
 

@@ -14,6 +14,7 @@
 #include "gptpolicy/kinematics/arm_model.hpp"
 #include "gptpolicy/motion/motion_settings.hpp"
 #include "gptpolicy/motion/settle.hpp"
+#include "gptpolicy/safety/safety_settings.hpp"
 
 namespace gptpolicy::robot {
 
@@ -36,6 +37,7 @@ struct RobotProfile {
   double gripper_opening_m = 0.0;         //!< nominal opening: metres = normalized x this
   double gripper_travel_m = 0.0;          //!< simulated finger travel for a normalized 1
   double gripper_contact_margin_m = 0.0;  //!< squeeze kept past a blocked finger
+  safety::SafetySettings safety;          //!< the "safety" section (defaults without one)
   nlohmann::json resolved;                //!< the merged JSON after "extends"
 };
 

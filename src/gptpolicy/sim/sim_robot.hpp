@@ -55,6 +55,7 @@ class SimRobot : public robot::Robot {
       const std::vector<std::optional<double>>& openings) override;
   void hold(double seconds) override;
   void stop() override;
+  void set_safety_monitor(safety::RuntimeMonitor* monitor) override { safety_monitor_ = monitor; }
 
   // Simulator-only access (tasks, scripted oracles, tests).
   const mjModel* model() const { return model_->get(); }
@@ -87,6 +88,7 @@ class SimRobot : public robot::Robot {
   Eigen::VectorXd joint_target(int arm) const;
 
  private:
+  safety::RuntimeMonitor* safety_monitor_ = nullptr;  //!< run-time protection (issue 16), not owned
   struct Arm {
     std::string name;
     std::vector<int> qpos, dof, actuator;
