@@ -14,6 +14,7 @@ gptpolicy_room_tests(kinematics gptpolicy_kinematics)
 # Motion's tests plan with the shipped embodiment profiles, which robot/ loads.
 gptpolicy_room_tests(motion gptpolicy_motion gptpolicy_robot)
 gptpolicy_room_tests(robot gptpolicy_robot)
+gptpolicy_room_tests(safety gptpolicy_safety gptpolicy_robot)
 # The task tests run their scripted oracles through the agent's episode runner.
 gptpolicy_room_tests(sim gptpolicy_sim gptpolicy_agent)
 gptpolicy_room_tests(perception gptpolicy_perception)

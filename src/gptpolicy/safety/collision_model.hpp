@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "gptpolicy/geometry/pose.hpp"
@@ -31,6 +32,22 @@ struct Separation {
   BodyRef a, b;
   double distance_m = 0.0;
   bool valid = false;  //!< false: no pair of this kind exists (one arm, no obstacles)
+  //! false: every pair of this kind was beyond the cut-off and distance_m is only a lower
+  //! bound from bounding spheres (the true distance is at least this).
+  bool exact = true;
+};
+
+//! The kinds of pairs a configuration is checked for.
+enum class PairKind { arm_arm, arm_scene, fingertip_zone };
+
+//! "arm_arm", "arm_scene", "fingertip_zone".
+std::string_view to_string(PairKind k);
+
+//! One pair of bodies whose exact distance was computed (within the query's cut-off).
+struct PairDistance {
+  PairKind kind = PairKind::arm_arm;
+  BodyRef a, b;
+  double distance_m = 0.0;  //!< fingertip_zone: distance plus the allowed contact depth
 };
 
 //! Buffers reused across queries (link frames, FCL requests); one per thread.
@@ -74,6 +91,14 @@ class CollisionModel {
   //! closer exists, with their bounding-sphere lower bound.
   ConfigurationSeparation separation(const std::vector<Eigen::VectorXd>& joints,
                                      double cutoff_m, CollisionScratch& scratch) const;
+  //! The same, and every pair whose exact distance is within cutoff_m appended to *within
+  //! (cleared first): what the plan check needs to follow each pair, not only the closest.
+  ConfigurationSeparation separation(const std::vector<Eigen::VectorXd>& joints, double cutoff_m,
+                                     CollisionScratch& scratch,
+                                     std::vector<PairDistance>* within) const;
+
+  //! World pose of each arm's base, by arm slot.
+  const std::vector<geometry::Pose>& mounts() const { return mounts_; }
 
   //! Bodies and their world poses at a configuration, for tests and the viewer: one entry per
   //! collision shape (arm, link, shape kind, world pose, dimensions).
