@@ -13,8 +13,9 @@ namespace gptpolicy::safety {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-// A pair that starts under its margin may jitter this much closer while backing out (IK noise).
-constexpr double kBackOutTolerance_m = 1e-4;
+// A pair that starts under its margin may come this much closer while backing out: IK noise
+// and EPA penetration depths that vary by a fraction of a millimetre between samples.
+constexpr double kBackOutTolerance_m = 1e-3;
 constexpr double kBackOutTolerance_rad = 1e-4;
 
 std::string fmt(const char* f, double a) {
