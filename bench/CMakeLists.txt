@@ -17,3 +17,6 @@ add_executable(bench_eval eval_bench.cpp)
 target_link_libraries(bench_eval PRIVATE gptpolicy_eval benchmark::benchmark_main)
 target_compile_definitions(bench_eval PRIVATE GPTPOLICY_BINARY="$<TARGET_FILE:gptpolicy>")
 add_dependencies(bench_eval gptpolicy)
+# The plan-time safety check's cost next to the plan it checks (issue 16).
+add_executable(bench_safety safety_bench.cpp)
+target_link_libraries(bench_safety PRIVATE gptpolicy_safety gptpolicy_robot benchmark::benchmark_main)

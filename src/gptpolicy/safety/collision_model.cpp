@@ -102,6 +102,25 @@ double point_distance(const ObstacleBody& o, const Eigen::Vector3d& world_point)
   return 0.0;
 }
 
+// A tighter lower bound for a cylinder against a box than its bounding sphere: when both ends
+// of its axis lie beyond the same face of the box and within that face's extent, the distance
+// to the box along that face is linear on the axis, so its smaller end value minus the radius
+// bounds the cylinder from below (exact for the capsule around it). -inf when it does not apply.
+double cylinder_box_bound(const ObstacleBody& o, const Eigen::Vector3d& a_world,
+                          const Eigen::Vector3d& b_world, double radius) {
+  const Eigen::Vector3d a = o.world_to_local * a_world, b = o.world_to_local * b_world;
+  const Eigen::Vector3d& h = o.shape.half_extents;
+  for (int k = 0; k < 3; ++k) {
+    const int i = (k + 1) % 3, j = (k + 2) % 3;
+    if (std::abs(a[i]) > h[i] || std::abs(a[j]) > h[j] || std::abs(b[i]) > h[i] ||
+        std::abs(b[j]) > h[j])
+      continue;
+    if (a[k] > h[k] && b[k] > h[k]) return std::min(a[k], b[k]) - h[k] - radius;
+    if (a[k] < -h[k] && b[k] < -h[k]) return -h[k] - std::max(a[k], b[k]) - radius;
+  }
+  return -kInf;
+}
+
 Eigen::Isometry3d to_isometry(const urdf::Pose& p) {
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
   t.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
@@ -119,11 +138,13 @@ std::string read_file(const std::filesystem::path& path) {
   return ss.str();
 }
 
-// Per-call buffers: world transforms of every shape and link bounding sphere, the FCL request.
+// Per-call buffers: world centres of the shapes (computed only for links that pass the
+// bounding-sphere test), link bounding spheres, the FCL requests.
 struct FclScratch {
-  std::vector<std::vector<Eigen::Isometry3d>> shape_world;  //!< per arm, flattened shapes
-  std::vector<std::vector<Eigen::Vector3d>> link_centre;    //!< per arm, per body
-  std::vector<Eigen::Isometry3d> chain;                     //!< base-frame link frames
+  std::vector<std::vector<Eigen::Vector3d>> shape_centre;  //!< per arm, flattened shapes
+  std::vector<std::vector<char>> shapes_ready;             //!< per arm, per body: centres set
+  std::vector<std::vector<Eigen::Vector3d>> link_centre;   //!< per arm, per body
+  std::vector<Eigen::Isometry3d> chain;                    //!< base-frame link frames
   fcl::DistanceRequestd request;
   fcl::CollisionRequestd contact_request{1, true};  //!< one contact, with its depth
   FclScratch() {
@@ -306,6 +327,18 @@ ConfigurationSeparation CollisionModel::separation(const std::vector<Eigen::Vect
 ConfigurationSeparation CollisionModel::separation(const std::vector<Eigen::VectorXd>& joints,
                                                    double cutoff_m, CollisionScratch& scratch,
                                                    std::vector<PairDistance>* within) const {
+  return query(joints, cutoff_m, scratch, within, true);
+}
+
+Separation CollisionModel::arm_arm_separation(const std::vector<Eigen::VectorXd>& joints,
+                                              double cutoff_m, CollisionScratch& scratch) const {
+  return query(joints, cutoff_m, scratch, nullptr, false).arm_arm;
+}
+
+ConfigurationSeparation CollisionModel::query(const std::vector<Eigen::VectorXd>& joints,
+                                              double cutoff_m, CollisionScratch& scratch,
+                                              std::vector<PairDistance>* within,
+                                              bool with_scene) const {
   const auto& g = *geometry_;
   const size_t arms = arm_names_.size();
   if (joints.size() != arms)
@@ -320,25 +353,36 @@ ConfigurationSeparation CollisionModel::separation(const std::vector<Eigen::Vect
   auto& fs = *static_cast<FclScratch*>(scratch.fcl.get());
   if (within) within->clear();
 
-  // World frames of every link, shape and link bounding sphere.
+  // World frames of every link and link bounding sphere; shape centres on demand.
   scratch.link_frames.resize(arms);
-  fs.shape_world.resize(arms);
+  fs.shape_centre.resize(arms);
+  fs.shapes_ready.resize(arms);
   fs.link_centre.resize(arms);
   for (size_t a = 0; a < arms; ++a) {
     model_->link_frames(joints[a], fs.chain);
     auto& frames = scratch.link_frames[a];
     frames.resize(fs.chain.size());
     for (size_t i = 0; i < fs.chain.size(); ++i) frames[i] = g.mounts[a] * fs.chain[i];
-    fs.shape_world[a].resize(g.shape_count);
+    fs.shape_centre[a].resize(g.shape_count);
+    fs.shapes_ready[a].assign(g.links.size(), 0);
     fs.link_centre[a].resize(g.links.size());
-    for (size_t b = 0; b < g.links.size(); ++b) {
-      const auto& body = g.links[b];
-      const auto& f = frames[body.chain_index];
-      fs.link_centre[a][b] = f * body.centre;
-      for (size_t s = 0; s < body.shapes.size(); ++s)
-        fs.shape_world[a][g.shape_offset[b] + s] = f * body.shapes[s].local;
-    }
+    for (size_t b = 0; b < g.links.size(); ++b)
+      fs.link_centre[a][b] = frames[g.links[b].chain_index] * g.links[b].centre;
   }
+  // The shapes of a link that passed the link-level test: world centres once per call.
+  auto centres = [&](size_t a, size_t b) -> const Eigen::Vector3d* {
+    Eigen::Vector3d* out = fs.shape_centre[a].data() + g.shape_offset[b];
+    if (!fs.shapes_ready[a][b]) {
+      const auto& f = scratch.link_frames[a][g.links[b].chain_index];
+      for (size_t s = 0; s < g.links[b].shapes.size(); ++s)
+        out[s] = f * g.links[b].shapes[s].local.translation();
+      fs.shapes_ready[a][b] = 1;
+    }
+    return out;
+  };
+  auto shape_world = [&](size_t a, size_t b, size_t s) {
+    return scratch.link_frames[a][g.links[b].chain_index] * g.links[b].shapes[s].local;
+  };
 
   // Separated: GJK distance. Overlapping: minus the EPA penetration depth of a collide query
   // (FCL 0.7's signed distance can loop forever on coincident shapes, so it is not used).
@@ -381,17 +425,18 @@ ConfigurationSeparation CollisionModel::separation(const std::vector<Eigen::Vect
             continue;
           }
           double best = kInf, bound = kInf;
+          const Eigen::Vector3d* ca = centres(a, la);
+          const Eigen::Vector3d* cb = centres(b, lb);
           for (size_t sa = 0; sa < A.shapes.size(); ++sa) {
-            const auto& ta = fs.shape_world[a][g.shape_offset[la] + sa];
             for (size_t sb = 0; sb < B.shapes.size(); ++sb) {
-              const auto& tb = fs.shape_world[b][g.shape_offset[lb] + sb];
-              const double shape_lb = (ta.translation() - tb.translation()).norm() -
-                                      A.shapes[sa].bound_m - B.shapes[sb].bound_m;
+              const double shape_lb =
+                  (ca[sa] - cb[sb]).norm() - A.shapes[sa].bound_m - B.shapes[sb].bound_m;
               if (shape_lb > cutoff_m && shape_lb >= best) {
                 bound = std::min(bound, shape_lb);
                 continue;
               }
-              best = std::min(best, fcl_distance(A.shapes[sa], ta, B.shapes[sb], tb));
+              best = std::min(best, fcl_distance(A.shapes[sa], shape_world(a, la, sa), B.shapes[sb],
+                                                 shape_world(b, lb, sb)));
             }
           }
           report(PairKind::arm_arm, std::min(best, bound), best <= bound, a, la, b, lb);
@@ -399,7 +444,7 @@ ConfigurationSeparation CollisionModel::separation(const std::vector<Eigen::Vect
 
   // Arms against the scene; fingertips against contact zones are their own kind.
   const double depth = settings_.fingertip_contact_depth_m;
-  for (size_t a = 0; a < arms; ++a)
+  for (size_t a = 0; a < arms && with_scene; ++a)
     for (size_t la = 0; la < g.links.size(); ++la) {
       const auto& A = g.links[la];
       for (size_t o = 0; o < g.obstacles.size(); ++o) {
@@ -414,15 +459,24 @@ ConfigurationSeparation CollisionModel::separation(const std::vector<Eigen::Vect
           continue;
         }
         double best = kInf, bound = kInf;
+        const Eigen::Vector3d* ca = centres(a, la);
         for (size_t sa = 0; sa < A.shapes.size(); ++sa) {
-          const auto& ta = fs.shape_world[a][g.shape_offset[la] + sa];
-          const double shape_lb =
-              point_distance(O, ta.translation()) - A.shapes[sa].bound_m + allow;
+          const Shape& sh = A.shapes[sa];
+          double shape_lb = point_distance(O, ca[sa]) - sh.bound_m + allow;
+          if (shape_lb <= cutoff_m && sh.kind == ShapeKind::cylinder &&
+              O.shape.kind == ShapeKind::box) {
+            const Eigen::Vector3d axis = scratch.link_frames[a][A.chain_index].linear() *
+                                         (sh.local.linear().col(2) * (0.5 * sh.length_m));
+            shape_lb = std::max(
+                shape_lb, cylinder_box_bound(O, ca[sa] - axis, ca[sa] + axis, sh.radius_m) + allow);
+          }
           if (shape_lb > cutoff_m && shape_lb >= best) {
             bound = std::min(bound, shape_lb);
             continue;
           }
-          best = std::min(best, fcl_distance(A.shapes[sa], ta, O.shape, O.shape.local) + allow);
+          best = std::min(
+              best,
+              fcl_distance(A.shapes[sa], shape_world(a, la, sa), O.shape, O.shape.local) + allow);
         }
         report(kind, std::min(best, bound), best <= bound, a, la, -1, o);
       }
@@ -450,7 +504,6 @@ nlohmann::json CollisionModel::describe(const std::vector<Eigen::VectorXd>& join
                                         CollisionScratch& scratch) const {
   const auto& g = *geometry_;
   separation(joints, 0.0, scratch);  // fills the world frames
-  auto& fs = *static_cast<FclScratch*>(scratch.fcl.get());
   auto entry = [](const std::string& arm, const std::string& body, const Shape& s,
                   const Eigen::Isometry3d& world) {
     geometry::Pose p;
@@ -473,7 +526,7 @@ nlohmann::json CollisionModel::describe(const std::vector<Eigen::VectorXd>& join
     for (size_t b = 0; b < g.links.size(); ++b)
       for (size_t s = 0; s < g.links[b].shapes.size(); ++s) {
         auto e = entry(arm_names_[a], arm_names_[a] + "/" + g.links[b].name, g.links[b].shapes[s],
-                       fs.shape_world[a][g.shape_offset[b] + s]);
+                       scratch.link_frames[a][g.links[b].chain_index] * g.links[b].shapes[s].local);
         e["link"] = g.links[b].name;
         out.push_back(std::move(e));
       }

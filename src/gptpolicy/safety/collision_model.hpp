@@ -97,6 +97,10 @@ class CollisionModel {
                                      CollisionScratch& scratch,
                                      std::vector<PairDistance>* within) const;
 
+  //! Only the arm-arm pairs (the run-time monitor's question), same rules as separation().
+  Separation arm_arm_separation(const std::vector<Eigen::VectorXd>& joints, double cutoff_m,
+                                CollisionScratch& scratch) const;
+
   //! World pose of each arm's base, by arm slot.
   const std::vector<geometry::Pose>& mounts() const { return mounts_; }
 
@@ -107,6 +111,9 @@ class CollisionModel {
 
  private:
   CollisionModel() = default;
+  ConfigurationSeparation query(const std::vector<Eigen::VectorXd>& joints, double cutoff_m,
+                                CollisionScratch& scratch, std::vector<PairDistance>* within,
+                                bool with_scene) const;
   const kinematics::ArmModel* model_ = nullptr;
   std::vector<std::string> arm_names_;
   std::vector<std::string> link_names_;

@@ -46,7 +46,7 @@ Separation measured_separation(const CollisionModel& model, const TickMeasuremen
   // The near-miss distance is the farthest the counters need exactly.
   const auto& st = model.settings();
   const double cutoff = std::max({st.near_miss_m, st.hard_margin_m, st.min_separation_m});
-  const auto sep = model.separation(m.joints, cutoff, scratch).arm_arm;
+  const auto sep = model.arm_arm_separation(m.joints, cutoff, scratch);
   return sep.valid ? sep : none;
 }
 
