@@ -36,3 +36,8 @@ target_link_options(fuzz_task_spec PRIVATE -fsanitize=fuzzer,address,undefined)
 add_executable(fuzz_plan plan_fuzzer.cpp ${CMAKE_SOURCE_DIR}/src/gptpolicy/eval/plan.cpp ${CMAKE_SOURCE_DIR}/src/gptpolicy/eval/trial.cpp)
 target_link_libraries(fuzz_plan PRIVATE gptpolicy_sim gptpolicy_context)
 target_link_options(fuzz_plan PRIVATE -fsanitize=fuzzer,address,undefined)
+
+# A profile's "safety" section (issue 16).
+add_executable(fuzz_safety_settings safety_settings_fuzzer.cpp)
+target_link_libraries(fuzz_safety_settings PRIVATE gptpolicy_safety)
+target_link_options(fuzz_safety_settings PRIVATE -fsanitize=fuzzer,address,undefined)
