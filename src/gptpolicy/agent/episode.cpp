@@ -59,7 +59,7 @@ EpisodeRunner::EpisodeRunner(robot::Robot& robot, providers::Provider& provider,
       provider_(provider),
       observer_(observer),
       options_(std::move(options)),
-      executor_(robot) {}
+      executor_(robot, options_.safety) {}
 
 void EpisodeRunner::pause(double seconds) {
   const int ms = static_cast<int>(std::ceil(std::max(0.0, seconds) * 1000.0));

@@ -45,6 +45,8 @@ struct EpisodeOptions {
   context::HistoryPolicy history = context::default_history_policy();
   providers::Provider* reviewer = nullptr;  //!< completion review of done (paper), optional
   int max_reviews = 2;                      //!< reviews per episode; later done requests stand
+  //! The episode's safety layer (issue 16); nullptr: the executor builds its own.
+  EpisodeSafety* safety = nullptr;
 };
 
 //! Whose eyes a frame was captured for: the decision's observation or the completion review.

@@ -553,7 +553,11 @@ EpisodeSetup::EpisodeSetup(ValidatedConfig config, int operator_fd, std::ostream
   const auto& c = config_.plain;
   build_references();
   robot_ = std::make_unique<sim::SimRobot>(config_.profile, config_.task->objects_xml());
+  safety_ = std::make_unique<EpisodeSafety>(robot_->profile());
+  robot_->set_safety_monitor(&safety_->monitor());
+  robot_->set_safety_interventions(safety_->interventions());
   config_.task->reset(*robot_, c.seed);
+  safety_->reset();  // the task's reset placed the scene; the episode's counts start here
   if (c.policy == "scripted") {
     oracle_ = config_.task->make_oracle(*robot_);
     auto* raw = oracle_.get();
@@ -703,9 +707,14 @@ json EpisodeSetup::protocol_json() const {
           {"references", references_json_}};
 }
 
+EpisodeSetup::~EpisodeSetup() {
+  if (robot_) robot_->set_safety_monitor(nullptr);
+}
+
 EpisodeOptions EpisodeSetup::options() const {
   const auto& o = config_.plain;
   EpisodeOptions eo;
+  eo.safety = safety_.get();
   eo.instruction = config_.instruction;
   eo.max_decisions = o.max_decisions;
   eo.max_consecutive_protocol_errors = o.max_protocol_errors;
@@ -733,7 +742,7 @@ json EpisodeSetup::final_status(const EpisodeResult& result,
             {"sim_time_s", result.sim_time_s},
             {"message", result.message},
             {"host_overhead_median_s", median(result.host_overhead_s)},
-            {"safety", {{"collision_checked", false}}}};
+            {"safety", safety_->status_json()}};
   if (result.model_outcome == ModelOutcome::fault) s["error"] = result.message;
   // The simulator's checker, or the operator; the model's done never is a label.
   std::optional<sim::TaskCheck> check;

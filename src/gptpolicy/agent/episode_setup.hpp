@@ -181,7 +181,10 @@ class EpisodeSetup {
   //! Throws std::runtime_error naming the directory.
   void write_inputs() const;
 
+  ~EpisodeSetup();
   sim::SimRobot& robot() { return *robot_; }
+  //! The episode's safety layer; its monitor is set on the robot for the episode's lifetime.
+  EpisodeSafety& safety() { return *safety_; }
   const sim::Task& task() const { return *config_.task; }
   providers::Provider& provider() { return *provider_; }
   EpisodeOptions options() const;
@@ -199,6 +202,7 @@ class EpisodeSetup {
   ValidatedConfig config_;
   std::vector<context::Block> references_;
   std::unique_ptr<sim::SimRobot> robot_;
+  std::unique_ptr<EpisodeSafety> safety_;
   std::unique_ptr<sim::Oracle> oracle_;
   std::unique_ptr<providers::Provider> provider_;
   std::unique_ptr<providers::Provider> reviewer_;

@@ -1,5 +1,6 @@
 #include "gptpolicy/agent/executor.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -35,7 +36,13 @@ auto run_on_robot(Execution& out, Command&& command) {
 
 }  // namespace
 
-Executor::Executor(robot::Robot& robot) : robot_(robot), planner_(robot.profile().model, robot.profile().motion) {}
+Executor::Executor(robot::Robot& robot, EpisodeSafety* safety)
+    : robot_(robot), planner_(robot.profile().model, robot.profile().motion), safety_(safety) {
+  if (!safety_) {
+    owned_safety_ = std::make_unique<EpisodeSafety>(robot.profile());
+    safety_ = owned_safety_.get();
+  }
+}
 
 void Executor::remember_cameras(int step, const std::vector<robot::CameraFrame>& frames) {
   for (const auto& f : frames) cameras_[step][f.camera] = f.model;
@@ -63,6 +70,51 @@ json plan_summary(const motion::Plan& plan, const robot::RobotProfile& profile) 
           {"arms", arms}};
 }
 
+std::optional<safety::SafetyVerdict> Executor::check(const motion::Plan& plan,
+                                                     const std::vector<Eigen::VectorXd>& q) {
+  if (!safety_->plan_checks()) return std::nullopt;
+  safety::SafetyVerdict v = safety::check_plan(safety_->model(), plan, q, check_scratch_);
+  safety_->count_plan(v);
+  if (!v.accepted && v.rejection) safety_->count_rejection(v.rejection->reason);
+  return v;
+}
+
+namespace {
+
+// The rejection's fields for the model, as the tool result's details.
+json safety_details(const std::string& tool, const safety::SafetyRejection& r) {
+  return {{"requested_motion", tool},
+          {"safety_reason", std::string(to_string(r.reason))},
+          {"arm", r.arm},
+          {"body_a", r.body_a},
+          {"body_b", r.body_b},
+          {"time_s", r.time_s},
+          {"sample", r.sample},
+          {"distance_m", r.distance_m},
+          {"limit", r.limit},
+          {"message", r.message}};
+}
+
+// Joints of each arm more than tolerance outside their limits, by arm slot.
+std::vector<std::vector<int>> far_outside(const kinematics::ArmModel& model,
+                                          const std::vector<Eigen::VectorXd>& q, double tolerance) {
+  std::vector<std::vector<int>> out(q.size());
+  const auto& l = model.limits();
+  for (size_t a = 0; a < q.size(); ++a)
+    for (Eigen::Index j = 0; j < q[a].size() && j < l.lower.size(); ++j)
+      if (q[a][j] < l.lower[j] - tolerance || q[a][j] > l.upper[j] + tolerance)
+        out[a].push_back(static_cast<int>(j));
+  return out;
+}
+
+bool any(const std::vector<std::vector<int>>& v) {
+  for (const auto& x : v)
+    if (!x.empty()) return true;
+  return false;
+}
+
+}  // namespace
+
 Execution Executor::motion(const std::vector<motion::Waypoint>& waypoints, const std::string& tool,
                            bool dispatch) {
   Execution out;
@@ -70,41 +122,169 @@ Execution Executor::motion(const std::vector<motion::Waypoint>& waypoints, const
   const auto state = robot_.measure();
   std::vector<Eigen::VectorXd> q;
   for (const auto& s : state) q.push_back(s.joint_pos);
+  const auto& profile = robot_.profile();
+  const auto outside =
+      far_outside(profile.model, q, profile.motion.seed_limit_tolerance_rad + 1e-9);
+  if (any(outside)) {
+    if (dispatch) return recover(tool, state);
+    json joints = json::object();
+    for (size_t a = 0; a < state.size(); ++a)
+      if (!outside[a].empty()) joints[state[a].arm] = outside[a];
+    out.result.status = protocol::ResultStatus::answered;
+    out.result.result = {
+        {"accepted", false},
+        {"executed", false},
+        {"reason", "ik_seed_out_of_limits"},
+        {"joints_outside_limits", joints},
+        {"message",
+         "joints are outside their limits (pushed by a contact); the next move_to or "
+         "move_eef_chunk first moves them back inside, then that request may be sent again"}};
+    return out;
+  }
   const motion::Plan plan = planner_.plan(waypoints, q, robot_.arm_names(), scratch_);
   if (!plan.accepted) {
     const auto& r = *plan.rejection;
-    json details = {{"requested_motion", tool}, {"arm", r.arm}, {"segment", r.segment},
-                    {"sample", r.sample}, {"ik_reason", motion::to_string(r.reason)},
+    json details = {{"requested_motion", tool},
+                    {"arm", r.arm},
+                    {"segment", r.segment},
+                    {"sample", r.sample},
+                    {"ik_reason", motion::to_string(r.reason)},
                     {"translation_residual_m", r.residual_m},
                     {"rotation_residual_rad", r.residual_rad},
                     {"best_residual_m", r.residual_m},
                     {"best_residual_rad", r.residual_rad}};
     if (!dispatch) {
       out.result.status = protocol::ResultStatus::answered;
-      out.result.result = {{"accepted", false}, {"executed", false}, {"reason", motion::to_string(r.reason)},
-                           {"message", r.message}, {"failure", details}};
+      out.result.result = {{"accepted", false},
+                           {"executed", false},
+                           {"reason", motion::to_string(r.reason)},
+                           {"message", r.message},
+                           {"failure", details}};
       return out;
     }
-    out.result = protocol::rejected(tool, {protocol::Reason::motion_not_executed,
-                                           r.message + " (" + std::string(motion::to_string(r.reason)) + "); nothing was sent",
-                                           ""});
+    out.result = protocol::rejected(
+        tool,
+        {protocol::Reason::motion_not_executed,
+         r.message + " (" + std::string(motion::to_string(r.reason)) + "); nothing was sent", ""});
     out.result.result = details;
     return out;
   }
-  const json summary = plan_summary(plan, robot_.profile());
+  const json summary = plan_summary(plan, profile);
+  const auto verdict = check(plan, q);
+  const json safety_json = verdict ? verdict->to_json() : json{{"collision_checked", false}};
+  if (verdict && !verdict->accepted && verdict->rejection) {
+    const auto& r = *verdict->rejection;
+    const std::string reason(safety::to_string(r.reason));
+    json details = safety_details(tool, r);
+    if (!dispatch) {
+      out.result.status = protocol::ResultStatus::answered;
+      out.result.result = {
+          {"accepted", false},     {"executed", false},  {"reason", reason},
+          {"message", r.message},  {"failure", details}, {"collision_checked", true},
+          {"safety", safety_json}, {"plan", summary},    {"would_be_refused", true}};
+      return out;
+    }
+    out.result = protocol::rejected(
+        tool, {protocol::Reason::motion_not_executed,
+               "safety check (" + reason + "): " + r.message + "; nothing was sent", ""});
+    details["safety"] = safety_json;
+    out.result.result = details;
+    return out;
+  }
   if (!dispatch) {
     out.result.status = protocol::ResultStatus::answered;
-    out.result.result = {
-        {"accepted", true}, {"executed", false}, {"plan", summary}, {"collision_checked", false}};
+    out.result.result = {{"accepted", true},      {"executed", false},
+                         {"plan", summary},       {"collision_checked", verdict.has_value()},
+                         {"safety", safety_json}, {"would_be_refused", false}};
     return out;
   }
   auto report = run_on_robot(out, [&] { return robot_.execute(plan); });
-  out.result.result = {{"plan", summary}, {"executed", report.has_value()}};
+  out.result.result = {
+      {"plan", summary}, {"executed", report.has_value()}, {"safety", safety_json}};
   if (!report) return out;
   json fb = json::object();
   for (const auto& a : report->arms)
     if (a.moved) fb[a.arm] = a.to_json();
+  if (report->safety_stop) {
+    // The monitor stopped the motion short of its end; the model must know.
+    fb["safety_stop"] = report->safety_stop->to_json();
+    fb["safety_stop"]["message"] =
+        "the safety monitor stopped this motion (" + report->safety_stop->reason +
+        "); the arms hold where they stopped and the rest of the request was not executed";
+    out.result.result["completed"] = false;
+  }
   out.result.execution_feedback = fb;
+  out.result.trace = {{"started_s", report->started_s}, {"finished_s", report->finished_s}};
+  return out;
+}
+
+Execution Executor::recover(const std::string& tool,
+                            const std::vector<robot::ArmMeasurement>& state) {
+  Execution out;
+  out.result.tool = tool;
+  const auto& profile = robot_.profile();
+  const auto& l = profile.model.limits();
+  // Inside the safety layer's joint-limit margin too, so that the move back is not refused.
+  const double margin = std::max(kRecoveryMarginRad, profile.safety.joint_limit_margin_rad + 0.01);
+  std::vector<std::string> names;
+  std::vector<Eigen::VectorXd> from, to;
+  json joints = json::object(), from_j = json::object(), to_j = json::object();
+  for (const auto& st : state) {
+    names.push_back(st.arm);
+    from.push_back(st.joint_pos);
+    Eigen::VectorXd target = st.joint_pos;
+    json moved = json::array(), f = json::array(), t = json::array();
+    for (Eigen::Index j = 0; j < target.size() && j < l.lower.size(); ++j) {
+      if (target[j] >= l.lower[j] && target[j] <= l.upper[j]) continue;
+      const double lo = l.lower[j] + margin, hi = l.upper[j] - margin;
+      target[j] = lo <= hi ? std::clamp(target[j], lo, hi) : 0.5 * (l.lower[j] + l.upper[j]);
+      moved.push_back(j + 1);
+      f.push_back(st.joint_pos[j]);
+      t.push_back(target[j]);
+    }
+    if (!moved.empty()) {
+      joints[st.arm] = moved;
+      from_j[st.arm] = f;
+      to_j[st.arm] = t;
+    }
+    to.push_back(std::move(target));
+  }
+  const motion::Plan plan = joint_space_plan(profile, names, from, to);
+  json recovery = {{"reason", "joints_outside_limits"},
+                   {"joints", joints},
+                   {"from_rad", from_j},
+                   {"to_rad", to_j},
+                   {"executed", false}};
+  const std::string again = "; the " + tool + " request itself was not executed";
+  const auto verdict = check(plan, from);
+  recovery["safety"] = verdict ? verdict->to_json() : json{{"collision_checked", false}};
+  if (verdict && !verdict->accepted && verdict->rejection) {
+    const auto& r = *verdict->rejection;
+    out.result = protocol::rejected(
+        tool, {protocol::Reason::motion_not_executed,
+               "joints are outside their limits and the move back inside was refused by the "
+               "safety check (" +
+                   std::string(safety::to_string(r.reason)) + ": " + r.message + ")" + again +
+                   "; nothing was sent",
+               ""});
+    recovery["failure"] = safety_details("recovery", r);
+    out.result.result = {{"recovery", recovery}};
+    return out;
+  }
+  auto report = run_on_robot(out, [&] { return robot_.execute(plan); });
+  safety_->count_recovery();
+  recovery["executed"] = report.has_value();
+  out.result.result = {{"request_executed", false}, {"recovery", recovery}};
+  if (!report) return out;
+  json fb = json::object();
+  for (const auto& a : report->arms)
+    if (a.moved) fb[a.arm] = a.to_json();
+  if (report->safety_stop) fb["safety_stop"] = report->safety_stop->to_json();
+  out.result.execution_feedback = fb;
+  out.result.result["message"] =
+      "a contact had pushed joints outside their limits: they were moved back inside "
+      "(recovery)" +
+      again + " and may be sent again";
   out.result.trace = {{"started_s", report->started_s}, {"finished_s", report->finished_s}};
   return out;
 }
@@ -224,17 +404,16 @@ Execution Executor::execute(const protocol::ToolCall& call, int step) {
   return out;
 }
 
-Execution Executor::return_home() {
-  Execution out;
-  out.result.tool = "return_home";
-  const auto& profile = robot_.profile();
+motion::Plan joint_space_plan(const robot::RobotProfile& profile,
+                              const std::vector<std::string>& arms,
+                              const std::vector<Eigen::VectorXd>& start,
+                              const std::vector<Eigen::VectorXd>& target) {
   const auto& lim = profile.motion.joint_limits;
-  const auto state = robot_.measure();
   // One progress profile s(t) in [0, 1] along the joint-space line of every arm, with scalar
   // limits that keep each joint within its own: |dq_i| * s' <= V_i, and so on.
   double sv = INFINITY, sa = INFINITY, sj = INFINITY;
-  for (const auto& st : state) {
-    const Eigen::VectorXd dq = profile.home_joints - st.joint_pos;
+  for (size_t a = 0; a < start.size(); ++a) {
+    const Eigen::VectorXd dq = target[a] - start[a];
     for (Eigen::Index i = 0; i < dq.size(); ++i) {
       const double d = std::abs(dq[i]);
       if (d < 1e-9) continue;
@@ -247,29 +426,50 @@ Execution Executor::return_home() {
   plan.accepted = true;
   plan.start_delay_s = profile.motion.start_delay_s;
   plan.final_hold_s = profile.motion.final_hold_s;
-  if (std::isfinite(sv)) {
-    const auto prof = motion::ProgressProfile::rest_to_rest(1.0, {sv, sa, sj});
-    const double rate = profile.motion.sampling.rate_hz;
-    plan.duration_s = prof->duration();
-    const int n = std::max(1, static_cast<int>(std::ceil(plan.duration_s * rate)));
-    for (const auto& st : state) {
-      motion::ArmPlan a;
-      a.arm = st.arm;
-      a.moves = true;
-      const Eigen::VectorXd dq = profile.home_joints - st.joint_pos;
+  std::optional<motion::ProgressProfile> prof;
+  if (std::isfinite(sv))
+    if (auto p = motion::ProgressProfile::rest_to_rest(1.0, {sv, sa, sj})) prof = *p;
+  if (prof) plan.duration_s = prof->duration();
+  const double rate = profile.motion.sampling.rate_hz;
+  const int n = std::max(1, static_cast<int>(std::ceil(plan.duration_s * rate)));
+  for (size_t a = 0; a < start.size(); ++a) {
+    motion::ArmPlan p;
+    p.arm = arms[a];
+    const Eigen::VectorXd dq = target[a] - start[a];
+    p.moves = prof && dq.cwiseAbs().maxCoeff() >= 1e-9;
+    if (p.moves) {
       for (int k = 0; k <= n; ++k) {
         const double t = plan.duration_s * k / n;
-        a.times.push_back(t);
-        a.joints.push_back(st.joint_pos + prof->at(t).position * dq);
+        p.times.push_back(t);
+        p.joints.push_back(start[a] + prof->at(t).position * dq);
       }
-      plan.arms.push_back(std::move(a));
     }
-  } else {
-    for (const auto& st : state) {
-      motion::ArmPlan idle;
-      idle.arm = st.arm;
-      plan.arms.push_back(std::move(idle));
-    }
+    plan.arms.push_back(std::move(p));
+  }
+  return plan;
+}
+
+Execution Executor::return_home() {
+  Execution out;
+  out.result.tool = "return_home";
+  const auto& profile = robot_.profile();
+  const auto state = robot_.measure();
+  std::vector<std::string> names;
+  std::vector<Eigen::VectorXd> from, to;
+  for (const auto& st : state) {
+    names.push_back(st.arm);
+    from.push_back(st.joint_pos);
+    to.push_back(profile.home_joints);
+  }
+  const motion::Plan plan = joint_space_plan(profile, names, from, to);
+  if (const auto v = check(plan, from); v && !v->accepted && v->rejection) {
+    out.result = protocol::rejected(
+        "return_home", {protocol::Reason::motion_not_executed,
+                        "safety check (" + std::string(safety::to_string(v->rejection->reason)) +
+                            "): " + v->rejection->message + "; nothing was sent",
+                        ""});
+    out.result.result = safety_details("return_home", *v->rejection);
+    return out;
   }
   // Open the grippers first; a gripper that fails is a fault and nothing else moves.
   auto opened = run_on_robot(out, [&] {

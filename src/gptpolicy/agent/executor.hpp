@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "gptpolicy/agent/episode_safety.hpp"
 #include "gptpolicy/motion/planner.hpp"
 #include "gptpolicy/protocol/feedback.hpp"
 #include "gptpolicy/protocol/request.hpp"
@@ -24,7 +25,10 @@ struct Execution {
 
 class Executor {
  public:
-  explicit Executor(robot::Robot& robot);
+  //! safety: the episode's safety layer (not owned, must outlive this); nullptr builds one of
+  //! its own from the robot's profile, so that every plan is checked.
+  explicit Executor(robot::Robot& robot, EpisodeSafety* safety = nullptr);
+  EpisodeSafety& safety() { return *safety_; }
 
   //! Camera models seen at a step, kept for locate_point's reference_step.
   void remember_cameras(int step, const std::vector<robot::CameraFrame>& frames);
@@ -36,13 +40,32 @@ class Executor {
   robot::Robot& robot_;
   motion::Planner planner_;
   motion::PlanScratch scratch_;
+  std::unique_ptr<EpisodeSafety> owned_safety_;
+  EpisodeSafety* safety_ = nullptr;
+  safety::CheckScratch check_scratch_;
   std::map<int, std::map<std::string, perception::CameraModel>> cameras_;
 
   Execution motion(const std::vector<motion::Waypoint>& waypoints, const std::string& tool,
                    bool dispatch);
+  //! Joints more than the seed tolerance outside their limits: a joint-space move back inside
+  //! instead of the request, reported to the model (the request may be sent again).
+  Execution recover(const std::string& tool, const std::vector<robot::ArmMeasurement>& state);
+  //! The safety verdict of an accepted plan from q (nullopt: the checks are off).
+  std::optional<safety::SafetyVerdict> check(const motion::Plan& plan,
+                                             const std::vector<Eigen::VectorXd>& q);
   Execution gripper(const protocol::SetGripper& g);
   Execution locate(const protocol::LocatePoint& l, int step);
 };
+
+//! A joint-space move of every arm from start to target along one progress profile within the
+//! profile's joint rate limits (arms whose target is their start stay idle); always accepted.
+motion::Plan joint_space_plan(const robot::RobotProfile& profile,
+                              const std::vector<std::string>& arms,
+                              const std::vector<Eigen::VectorXd>& start,
+                              const std::vector<Eigen::VectorXd>& target);
+
+//! Where a recovery moves joints outside their limits: that far inside them (rad).
+inline constexpr double kRecoveryMarginRad = 0.02;
 
 //! The plan summary shown to the model (durations, tolerances, planned TCP points, errors).
 nlohmann::json plan_summary(const motion::Plan& plan, const robot::RobotProfile& profile);

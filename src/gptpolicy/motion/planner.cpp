@@ -147,16 +147,21 @@ Plan Planner::plan(const std::vector<Waypoint>& waypoints,
           PlanRejectionReason::ik_non_finite,
           p.arm + ": measured joints must be " + std::to_string(model.dof()) + " finite numbers",
           p.arm));
-    if (!model.within_limits(q0, 1e-9))
+    // A contact may have pushed a joint a little past its limit: IK starts from the clamped
+    // joints and the first sample (the measured start) moves back inside.
+    if (!model.within_limits(q0, ms.seed_limit_tolerance_rad + 1e-9))
       return fail(reject(PlanRejectionReason::ik_seed_out_of_limits,
-                         p.arm + ": measured joints are outside the joint limits; move the arm "
-                                 "back inside its range before planning",
+                         p.arm + ": measured joints are more than " +
+                             std::to_string(ms.seed_limit_tolerance_rad) +
+                             " rad outside the joint limits; move the arm back inside its range "
+                             "before planning",
                          p.arm));
-    geometry::Pose prev = model.fk(q0);
+    const Eigen::VectorXd seed0 = q0.cwiseMax(model.limits().lower).cwiseMin(model.limits().upper);
+    geometry::Pose prev = model.fk(seed0);
     p.planned_tcp.push_back(prev);
     p.times.push_back(0.0);
     p.joints.push_back(q0);
-    Eigen::VectorXd seed = q0;
+    Eigen::VectorXd seed = seed0;
     double t = 0.0;
     for (size_t s = 0; s < waypoints.size(); ++s) {
       const geometry::Pose next = waypoints[s][a] ? *waypoints[s][a] : prev;

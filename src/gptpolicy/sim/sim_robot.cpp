@@ -28,6 +28,35 @@ robot::Fault fault(std::string code, std::string message, std::string arm = {}) 
   return {std::move(code), std::move(message), std::move(arm)};
 }
 
+// How far each joint of q lies outside its limits (0 inside).
+Eigen::VectorXd limit_excess(const kinematics::ArmModel& model, const Eigen::VectorXd& q) {
+  const auto& l = model.limits();
+  return (l.lower - q).cwiseMax(q - l.upper).cwiseMax(0.0);
+}
+
+// A sample outside the joint limits is accepted only on the way back inside after a contact:
+// the start within the tolerance (or the measured joints themselves, for a recovery move) and
+// no joint farther out than at the sample before.
+std::optional<std::string> limit_violation(const kinematics::ArmModel& model,
+                                           const std::vector<Eigen::VectorXd>& samples, size_t k,
+                                           const Eigen::VectorXd& measured, double tolerance) {
+  const Eigen::VectorXd out = limit_excess(model, samples[k]);
+  if (out.maxCoeff() <= 1e-6) return std::nullopt;
+  if (k == 0) {
+    const bool at_measured = measured.size() == samples[0].size() &&
+                             (samples[0] - measured).cwiseAbs().maxCoeff() <= 1e-6;
+    if (out.maxCoeff() <= tolerance + 1e-9 || at_measured) return std::nullopt;
+    return "starts " + std::to_string(out.maxCoeff()) +
+           " rad outside a joint limit, away from the measured joints";
+  }
+  const Eigen::VectorXd before = limit_excess(model, samples[k - 1]);
+  for (Eigen::Index j = 0; j < out.size(); ++j)
+    if (out[j] > 1e-6 && out[j] > before[j] + 1e-9)
+      return "violates a joint limit (joint " + std::to_string(j + 1) + ", " +
+             std::to_string(out[j]) + " rad outside)";
+  return std::nullopt;
+}
+
 }  // namespace
 
 SimRobot::SimRobot(robot::RobotProfile profile, const std::string& objects_xml, SimOptions options)
@@ -55,6 +84,11 @@ SimRobot::SimRobot(robot::RobotProfile profile, const std::string& objects_xml, 
     a.gripper_actuator = require_id(m, mjOBJ_ACTUATOR, mount.name + "_gripper");
     a.tcp_site = require_id(m, mjOBJ_SITE, mount.name + "_tcp");
     a.target = profile_.home_joints;
+    // The arm template is instantiated under "<arm>_base", a child of the world: every body of
+    // the arm has it as its root.
+    const int base = require_id(m, mjOBJ_BODY, mount.name + "_base");
+    arm_of_root_.resize(static_cast<size_t>(m->nbody), -1);
+    arm_of_root_[static_cast<size_t>(base)] = static_cast<int>(arms_.size());
     names_.push_back(a.name);
     arms_.push_back(std::move(a));
   }
@@ -174,6 +208,7 @@ void SimRobot::physics_step() {
   for (const auto& a : arms_)
     for (int d : a.dof) data_->qfrc_applied[d] = data_->qfrc_bias[d];
   if (monitor_) monitor_(*this);
+  if (safety_monitor_ && steps_ % static_cast<std::uint64_t>(steps_per_tick()) == 0) safety_tick();
   if (observer_ && data_->time + 1e-12 >= observer_next_) {
     observer_next_ += observer_period_;
     observer_(*this);
@@ -197,6 +232,31 @@ void SimRobot::recover() {
   stop();
   for (const auto& a : arms_)
     for (int k : a.dof) d->qfrc_applied[k] = d->qfrc_bias[k];
+}
+
+int SimRobot::arm_arm_contacts() const {
+  const mjModel* m = model_->get();
+  int n = 0;
+  for (int i = 0; i < data_->ncon; ++i) {
+    const mjContact& c = data_->contact[i];
+    if (c.dist > 0.0) continue;  // within a margin, not touching
+    const int a = arm_of_root_[static_cast<size_t>(m->body_rootid[m->geom_bodyid[c.geom1]])];
+    const int b = arm_of_root_[static_cast<size_t>(m->body_rootid[m->geom_bodyid[c.geom2]])];
+    n += a >= 0 && b >= 0 && a != b;
+  }
+  return n;
+}
+
+void SimRobot::safety_tick() {
+  safety::TickMeasurement t;
+  t.time_s = data_->time;
+  for (const auto& a : arms_) t.joints.push_back(joints(a));
+  t.arm_arm_contacts = arm_arm_contacts();
+  if (executing_ && safety_interventions_ && !safety_stop_) {
+    safety_stop_ = safety_monitor_->check(t);
+  } else {
+    safety_monitor_->observe(t);
+  }
 }
 
 void SimRobot::set_observer(double period_s, std::function<void(SimRobot&)> observer) {
@@ -320,9 +380,9 @@ std::optional<robot::Fault> SimRobot::check_plan(
                      "sample " + std::to_string(k) + " is not " + std::to_string(model.dof()) +
                          " finite joint values",
                      p.arm);
-      if (!model.within_limits(p.joints[k], 1e-6))
-        return fault("invalid_trajectory",
-                     "sample " + std::to_string(k) + " violates a joint limit", p.arm);
+      if (auto why = limit_violation(model, p.joints, k, joints(arms_[i]),
+                                     profile_.motion.seed_limit_tolerance_rad))
+        return fault("invalid_trajectory", "sample " + std::to_string(k) + " " + *why, p.arm);
     }
     // The references exactly as they will be sent (ARX's interpolator checked at the same tick).
     streams[i] = reference_stream(p, tick, plan.duration_s + plan.final_hold_s);
@@ -335,11 +395,52 @@ std::optional<robot::Fault> SimRobot::check_plan(
 Expected<robot::ExecutionReport, robot::Fault> SimRobot::execute(const motion::Plan& plan) {
   std::vector<std::vector<Eigen::VectorXd>> streams;
   if (auto refused = check_plan(plan, streams)) return unexpected(*refused);
+  // The monitor checks every control tick of this execution (start delay, motion, settling).
+  struct Executing {
+    SimRobot& r;
+    explicit Executing(SimRobot& robot) : r(robot) {
+      r.executing_ = true;
+      r.safety_stop_.reset();
+    }
+    ~Executing() { r.executing_ = false; }
+  } executing(*this);
   try {
     return run_plan(plan, streams);
   } catch (const SimulatorError& e) {
     return unexpected(fault(e.code(), e.what()));
   }
+}
+
+robot::ArmExecution SimRobot::arm_execution(size_t i, const motion::Plan& plan,
+                                            double max_error) const {
+  robot::ArmExecution e;
+  const Arm& a = arms_[i];
+  e.arm = a.name;
+  e.moved = plan.arms[i].moves;
+  e.measured_joints = joints(a);
+  e.submitted_joints = a.target;
+  e.requested_joints = e.moved ? plan.arms[i].joints.back() : a.target;
+  e.requested_tcp = profile_.model.fk(e.requested_joints);
+  e.measured_tcp = tcp_in_base(a);
+  e.max_tracking_error_rad = max_error;
+  return e;
+}
+
+robot::ExecutionReport SimRobot::safety_hold(const motion::Plan& plan,
+                                             robot::ExecutionReport report,
+                                             const std::vector<double>& max_error) {
+  report.safety_stop = safety_stop_;
+  executing_ = false;  // the hold is observed, not checked again
+  stop();
+  // The servos brake onto the measured joints; then hold where the arms came to rest.
+  const int per_tick = steps_per_tick();
+  for (double waited = 0.0; waited < 0.3; waited += per_tick * timestep()) step(per_tick);
+  stop();
+  step(5 * per_tick);
+  for (size_t i = 0; i < arms_.size(); ++i)
+    report.arms.push_back(arm_execution(i, plan, max_error[i]));
+  report.finished_s = data_->time;
+  return report;
 }
 
 robot::Fault SimRobot::halt_on_interrupt() {
@@ -360,7 +461,6 @@ robot::Fault SimRobot::halt_on_interrupt() {
 
 Expected<robot::ExecutionReport, robot::Fault> SimRobot::run_plan(
     const motion::Plan& plan, const std::vector<std::vector<Eigen::VectorXd>>& streams) {
-  const auto& model = profile_.model;
   robot::ExecutionReport report;
   report.started_s = data_->time;
   const double dt = timestep();
@@ -370,11 +470,12 @@ Expected<robot::ExecutionReport, robot::Fault> SimRobot::run_plan(
   const int per_tick = steps_per_tick();
   // Start delay, a control tick at a time, so that an interrupt is seen.
   const int delay_steps = static_cast<int>(std::lround(plan.start_delay_s / dt));
+  std::vector<double> max_error(arms_.size(), 0.0);
   for (int k = 0; k < delay_steps; ++k) {
     if (k % per_tick == 0 && interrupt::requested()) return unexpected(halt_on_interrupt());
     step(1);
+    if (safety_stop_) return safety_hold(plan, std::move(report), max_error);
   }
-  std::vector<double> max_error(arms_.size(), 0.0);
   const int n = static_cast<int>(std::ceil((plan.duration_s + plan.final_hold_s) / dt - 1e-9));
   for (int k = 1; k <= n; ++k) {
     if ((k - 1) % per_tick == 0 && interrupt::requested()) return unexpected(halt_on_interrupt());
@@ -391,6 +492,7 @@ Expected<robot::ExecutionReport, robot::Fault> SimRobot::run_plan(
     }
     apply_references();
     physics_step();
+    if (safety_stop_) return safety_hold(plan, std::move(report), max_error);
     for (size_t i = 0; i < arms_.size(); ++i) {
       if (!plan.arms[i].moves) continue;
       const double err = (arms_[i].target - joints(arms_[i])).cwiseAbs().maxCoeff();
@@ -418,18 +520,10 @@ Expected<robot::ExecutionReport, robot::Fault> SimRobot::run_plan(
         pending |= !settle[i]->add(data_->time, joints(arms_[i]), velocities(arms_[i]));
     if (pending && interrupt::requested()) return unexpected(halt_on_interrupt());
     if (pending) step(per_tick);
+    if (safety_stop_) return safety_hold(plan, std::move(report), max_error);
   }
   for (size_t i = 0; i < arms_.size(); ++i) {
-    robot::ArmExecution e;
-    const Arm& a = arms_[i];
-    e.arm = a.name;
-    e.moved = plan.arms[i].moves;
-    e.measured_joints = joints(a);
-    e.submitted_joints = a.target;
-    e.requested_joints = e.moved ? plan.arms[i].joints.back() : a.target;
-    e.requested_tcp = model.fk(e.requested_joints);
-    e.measured_tcp = tcp_in_base(a);
-    e.max_tracking_error_rad = max_error[i];
+    robot::ArmExecution e = arm_execution(i, plan, max_error[i]);
     if (settle[i]) e.settle = settle[i]->report();
     report.arms.push_back(std::move(e));
   }

@@ -4,14 +4,14 @@
 // or physics warning and an operator interrupt end a command as a robot::Fault.
 #pragma once
 
+#include <mujoco/mujoco.h>
+
 #include <functional>
 #include <map>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <mujoco/mujoco.h>
 
 #include "gptpolicy/robot/robot.hpp"
 #include "gptpolicy/sim/renderer.hpp"
@@ -56,6 +56,11 @@ class SimRobot : public robot::Robot {
   void hold(double seconds) override;
   void stop() override;
   void set_safety_monitor(safety::RuntimeMonitor* monitor) override { safety_monitor_ = monitor; }
+  //! false: the monitor only counts (observe) during executions and never stops them; for the
+  //! test-only switch that shows what the protection prevents.
+  void set_safety_interventions(bool on) { safety_interventions_ = on; }
+  //! MuJoCo contacts now between a geom of one arm's bodies and a geom of another arm's.
+  int arm_arm_contacts() const;
 
   // Simulator-only access (tasks, scripted oracles, tests).
   const mjModel* model() const { return model_->get(); }
@@ -89,6 +94,10 @@ class SimRobot : public robot::Robot {
 
  private:
   safety::RuntimeMonitor* safety_monitor_ = nullptr;  //!< run-time protection (issue 16), not owned
+  bool safety_interventions_ = true;
+  bool executing_ = false;  //!< inside execute(): the monitor checks, else it observes
+  std::optional<safety::Intervention> safety_stop_;  //!< set by a tick during execute()
+  std::vector<int> arm_of_root_;  //!< per body: the arm slot its subtree belongs to, or -1
   struct Arm {
     std::string name;
     std::vector<int> qpos, dof, actuator;
@@ -118,6 +127,12 @@ class SimRobot : public robot::Robot {
 
   void apply_references();
   void physics_step();
+  //! One control tick for the monitor: check (during execute) or observe.
+  void safety_tick();
+  //! The plan was cut short by the monitor: stop, hold briefly, report where the arms are.
+  robot::ExecutionReport safety_hold(const motion::Plan& plan, robot::ExecutionReport report,
+                                     const std::vector<double>& max_error);
+  robot::ArmExecution arm_execution(size_t i, const motion::Plan& plan, double max_error) const;
   void recover();
   //! The plan checked again; the streams each moving arm will receive, per arm slot.
   std::optional<robot::Fault> check_plan(const motion::Plan& plan,
