@@ -307,6 +307,33 @@ TEST_P(PlannerTest, AnArmWithOnlyNullsGetsNoTrajectory) {
   EXPECT_EQ(stream.front(), mid);
 }
 
+TEST_P(PlannerTest, MeasuredJointsJustPastALimitSeedIkClampedAndTheFirstSampleIsTheMeasuredStart) {
+  const RobotProfile& prof = profile(GetParam());
+  const auto& l = prof.model.limits();
+  const double tol = prof.motion.seed_limit_tolerance_rad;
+  ASSERT_GT(tol, 0.0);
+  PlanScratch scratch;
+  const Eigen::VectorXd mid = 0.5 * (l.lower + l.upper);
+  Eigen::VectorXd inside = mid;
+  inside[1] = l.upper[1] - 0.05;
+  Waypoint w(2);
+  w[0] = prof.model.fk(inside);
+  w[0]->position.z() += 0.02;
+  Eigen::VectorXd pushed = inside;
+  pushed[1] = l.upper[1] + 0.6 * tol;  // as a contact leaves it
+  const Plan plan = planner_for(prof).plan({w}, {pushed, mid}, kArms, scratch);
+  ASSERT_TRUE(plan.accepted) << plan.rejection->message;
+  const auto& a = plan.arms[0];
+  EXPECT_EQ(a.joints.front(), pushed);
+  for (size_t k = 1; k < a.joints.size(); ++k)
+    EXPECT_TRUE(prof.model.within_limits(a.joints[k], 1e-9)) << "sample " << k;
+  EXPECT_LT((prof.model.fk(a.joints.back()).position - w[0]->position).norm(), 1e-3);
+
+  pushed[1] = l.upper[1] + 2.0 * tol;  // farther: the executor's recovery, not the planner
+  EXPECT_EQ(planner_for(prof).plan({w}, {pushed, mid}, kArms, scratch).rejection->reason,
+            PlanRejectionReason::ik_seed_out_of_limits);
+}
+
 INSTANTIATE_TEST_SUITE_P(Robots, PlannerTest, ::testing::Values("yam", "arx_x5"));
 
 }  // namespace

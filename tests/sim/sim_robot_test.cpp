@@ -485,6 +485,32 @@ TEST(SimRobotArx, TrackingGuardRaisesAMotionFaultWhenTheArmIsBlocked) {
   EXPECT_LT((robot.measure()[1].joint_pos - a).cwiseAbs().maxCoeff(), 0.02);
 }
 
+TEST_P(SimRobotTest, APlanFromJointsPushedJustPastALimitExecutesAndOneMovingFartherOutIsRefused) {
+  SimRobot robot(profile(), "", {.cameras = false});
+  const auto& prof = robot.profile();
+  const auto& l = prof.model.limits();
+  Eigen::VectorXd inside = prof.home_joints;
+  inside[5] = l.upper[5] - 0.05;
+  Eigen::VectorXd pushed = inside;
+  pushed[5] = l.upper[5] + 0.6 * prof.motion.seed_limit_tolerance_rad;
+  robot.set_arm_joints(0, pushed);
+  motion::Planner planner(prof.model, prof.motion);
+  motion::PlanScratch scratch;
+  motion::Waypoint w(2);
+  w[0] = prof.model.fk(inside);
+  w[0]->position.z() += 0.02;
+  const auto plan = planner.plan({w}, {pushed, prof.home_joints}, robot.arm_names(), scratch);
+  ASSERT_TRUE(plan.accepted) << plan.rejection->message;
+  auto bad = plan;  // the same start, then farther out
+  bad.arms[0].joints[1][5] = l.upper[5] + prof.motion.seed_limit_tolerance_rad;
+  auto refused = robot.execute(bad);
+  ASSERT_FALSE(refused.has_value());
+  EXPECT_EQ(refused.error().code, "invalid_trajectory");
+  const auto done = robot.execute(plan);
+  ASSERT_TRUE(done.has_value()) << done.error().message;
+  EXPECT_TRUE(prof.model.within_limits(robot.measure()[0].joint_pos, 1e-3));
+}
+
 INSTANTIATE_TEST_SUITE_P(Robots, SimRobotTest, ::testing::Values("yam", "arx_x5"));
 
 }  // namespace
