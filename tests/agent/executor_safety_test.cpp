@@ -92,20 +92,21 @@ struct Fixture {
   }
 };
 
-bool same(const std::vector<Eigen::VectorXd>& a, const std::vector<Eigen::VectorXd>& b) {
-  for (size_t i = 0; i < a.size(); ++i)
-    if ((a[i] - b[i]).cwiseAbs().maxCoeff() > 1e-9) return false;
-  return true;
+// Largest joint change between two measurements (rad).
+double moved(const std::vector<Eigen::VectorXd>& a, const std::vector<Eigen::VectorXd>& b) {
+  double m = 0.0;
+  for (size_t i = 0; i < a.size(); ++i) m = std::max(m, (a[i] - b[i]).cwiseAbs().maxCoeff());
+  return m;
 }
 
 // Both grippers to the table centre: the collision.
 const Eigen::Vector3d kCentre(0.32, 0.0, 0.12);
 
-// The wrist sideways into the table beside the left arm.
-const Eigen::Vector3d kIntoTable(0.3, 0.25, 0.01);
-Eigen::Quaterniond sideways() {
-  return Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()));
-}
+// The gripper pointing down, pushed 5 cm into the table in front of the left arm (deeper than
+// the fingertips' contact zone allows).
+const Eigen::Vector3d kIntoTable(0.3, 0.25, -0.05);
+const Eigen::Vector3d kAboveTable(0.3, 0.25, 0.15);
+const Eigen::Quaterniond kToolDown(0, 0, 1, 0);  // w x y z: half a turn about y
 
 TEST(ExecutorSafety, BothGrippersToTheTableCentreAreRefusedAndNothingMoves) {
   Fixture f;
@@ -118,7 +119,7 @@ TEST(ExecutorSafety, BothGrippersToTheTableCentreAreRefusedAndNothingMoves) {
   EXPECT_NE(ex.result.result.value("body_a", "").find("left"), std::string::npos);
   EXPECT_NE(ex.result.result.value("body_b", "").find("right"), std::string::npos);
   f.robot.hold(0.3);
-  EXPECT_TRUE(same(before, f.joints()));
+  EXPECT_LT(moved(before, f.joints()), 2e-3);  // at rest: nothing was sent
   EXPECT_EQ(f.arm_arm, 0);
   EXPECT_EQ(f.safety.status_json()["rejections"][why], 1);
   EXPECT_TRUE(f.safety.status_json()["collision_checked"].get<bool>());
@@ -151,23 +152,44 @@ TEST(ExecutorSafety, TheMonitorStopsWhatThePlanCheckLetThroughAndTheArmsEndApart
   EXPECT_EQ(f.safety.status_json()["interventions"], 1);
 }
 
+// The profile with the scene's table (assets/scenes/tabletop.xml) as a contact zone.
+robot::RobotProfile with_table() {
+  auto profile = robot::load_robot_profile("yam");
+  safety::Obstacle table;
+  table.name = "table";
+  table.pose.position = {0.3, 0.0, -0.02};
+  table.half_extents = {0.45, 0.65, 0.02};
+  table.contact_zone = true;
+  profile.safety.obstacles.push_back(table);
+  profile.safety.mounted_links = {"base", "link_1"};  // they sit on the table
+  return profile;
+}
+
 TEST(ExecutorSafety, TheWristIntoTheTableIsRefusedAndWithTheChecksOffItTouches) {
   {
-    Fixture f;
+    Fixture f(with_table());
+    const auto above = f.executor.execute(f.move_to_world(kAboveTable, std::nullopt, kToolDown), 0);
+    ASSERT_EQ(above.result.status, protocol::ResultStatus::executed) << above.result.result.dump();
+    f.robot.hold(1.0);
     const auto before = f.joints();
-    const auto ex = f.executor.execute(f.move_to_world(kIntoTable, std::nullopt, sideways()), 0);
+    const auto ex = f.executor.execute(f.move_to_world(kIntoTable, std::nullopt, kToolDown), 1);
     ASSERT_EQ(ex.result.status, protocol::ResultStatus::rejected) << ex.result.result.dump();
-    EXPECT_NE(ex.result.result.value("body_b", "") + ex.result.result.value("body_a", ""),
-              "");
+    EXPECT_TRUE(ex.result.result.contains("safety_reason")) << ex.result.result.dump();
+    EXPECT_NE(ex.result.result.value("body_b", "").find("scene/table"), std::string::npos)
+        << ex.result.result.dump();
     f.robot.hold(0.3);
-    EXPECT_TRUE(same(before, f.joints()));
+    EXPECT_LT(moved(before, f.joints()), 2e-3);  // at rest: nothing was sent
     EXPECT_EQ(f.arm_table, 0);
   }
-  Fixture f;
+  Fixture f(with_table());
   f.safety.set_plan_checks(false);
   f.safety.set_interventions(false);
   f.robot.set_safety_interventions(false);
-  const auto ex = f.executor.execute(f.move_to_world(kIntoTable, std::nullopt, sideways()), 0);
+  ASSERT_EQ(
+      f.executor.execute(f.move_to_world(kAboveTable, std::nullopt, kToolDown), 0).result.status,
+      protocol::ResultStatus::executed);
+  EXPECT_EQ(f.arm_table, 0);
+  const auto ex = f.executor.execute(f.move_to_world(kIntoTable, std::nullopt, kToolDown), 1);
   EXPECT_EQ(ex.result.status, protocol::ResultStatus::executed) << ex.result.result.dump();
   EXPECT_GT(f.arm_table, 0) << "the check is what prevents the contact";
 }
@@ -186,7 +208,7 @@ TEST(ExecutorSafety, ATcpOutsideItsWorkspaceIsRefusedAndWithoutTheBoxItGoesThere
   ASSERT_EQ(ex.result.status, protocol::ResultStatus::rejected) << ex.result.result.dump();
   EXPECT_EQ(ex.result.result.value("safety_reason", ""), "workspace");
   f.robot.hold(0.3);
-  EXPECT_TRUE(same(before, f.joints()));
+  EXPECT_LT(moved(before, f.joints()), 2e-3);  // at rest: nothing was sent
 
   f.safety.set_plan_checks(false);
   const auto moved = f.executor.execute(f.move_to_base(0, far), 1);

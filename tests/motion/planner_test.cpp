@@ -57,8 +57,9 @@ StreamPeaks stream_peaks(const ArmPlan& arm, const JointRateLimits& lim, double 
   std::vector<Eigen::VectorXd> q;
   std::vector<double> t;
   for (int i = -pad; i <= n + pad; ++i) {
-    const double ti = i < 0 ? i * tick : i <= n ? std::min(i * tick, duration_s)
-                                                : duration_s + (i - n) * tick;
+    const double ti = i < 0    ? i * tick
+                      : i <= n ? std::min(i * tick, duration_s)
+                               : duration_s + (i - n) * tick;
     t.push_back(ti);
     q.push_back(joints_at(arm, ti));
   }
@@ -85,11 +86,11 @@ StreamPeaks stream_peaks(const ArmPlan& arm, const JointRateLimits& lim, double 
     const Eigen::VectorXd j0 = (a1 - a0) / tick;
     const double acc0 = allowance(t[i] - 1e-12, t[i + 2] + 1e-12);
     const double acc1 = allowance(t[i + 1] - 1e-12, t[i + 3] + 1e-12);
-    out.velocity = std::max(out.velocity,
-                            (v0.cwiseAbs().array() / lim.velocity.array()).maxCoeff() / slack);
-    out.acceleration = std::max(
-        out.acceleration,
-        (a0.cwiseAbs().array() / (acc0 * lim.acceleration.array())).maxCoeff() / slack);
+    out.velocity =
+        std::max(out.velocity, (v0.cwiseAbs().array() / lim.velocity.array()).maxCoeff() / slack);
+    out.acceleration =
+        std::max(out.acceleration,
+                 (a0.cwiseAbs().array() / (acc0 * lim.acceleration.array())).maxCoeff() / slack);
     const Eigen::ArrayXd jerk_bound =
         ((acc0 + acc1) * lim.acceleration.array() / tick).max(lim.jerk.array());
     out.jerk = std::max(out.jerk, (j0.cwiseAbs().array() / jerk_bound).maxCoeff() / slack);

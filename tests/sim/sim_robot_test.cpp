@@ -1,11 +1,11 @@
 #include "gptpolicy/sim/sim_robot.hpp"
 
+#include <gtest/gtest.h>
+
 #include <cstdlib>
 #include <functional>
 #include <random>
 #include <set>
-
-#include <gtest/gtest.h>
 
 #include "gptpolicy/geometry/so3.hpp"
 #include "gptpolicy/interrupt.hpp"

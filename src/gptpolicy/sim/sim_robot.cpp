@@ -432,9 +432,16 @@ robot::ExecutionReport SimRobot::safety_hold(const motion::Plan& plan,
   report.safety_stop = safety_stop_;
   executing_ = false;  // the hold is observed, not checked again
   stop();
-  // The servos brake onto the measured joints; then hold where the arms came to rest.
+  // The servos brake onto the measured joints, then the arms retreat back along the last
+  // references sent (at most 0.3 s of the way they came) so that they end apart, and hold.
   const int per_tick = steps_per_tick();
-  for (double waited = 0.0; waited < 0.3; waited += per_tick * timestep()) step(per_tick);
+  step(3 * per_tick);
+  const int back = static_cast<int>(std::lround(0.3 * profile_.motion.sampling.rate_hz));
+  for (int k = static_cast<int>(sent_.size()) - 1, n = 0; k >= 0 && n < back; --k, ++n) {
+    for (size_t i = 0; i < arms_.size(); ++i) arms_[i].target = sent_[static_cast<size_t>(k)][i];
+    step(per_tick);
+  }
+  step(10 * per_tick);
   stop();
   step(5 * per_tick);
   for (size_t i = 0; i < arms_.size(); ++i)
@@ -471,6 +478,7 @@ Expected<robot::ExecutionReport, robot::Fault> SimRobot::run_plan(
   // Start delay, a control tick at a time, so that an interrupt is seen.
   const int delay_steps = static_cast<int>(std::lround(plan.start_delay_s / dt));
   std::vector<double> max_error(arms_.size(), 0.0);
+  sent_.clear();
   for (int k = 0; k < delay_steps; ++k) {
     if (k % per_tick == 0 && interrupt::requested()) return unexpected(halt_on_interrupt());
     step(1);
@@ -491,6 +499,10 @@ Expected<robot::ExecutionReport, robot::Fault> SimRobot::run_plan(
       }
     }
     apply_references();
+    if ((k - 1) % per_tick == 0) {
+      sent_.emplace_back();
+      for (const auto& a : arms_) sent_.back().push_back(a.target);
+    }
     physics_step();
     if (safety_stop_) return safety_hold(plan, std::move(report), max_error);
     for (size_t i = 0; i < arms_.size(); ++i) {

@@ -98,6 +98,9 @@ class SimRobot : public robot::Robot {
   bool executing_ = false;  //!< inside execute(): the monitor checks, else it observes
   std::optional<safety::Intervention> safety_stop_;  //!< set by a tick during execute()
   std::vector<int> arm_of_root_;  //!< per body: the arm slot its subtree belongs to, or -1
+  //! The references of every arm at each control tick of the current execution, for the
+  //! retreat after a safety stop (back along the way the arms came, which was apart).
+  std::vector<std::vector<Eigen::VectorXd>> sent_;
   struct Arm {
     std::string name;
     std::vector<int> qpos, dof, actuator;
