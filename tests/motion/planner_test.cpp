@@ -57,8 +57,9 @@ StreamPeaks stream_peaks(const ArmPlan& arm, const JointRateLimits& lim, double 
   std::vector<Eigen::VectorXd> q;
   std::vector<double> t;
   for (int i = -pad; i <= n + pad; ++i) {
-    const double ti = i < 0 ? i * tick : i <= n ? std::min(i * tick, duration_s)
-                                                : duration_s + (i - n) * tick;
+    const double ti = i < 0    ? i * tick
+                      : i <= n ? std::min(i * tick, duration_s)
+                               : duration_s + (i - n) * tick;
     t.push_back(ti);
     q.push_back(joints_at(arm, ti));
   }
@@ -85,11 +86,11 @@ StreamPeaks stream_peaks(const ArmPlan& arm, const JointRateLimits& lim, double 
     const Eigen::VectorXd j0 = (a1 - a0) / tick;
     const double acc0 = allowance(t[i] - 1e-12, t[i + 2] + 1e-12);
     const double acc1 = allowance(t[i + 1] - 1e-12, t[i + 3] + 1e-12);
-    out.velocity = std::max(out.velocity,
-                            (v0.cwiseAbs().array() / lim.velocity.array()).maxCoeff() / slack);
-    out.acceleration = std::max(
-        out.acceleration,
-        (a0.cwiseAbs().array() / (acc0 * lim.acceleration.array())).maxCoeff() / slack);
+    out.velocity =
+        std::max(out.velocity, (v0.cwiseAbs().array() / lim.velocity.array()).maxCoeff() / slack);
+    out.acceleration =
+        std::max(out.acceleration,
+                 (a0.cwiseAbs().array() / (acc0 * lim.acceleration.array())).maxCoeff() / slack);
     const Eigen::ArrayXd jerk_bound =
         ((acc0 + acc1) * lim.acceleration.array() / tick).max(lim.jerk.array());
     out.jerk = std::max(out.jerk, (j0.cwiseAbs().array() / jerk_bound).maxCoeff() / slack);
@@ -305,6 +306,33 @@ TEST_P(PlannerTest, AnArmWithOnlyNullsGetsNoTrajectory) {
             static_cast<int>(std::ceil(plan.duration_s * 100 - 1e-9)) + 1 + 12);
   EXPECT_EQ(stream.back(), plan.arms[1].joints.back());
   EXPECT_EQ(stream.front(), mid);
+}
+
+TEST_P(PlannerTest, MeasuredJointsJustPastALimitSeedIkClampedAndTheFirstSampleIsTheMeasuredStart) {
+  const RobotProfile& prof = profile(GetParam());
+  const auto& l = prof.model.limits();
+  const double tol = prof.motion.seed_limit_tolerance_rad;
+  ASSERT_GT(tol, 0.0);
+  PlanScratch scratch;
+  const Eigen::VectorXd mid = 0.5 * (l.lower + l.upper);
+  Eigen::VectorXd inside = mid;
+  inside[1] = l.upper[1] - 0.05;
+  Waypoint w(2);
+  w[0] = prof.model.fk(inside);
+  w[0]->position.z() += 0.02;
+  Eigen::VectorXd pushed = inside;
+  pushed[1] = l.upper[1] + 0.6 * tol;  // as a contact leaves it
+  const Plan plan = planner_for(prof).plan({w}, {pushed, mid}, kArms, scratch);
+  ASSERT_TRUE(plan.accepted) << plan.rejection->message;
+  const auto& a = plan.arms[0];
+  EXPECT_EQ(a.joints.front(), pushed);
+  for (size_t k = 1; k < a.joints.size(); ++k)
+    EXPECT_TRUE(prof.model.within_limits(a.joints[k], 1e-9)) << "sample " << k;
+  EXPECT_LT((prof.model.fk(a.joints.back()).position - w[0]->position).norm(), 1e-3);
+
+  pushed[1] = l.upper[1] + 2.0 * tol;  // farther: the executor's recovery, not the planner
+  EXPECT_EQ(planner_for(prof).plan({w}, {pushed, mid}, kArms, scratch).rejection->reason,
+            PlanRejectionReason::ik_seed_out_of_limits);
 }
 
 INSTANTIATE_TEST_SUITE_P(Robots, PlannerTest, ::testing::Values("yam", "arx_x5"));
