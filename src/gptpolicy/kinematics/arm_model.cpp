@@ -140,24 +140,25 @@ ArmModel ArmModel::from_urdf_string(const std::string& xml, const std::string& b
   return m;
 }
 
-// The segment's transform at joint value q (q unused for a fixed joint).
-Eigen::Isometry3d ArmModel::step_transform(const Step& s, double q) {
-  if (s.type == JointType::fixed) return s.tip;
+// The joint's own motion at value q (identity for a fixed joint); the segment is that, then tip.
+Eigen::Isometry3d ArmModel::joint_motion(const Step& s, double q) {
   Eigen::Isometry3d j = Eigen::Isometry3d::Identity();
   if (s.type == JointType::revolute) {
     const Eigen::Matrix3d r = Eigen::AngleAxisd(q, s.axis).toRotationMatrix();
     j.linear() = r;
     j.translation() = s.origin - r * s.origin;
-  } else {
+  } else if (s.type == JointType::prismatic) {
     j.translation() = s.axis * q;
   }
-  return j * s.tip;
+  return j;
 }
 
 geometry::Pose ArmModel::fk(const Eigen::VectorXd& q) const {
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
   int k = 0;
-  for (const auto& s : steps_) t = t * step_transform(s, s.type == JointType::fixed ? 0.0 : q[k++]);
+  // Same order of products as fk_jacobian: the planner's errors and fk agree to the last bit.
+  for (const auto& s : steps_)
+    t = s.type == JointType::fixed ? t * s.tip : t * joint_motion(s, q[k++]) * s.tip;
   geometry::Pose p;
   p.position = t.translation();
   p.orientation = Eigen::Quaterniond(t.linear()).normalized();
@@ -170,7 +171,8 @@ void ArmModel::link_frames(const Eigen::VectorXd& q, std::vector<Eigen::Isometry
   int k = 0;
   for (size_t i = 0; i < steps_.size(); ++i) {
     const auto& s = steps_[i];
-    out[i + 1] = out[i] * step_transform(s, s.type == JointType::fixed ? 0.0 : q[k++]);
+    out[i + 1] =
+        s.type == JointType::fixed ? out[i] * s.tip : out[i] * joint_motion(s, q[k++]) * s.tip;
   }
 }
 

@@ -60,7 +60,7 @@ class ArmModel {
     Eigen::Vector3d axis;    //!< unit axis in the segment's parent frame
     Eigen::Isometry3d tip;   //!< segment frame at q = 0 in the parent frame
   };
-  static Eigen::Isometry3d step_transform(const Step& s, double q);
+  static Eigen::Isometry3d joint_motion(const Step& s, double q);
   std::vector<std::string> names_;
   std::vector<std::string> link_names_;
   std::vector<Step> steps_;
