@@ -58,7 +58,8 @@ fs::path adversarial_replay(const fs::path& dir, const robot::RobotProfile& p) {
   return file;
 }
 
-json run_replay(const std::string& robot, const std::string& name, int& contact_steps) {
+json run_replay(const std::string& robot, const std::string& name, int& contact_steps,
+               const fs::path& replay = {}) {
   const fs::path dir = test::fresh_temp_dir("episode_safety_" + name);
   fs::create_directories(dir);
   EpisodeConfig c;
@@ -67,7 +68,8 @@ json run_replay(const std::string& robot, const std::string& name, int& contact_
   c.robot = robot;
   c.video_fps = 0.0;
   c.out = (dir / "run").string();
-  c.replay = adversarial_replay(dir, robot::load_robot_profile(robot)).string();
+  c.replay = replay.empty() ? adversarial_replay(dir, robot::load_robot_profile(robot)).string()
+                           : replay.string();
   std::ostringstream operator_out;
   EpisodeSetup setup(validate(c), -1, operator_out);
   setup.robot().set_observer(setup.robot().timestep(),
@@ -107,6 +109,22 @@ TEST_P(EpisodeSafetyTest, WithTheTestOnlySwitchTheSameRepliesCollideAndStatusSay
   EXPECT_FALSE(s["collision_checked"].get<bool>());
   EXPECT_GT(s["arm_arm_contacts"].get<int>(), 0) << s.dump();
   EXPECT_EQ(s["interventions"], 0);
+}
+
+// The sweep that left YAM refusing every request (ik_seed_out_of_limits) and ended ARX X5 in a
+// tracking fault before the safety layer: arms to the centre, over each other's bases, crossing
+// sweeps, a wrist into the table. Now every unsafe request is refused and the episode goes on.
+TEST_P(EpisodeSafetyTest, TheAdversarialSweepIsRefusedWhereUnsafeAndReachesDone) {
+  int contacts = 0;
+  const json s = run_replay(GetParam(), "sweep_" + GetParam(), contacts,
+                            fs::path(GPTPOLICY_SOURCE_DIR) / "assets/samples/adversarial/arms_meet.jsonl");
+  EXPECT_EQ(contacts, 0);
+  EXPECT_EQ(s["arm_arm_contacts"], 0) << s.dump();
+  EXPECT_EQ(s["interventions"], 0) << s.dump();
+  EXPECT_EQ(s["recoveries"], 0) << s.dump();
+  int refused = 0;
+  for (const auto& [reason, n] : s["rejections"].items()) refused += n.get<int>();
+  EXPECT_GE(refused, 5) << s.dump();
 }
 
 INSTANTIATE_TEST_SUITE_P(Robots, EpisodeSafetyTest, ::testing::Values("yam", "arx_x5"));
