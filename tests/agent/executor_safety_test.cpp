@@ -152,9 +152,12 @@ TEST(ExecutorSafety, TheMonitorStopsWhatThePlanCheckLetThroughAndTheArmsEndApart
   EXPECT_EQ(f.safety.status_json()["interventions"], 1);
 }
 
-// The profile with the scene's table (assets/scenes/tabletop.xml) as a contact zone.
+// The profile with only the scene's table (assets/scenes/tabletop.xml) as a contact zone: no
+// workspace box, whose floor would refuse the wrist first.
 robot::RobotProfile with_table() {
   auto profile = robot::load_robot_profile("yam");
+  profile.safety.obstacles.clear();
+  profile.safety.workspace.clear();
   safety::Obstacle table;
   table.name = "table";
   table.pose.position = {0.3, 0.0, -0.02};

@@ -4,25 +4,13 @@
 
 #include "gptpolicy/kinematics/ik.hpp"
 #include "gptpolicy/robot/robot_profile.hpp"
+#include "safety_test_support.hpp"
 
 namespace gptpolicy::safety {
 namespace {
 
-const robot::RobotProfile& profile(const std::string& name) {
-  static const robot::RobotProfile yam = robot::load_robot_profile("yam");
-  static const robot::RobotProfile arx = robot::load_robot_profile("arx_x5");
-  return name == "yam" ? yam : arx;
-}
-
-CollisionModel model_of(const robot::RobotProfile& p, const SafetySettings& s) {
-  std::vector<std::string> names;
-  std::vector<geometry::Pose> mounts;
-  for (const auto& a : p.arms) {
-    names.push_back(a.name);
-    mounts.push_back(a.base_in_world);
-  }
-  return CollisionModel::build(p.model, p.urdf, names, mounts, s);
-}
+using testing::model_of;
+using testing::profile;
 
 class BothRobots : public ::testing::TestWithParam<std::string> {};
 

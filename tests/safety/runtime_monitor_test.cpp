@@ -124,3 +124,38 @@ TEST(RuntimeMonitor, UnknownContactSensingFallsBackOnTheGeometry) {
 
 }  // namespace
 }  // namespace gptpolicy::safety
+
+namespace gptpolicy::safety {
+namespace {
+
+TEST(RuntimeMonitor, BetweenMeasurementsTheClosingSpeedBoundsTheSeparationAndContactsStillStop) {
+  Approach ap;
+  const auto& st = ap.model.settings();
+  RuntimeMonitor mon(ap.model);
+  auto tick = [&](double t, double a, int contacts) {
+    TickMeasurement m;
+    m.time_s = t;
+    m.joints = ap.at(a);
+    m.arm_arm_contacts = contacts;
+    return m;
+  };
+  const double d0 = ap.separation(0.0), near = ap.turn_for(0.02);
+  EXPECT_FALSE(mon.check(tick(0.0, 0.0, 0)));
+  EXPECT_NEAR(mon.counters().min_separation_m, d0, 1e-6);
+  // Arms cannot reach the near-miss distance this soon: the jump is not measured.
+  const double soonest = (d0 - st.near_miss_m) / st.max_closing_speed_mps;
+  EXPECT_FALSE(mon.check(tick(0.5 * soonest, near, 0)));
+  EXPECT_EQ(mon.counters().near_misses, 0);
+  EXPECT_NEAR(mon.counters().min_separation_m, d0, 1e-6);
+  // A sensed contact is looked at every tick.
+  const auto stop = mon.check(tick(0.6 * soonest, near, 1));
+  ASSERT_TRUE(stop);
+  EXPECT_EQ(stop->reason, "arm_arm_contact");
+  // Once they could have, the separation is measured again.
+  mon.observe(tick(soonest + 1e-6, near, 0));
+  EXPECT_EQ(mon.counters().near_misses, 1);
+  EXPECT_NEAR(mon.counters().min_separation_m, 0.02, 1e-6);
+}
+
+}  // namespace
+}  // namespace gptpolicy::safety

@@ -60,12 +60,33 @@ void RuntimeMonitor::update(const TickMeasurement& m, double separation) {
   const bool near = separation < model_.settings().near_miss_m;
   if (near && !in_near_miss_) ++counters_.near_misses;
   in_near_miss_ = near;
-  if (std::isfinite(separation))
+  // Only measurements, never the bounds between them, make the smallest separation.
+  if (measured_now_ && std::isfinite(separation))
     counters_.min_separation_m = std::min(counters_.min_separation_m, separation);
 }
 
+Separation RuntimeMonitor::measure(const TickMeasurement& m) {
+  const auto& st = model_.settings();
+  if (m.time_s >= next_measure_s_ || m.time_s < last_time_s_) {
+    last_ = measured_separation(model_, m, scratch_);
+    last_time_s_ = m.time_s;
+    measured_now_ = true;
+    // Far apart: the gap cannot shrink to the near-miss distance before this time.
+    next_measure_s_ = std::isfinite(last_.distance_m) && last_.distance_m > st.near_miss_m
+                          ? m.time_s + (last_.distance_m - st.near_miss_m) / st.max_closing_speed_mps
+                          : m.time_s;
+    return last_;
+  }
+  // A lower bound of the separation now, from the last measurement and the closing speed.
+  measured_now_ = false;
+  Separation bound = last_;
+  bound.exact = false;
+  bound.distance_m = last_.distance_m - (m.time_s - last_time_s_) * st.max_closing_speed_mps;
+  return bound;
+}
+
 std::optional<Intervention> RuntimeMonitor::check(const TickMeasurement& m) {
-  const Separation sep = measured_separation(model_, m, scratch_);
+  const Separation sep = measure(m);
   update(m, sep.distance_m);
   Intervention out;
   out.body_a = sep.a.name;
@@ -83,13 +104,14 @@ std::optional<Intervention> RuntimeMonitor::check(const TickMeasurement& m) {
   return out;
 }
 
-void RuntimeMonitor::observe(const TickMeasurement& m) {
-  update(m, measured_separation(model_, m, scratch_).distance_m);
-}
+void RuntimeMonitor::observe(const TickMeasurement& m) { update(m, measure(m).distance_m); }
 
 void RuntimeMonitor::reset() {
   counters_ = SafetyCounters{};
   in_contact_ = in_near_miss_ = false;
+  last_ = Separation{};
+  last_time_s_ = 0.0;
+  next_measure_s_ = -1e300;
 }
 
 }  // namespace gptpolicy::safety

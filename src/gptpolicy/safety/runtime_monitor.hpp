@@ -59,6 +59,14 @@ class RuntimeMonitor {
   const CollisionModel& model_;
   CollisionScratch scratch_;
   SafetyCounters counters_;
+  //! The separation last measured and no exact measurement needed before this time: the arms
+  //! cannot close the gap to near_miss_m sooner at max_closing_speed_mps (sensed contacts are
+  //! still looked at every tick).
+  Separation measure(const TickMeasurement& m);
+  Separation last_;
+  double last_time_s_ = 0.0;
+  double next_measure_s_ = -1e300;
+  bool measured_now_ = false;  //!< this tick's separation was measured, not bounded
   bool in_contact_ = false, in_near_miss_ = false;
 };
 

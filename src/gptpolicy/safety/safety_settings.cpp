@@ -129,7 +129,8 @@ SafetySettings parse_safety_settings(const json& section, const std::string& ori
   const std::string f = "safety";
   in.only(section, f,
           {"$comment", "enabled", "min_separation_m", "near_miss_m", "hard_margin_m",
-           "joint_limit_margin_rad", "max_tcp_travel_m", "fingertip_contact_depth_m",
+           "joint_limit_margin_rad", "max_tcp_travel_m", "max_closing_speed_mps",
+           "fingertip_contact_depth_m",
            "fingertip_links", "mounted_links", "obstacles", "workspace"});
   out.enabled = in.boolean(section, f, "enabled", out.enabled);
   out.min_separation_m = in.number(section, f, "min_separation_m", out.min_separation_m, 0.0);
@@ -138,6 +139,8 @@ SafetySettings parse_safety_settings(const json& section, const std::string& ori
   out.joint_limit_margin_rad =
       in.number(section, f, "joint_limit_margin_rad", out.joint_limit_margin_rad, 0.0);
   out.max_tcp_travel_m = in.number(section, f, "max_tcp_travel_m", out.max_tcp_travel_m, 0.0, false);
+  out.max_closing_speed_mps =
+      in.number(section, f, "max_closing_speed_mps", out.max_closing_speed_mps, 0.0, false);
   out.fingertip_contact_depth_m =
       in.number(section, f, "fingertip_contact_depth_m", out.fingertip_contact_depth_m, 0.0);
   if (out.hard_margin_m > out.min_separation_m)
