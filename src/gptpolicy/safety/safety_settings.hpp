@@ -41,7 +41,7 @@ struct SafetySettings {
   double max_tcp_travel_m = 1.5;    //!< TCP path length per arm and request
   //! Bound on how fast any two points of the arms approach (m/s): the monitor measures the
   //! separation again only when the arms could have closed the gap to near_miss_m.
-  double max_closing_speed_mps = 4.0;
+  double max_closing_speed_mps = 5.0;
   double fingertip_contact_depth_m = 0.005;  //!< how far a fingertip may press into a zone
   std::vector<std::string> fingertip_links;  //!< links allowed to touch contact zones
   std::vector<std::string> mounted_links;    //!< links that sit on the table (never checked
