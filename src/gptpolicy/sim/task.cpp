@@ -127,6 +127,10 @@ nlohmann::json Task::describe() const {
           {"oracle", has_oracle_}};
 }
 
+HumanScript Task::human_script(SimRobot&, std::uint32_t) const {
+  throw std::logic_error("task " + id() + " has no scripted human demonstration");
+}
+
 const std::map<std::string, TaskFactory>& task_kinds() {
   // A new kind of task adds its line here; nothing else outside sim/ changes.
   static const std::map<std::string, TaskFactory> kinds = {

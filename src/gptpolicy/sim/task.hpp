@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "gptpolicy/perception/image.hpp"
+#include "gptpolicy/sim/human_demonstrator.hpp"
 #include "gptpolicy/sim/sim_robot.hpp"
 
 namespace gptpolicy::sim {
@@ -84,6 +85,14 @@ class Task {
   virtual perception::Image render_goal(const robot::RobotProfile& profile, std::uint32_t seed,
                                         int width = 640, int height = 480) const;
   bool has_goal_image() const { return supports("goal_image"); }
+  //! Bodies of the task's objects the simulated human demonstrator may grasp (their welds are
+  //! compiled into the human demonstration's scene); empty for a task without one.
+  virtual std::vector<std::string> human_graspable() const { return {}; }
+  //! The scripted human demonstration on robot's scene after reset(robot, seed) (the hand's
+  //! path and grasps; privileged state allowed). Throws std::logic_error for a task without one.
+  virtual HumanScript human_script(SimRobot& robot, std::uint32_t seed) const;
+  //! Whether `demo human` can render this task.
+  virtual bool has_human_demo() const { return false; }
   //! The `gptpolicy tasks --json` entry: id, title, kind, conditions, instructions, success,
   //! progress, thresholds, references, oracle.
   nlohmann::json describe() const;
