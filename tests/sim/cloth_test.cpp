@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <tuple>
+
 #include "gptpolicy/robot/robot_profile.hpp"
 #include "gptpolicy/sim/sim_robot.hpp"
 
@@ -42,6 +44,26 @@ TEST(Cloth, SpecRefusesUnknownKeysAndAnEvenCount) {
   const ClothSpec s = parse_cloth_spec(json{{"count", 9}, {"rgba", {1, 0, 0, 1}}}, "towel.");
   EXPECT_EQ(s.count, 9);
   EXPECT_EQ(cloth_root_name(s), "towelB4_4");
+}
+
+TEST(Cloth, CondimAndPriorityOfTheNodesReachTheCompiledModel) {
+  EXPECT_THROW(parse_cloth_spec(json{{"condim", 5}}, "towel."), std::runtime_error);
+  EXPECT_THROW(parse_cloth_spec(json{{"priority", -1}}, "towel."), std::runtime_error);
+  EXPECT_THROW(parse_cloth_spec(json{{"priority", "high"}}, "towel."), std::runtime_error);
+  const ClothSpec plain;
+  const ClothSpec tuned = parse_cloth_spec(json{{"condim", 4}, {"priority", 1}}, "towel.");
+  for (const auto& [spec, condim, priority] : {std::tuple{plain, 3, 0}, std::tuple{tuned, 4, 1}}) {
+    SimRobot robot(robot::load_robot_profile("yam"), cloth_xml(spec), {.cameras = false});
+    const mjModel* m = robot.model();
+    int nodes = 0;
+    for (const int b : cloth_node_bodies(m, spec))
+      for (int g = m->body_geomadr[b]; g < m->body_geomadr[b] + m->body_geomnum[b]; ++g) {
+        ++nodes;
+        EXPECT_EQ(m->geom_condim[g], condim);
+        EXPECT_EQ(m->geom_priority[g], priority);
+      }
+    EXPECT_EQ(nodes, spec.count * spec.count);
+  }
 }
 
 }  // namespace

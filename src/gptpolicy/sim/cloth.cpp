@@ -30,9 +30,10 @@ std::string numbers_text(const Eigen::VectorXd& v) {
 
 ClothSpec parse_cloth_spec(const json& obj, const std::string& path) {
   static const std::set<std::string> known = {
-      "$comment",   "name",        "count",       "spacing_m",     "node_radius_m",
-      "node_mass_kg", "joint_damping", "joint_stiffness", "friction", "rgba",
-      "solref",     "solimp",      "skin_inflate_m", "wrinkle_rad"};
+      "$comment",       "name",         "count",         "spacing_m",
+      "node_radius_m",  "node_mass_kg", "joint_damping", "joint_stiffness",
+      "friction",       "rgba",         "solref",        "solimp",
+      "skin_inflate_m", "wrinkle_rad",  "condim",        "priority"};
   TaskSpecReader r;
   ClothSpec s;
   try {
@@ -60,6 +61,21 @@ ClothSpec parse_cloth_spec(const json& obj, const std::string& path) {
     s.wrinkle_rad = r.number_or(obj, path, "wrinkle_rad", s.wrinkle_rad);
     if (s.joint_damping < 0 || s.joint_stiffness < 0 || s.wrinkle_rad < 0 || s.wrinkle_rad > 1)
       throw std::runtime_error("damping and stiffness must be >= 0, wrinkle_rad in [0, 1]");
+    if (obj.contains("condim")) {
+      r.field = path + "condim";
+      const json& c = obj["condim"];
+      if (!c.is_number_integer() || (c.get<long long>() != 1 && c.get<long long>() != 3 &&
+                                     c.get<long long>() != 4 && c.get<long long>() != 6))
+        throw std::runtime_error("must be 1, 3, 4 or 6");
+      s.condim = static_cast<int>(c.get<long long>());
+    }
+    if (obj.contains("priority")) {
+      r.field = path + "priority";
+      const json& c = obj["priority"];
+      if (!c.is_number_integer() || c.get<long long>() < 0 || c.get<long long>() > 10)
+        throw std::runtime_error("must be an integer in [0, 10]");
+      s.priority = static_cast<int>(c.get<long long>());
+    }
     if (obj.contains("friction")) {
       const auto f = r.numbers(obj, path, "friction", 3);
       for (int i = 0; i < 3; ++i) s.friction[i] = f[i];
@@ -99,7 +115,8 @@ std::string cloth_xml(const ClothSpec& s) {
     << "    <geom type=\"sphere\" size=\"" << num(s.node_radius_m) << "\" rgba=\"" << rgba
     << "\" mass=\"" << num(s.node_mass_kg) << "\" friction=\"" << num(s.friction[0]) << " "
     << num(s.friction[1]) << " " << num(s.friction[2]) << "\" solref=\"" << s.solref
-    << "\" solimp=\"" << s.solimp << "\"/>\n"
+    << "\" solimp=\"" << s.solimp << "\" condim=\"" << s.condim << "\" priority=\"" << s.priority
+    << "\"/>\n"
     << "  </composite>\n"
     << "</body>\n";
   return x.str();
@@ -152,7 +169,8 @@ std::vector<Eigen::Vector3d> cloth_nodes(SimRobot& robot, const ClothSpec& s) {
   std::vector<Eigen::Vector3d> out;
   out.reserve(bodies.size());
   const mjData* d = robot.data();
-  for (const int b : bodies) out.emplace_back(d->xpos[3 * b], d->xpos[3 * b + 1], d->xpos[3 * b + 2]);
+  for (const int b : bodies)
+    out.emplace_back(d->xpos[3 * b], d->xpos[3 * b + 1], d->xpos[3 * b + 2]);
   return out;
 }
 

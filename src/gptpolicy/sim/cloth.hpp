@@ -8,11 +8,10 @@
 
 #include <array>
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "gptpolicy/geometry/pose.hpp"
 
@@ -22,19 +21,23 @@ class SimRobot;
 
 //! A cloth's numbers (a task file's "towel" object; every field has a default).
 struct ClothSpec {
-  std::string name = "towel";  //!< body prefix: nodes are <name>B<i>_<j>
-  int count = 7;               //!< nodes per side (odd: the centre node is the root)
-  double spacing_m = 0.033;    //!< node spacing; the cloth is (count - 1) * spacing wide
+  std::string name = "towel";    //!< body prefix: nodes are <name>B<i>_<j>
+  int count = 7;                 //!< nodes per side (odd: the centre node is the root)
+  double spacing_m = 0.033;      //!< node spacing; the cloth is (count - 1) * spacing wide
   double node_radius_m = 0.005;  //!< collision sphere of each node (half the cloth's thickness)
   double node_mass_kg = 0.003;
-  double joint_damping = 0.002;       //!< of the "main" hinge joints
-  double joint_stiffness = 0.0;       //!< of the "main" hinge joints (0: limp)
+  double joint_damping = 0.002;  //!< of the "main" hinge joints
+  double joint_stiffness = 0.0;  //!< of the "main" hinge joints (0: limp)
   std::array<double, 3> friction = {1.0, 0.005, 0.0001};
   std::array<double, 4> rgba = {0.8, 0.1, 0.1, 1.0};
-  std::string solref = "0.01 1";        //!< node contacts
+  std::string solref = "0.01 1";  //!< node contacts
   std::string solimp = "0.95 0.99 0.001";
   double skin_inflate_m = 0.002;
   double wrinkle_rad = 0.0;  //!< seeded hinge angles up to this at reset (slight wrinkles)
+  int condim = 3;  //!< of the node contacts: 3 sliding friction, 4 adds torsional, 6 rolling
+  //! MuJoCo geom priority of the nodes: above the other geom's, the node's friction, solref and
+  //! solimp alone decide its contacts (a finger pad's softer defaults are not mixed in).
+  int priority = 0;
 
   double width_m() const { return (count - 1) * spacing_m; }
 };
