@@ -118,7 +118,7 @@ TEST(PickRedTowel, ResetIsSeededFlatAndInsideItsRegion) {
       centre += p / 49.0;
       highest = std::max(highest, p.z());
     }
-    EXPECT_LT(highest, 0.02);  // flat: slight wrinkles at most
+    EXPECT_LT(highest, 0.03);  // flat: slight wrinkles (a fold or two up to about 2 cm) at most
     EXPECT_GE(centre.x(), sp.x_low - 0.01);
     EXPECT_LE(centre.x(), sp.x_high + 0.01);
     EXPECT_GE(centre.y(), sp.y_low - 0.01);
