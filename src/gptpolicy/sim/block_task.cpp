@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "gptpolicy/sim/human_demonstrator.hpp"
 #include "gptpolicy/sim/oracle.hpp"
 #include "gptpolicy/sim/task_spec_reader.hpp"
 
@@ -187,6 +188,55 @@ perception::Image BlockArrangementTask::render_goal(const robot::RobotProfile& p
 std::unique_ptr<Oracle> BlockArrangementTask::make_oracle(SimRobot& robot) const {
   if (!success_) return nullptr;
   return std::make_unique<PickPlaceOracle>(*this, robot);
+}
+
+std::vector<std::string> BlockArrangementTask::human_graspable() const {
+  std::vector<std::string> names;
+  if (success_)
+    for (const auto& b : blocks_) names.push_back(b.name);
+  return names;
+}
+
+HumanScript BlockArrangementTask::human_script(SimRobot& robot, std::uint32_t /*seed*/) const {
+  if (!success_) return Task::human_script(robot, 0);
+  constexpr double kCarryHeight_m = 0.13;  // above every block on the table
+  constexpr double kSpeed_mps = 0.4;       // an unhurried hand
+  // The fingers' heading nearest the hand's rest heading that is square to the block.
+  const auto heading = [](double block_yaw) {
+    const double rest = human_rest_pose().yaw;
+    return rest - quarter_turn_wrap(rest - block_yaw);
+  };
+  HumanScript script;
+  Eigen::Vector3d at = human_rest_pose().position;
+  const auto key = [&](const Eigen::Vector3d& p, double yaw, double min_s, std::string note) {
+    HandKeyframe k;
+    k.position = p;
+    k.yaw = yaw;
+    k.duration_s = std::max(min_s, (p - at).norm() / kSpeed_mps);
+    k.note = std::move(note);
+    at = p;
+    script.keyframes.push_back(k);
+    return script.keyframes.size() - 1;
+  };
+  for (const auto& b : blocks_) {
+    const auto truth = robot.body(b.name);
+    const Eigen::Vector3d start = truth.pose.position;
+    const double pick_yaw = heading(block_yaw(truth.pose.orientation));
+    const double place_yaw = heading(b.target->z());
+    const std::string colour = b.name.substr(0, b.name.find('_'));
+    key({start.x(), start.y(), kCarryHeight_m}, pick_yaw, 0.8,
+        "reach over the " + colour + " block");
+    script.keyframes[key(start, pick_yaw, 0.6, "grasp the " + colour + " block")].grasp = b.name;
+    key({start.x(), start.y(), kCarryHeight_m}, pick_yaw, 0.5, "lift the " + colour + " block");
+    key({b.target->x(), b.target->y(), kCarryHeight_m}, place_yaw, 0.8,
+        "carry the " + colour + " block to its slot");
+    // 1 mm above the rest height: the block drops onto the table when released.
+    const Eigen::Vector3d slot(b.target->x(), b.target->y(), b.half_size.z() + 0.001);
+    script.keyframes[key(slot, place_yaw, 0.6, "place the " + colour + " block")].release = true;
+    key({slot.x(), slot.y(), kCarryHeight_m}, place_yaw, 0.4, "");
+  }
+  script.hold_end_s = 1.0;
+  return script;
 }
 
 }  // namespace gptpolicy::sim

@@ -2,9 +2,8 @@
 // seeded poses, each with an optional target slot; success when every block rests in its slot.
 #pragma once
 
-#include <optional>
-
 #include <Eigen/Core>
+#include <optional>
 
 #include "gptpolicy/sim/task.hpp"
 
@@ -44,6 +43,12 @@ class BlockArrangementTask : public Task {
   //! Blocks at their targets (the same for every seed).
   perception::Image render_goal(const robot::RobotProfile& profile, std::uint32_t seed,
                                 int width = 640, int height = 480) const override;
+  //! The blocks (a task with targets; none without).
+  std::vector<std::string> human_graspable() const override;
+  //! The human picks each block, in the file's order, from where it lies and places it in its
+  //! slot, square to the table: above, down, grasp, up, over the slot, down, release, up.
+  HumanScript human_script(SimRobot& robot, std::uint32_t seed) const override;
+  bool has_human_demo() const override { return has_targets(); }
 
  private:
   std::vector<BlockSpec> blocks_;
