@@ -26,6 +26,9 @@ void add_demo_commands(CLI::App& app);
 //! `demo record`, registered under `demo` by add_demo_commands
 void add_demo_record_command(CLI::App& demo);
 
+//! `demo human`, registered under `demo` by add_demo_commands
+void add_demo_human_command(CLI::App& demo);
+
 //! `eval PLAN`, `eval merge`, `report DIR`
 void add_eval_commands(CLI::App& app);
 

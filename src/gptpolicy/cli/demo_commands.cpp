@@ -135,6 +135,7 @@ void add_demo_commands(CLI::App& app) {
   auto* demo = app.add_subcommand("demo", "Prepare and record demonstrations");
   demo->require_subcommand(1);
   add_demo_record_command(*demo);
+  add_demo_human_command(*demo);
 
   auto f = std::make_shared<PrepareFlags>();
   auto* prepare = demo->add_subcommand(

@@ -16,6 +16,7 @@
 #include "gptpolicy/data_paths.hpp"
 #include "gptpolicy/interrupt.hpp"
 #include "gptpolicy/record/video_encoder.hpp"
+#include "gptpolicy/sim/human_demonstrator.hpp"
 
 namespace gptpolicy::cli {
 namespace {
@@ -61,6 +62,8 @@ void remove_stale_temporaries(const fs::path& cache) {
 }  // namespace
 
 json ReferenceSpec::to_json() const {
+  if (source == "human")  // a human demonstration has one view and no decisions
+    return {{"source", source}, {"seed", seed}, {"keyframes", keyframes}, {"fps", fps}};
   return {{"seed", seed},
           {"cameras", cameras},
           {"keyframes", keyframes},
@@ -69,14 +72,15 @@ json ReferenceSpec::to_json() const {
 }
 
 bool is_recorded_condition(const std::string& condition) {
-  return condition == "robot_video" || condition == "robot_video_action";
+  return condition == "robot_video" || condition == "robot_video_action" ||
+         condition == "human_video";
 }
 
 ReferenceSpec reference_spec(const sim::Task& task, const std::string& condition) {
   const std::string where = "task " + task.id() + ": references." + condition;
   if (!is_recorded_condition(condition))
     throw ConfigError("--context",
-                      "task references are recorded for robot_video and "
+                      "task references are made for human_video, robot_video and "
                       "robot_video_action, not " +
                           condition);
   if (!task.supports(condition))
@@ -98,6 +102,15 @@ ReferenceSpec reference_spec(const sim::Task& task, const std::string& condition
                                          std::to_string(lo) + ", " + std::to_string(hi) + "]");
     return static_cast<long>(f->get<long long>());
   };
+  if (condition == "human_video") {
+    s.source = "human";
+    s.fps = 15.0;
+    for (const char* key : {"cameras", "max_decisions"})
+      if (e.contains(key))
+        throw ConfigError("--context", where + "." + key +
+                                           ": a human demonstration has one view and no "
+                                           "decisions; give seed, keyframes and fps");
+  }
   s.seed = static_cast<unsigned>(integer("seed", 0, 0xffffffffL, s.seed));
   s.keyframes = static_cast<int>(integer("keyframes", 0, 24, 0));
   s.max_decisions = static_cast<int>(integer("max_decisions", 1, 10000, s.max_decisions));
@@ -147,6 +160,104 @@ fs::path TaskReference::for_condition(const std::string& condition) const {
   return condition == "robot_video_action" ? video_action() : video();
 }
 
+namespace {
+
+// The entry appears whole or not at all; an older one (refresh) goes first.
+bool install_entry(TempDir& tmp, const fs::path& cache, const std::string& key,
+                   const fs::path& dir) {
+  std::error_code ec;
+  if (fs::exists(dir, ec)) {
+    const fs::path old = cache / (kTempPrefix + key + "-old-" + std::to_string(::getpid()));
+    fs::rename(dir, old, ec);
+    fs::remove_all(old, ec);
+  }
+  fs::rename(tmp.path(), dir, ec);
+  if (ec) {
+    // Another process may have made the same entry meanwhile: it is the same content.
+    if (fs::is_regular_file(dir / "reference.json")) return false;
+    throw std::runtime_error("cannot rename " + tmp.path().string() + " to " + dir.string() + ": " +
+                             ec.message());
+  }
+  tmp.release();
+  return true;
+}
+
+// A human_video entry: the task's human demonstration rendered into DIR/human and prepared as
+// a human video (one view, heuristic keyframes at spec.keyframes) into DIR/video.
+TaskReference make_human_reference(const sim::Task& task, const robot::RobotProfile& profile,
+                                   const ReferenceSpec& spec, const fs::path& cache,
+                                   const std::string& key, TaskReference ref,
+                                   std::ostream& progress) {
+  if (!task.has_human_demo())
+    throw ConfigError("--context", "task " + task.id() +
+                                       " lists a human_video reference but has no scripted "
+                                       "human demonstration");
+  std::error_code ec;
+  const fs::path tmp_path = cache / (kTempPrefix + key + "-" + std::to_string(::getpid()));
+  fs::remove_all(tmp_path, ec);
+  fs::create_directories(cache, ec);
+  if (ec) throw std::runtime_error("cannot create " + cache.string() + ": " + ec.message());
+  remove_stale_temporaries(cache);
+  fs::create_directories(tmp_path, ec);
+  if (ec) throw std::runtime_error("cannot create " + tmp_path.string() + ": " + ec.message());
+  TempDir tmp(tmp_path);
+  progress << "task reference: rendering the human demonstration of " << task.id() << " seed "
+           << spec.seed << " on " << profile.name << " into " << ref.dir.string() << "\n";
+  const interrupt::SigintScope sigint;  // Ctrl+C stops between frames and removes the temporary
+  sim::HumanDemoOptions o;
+  o.seed = spec.seed;
+  o.fps = spec.fps;
+  o.progress = &progress;
+  sim::HumanDemoResult human;
+  try {
+    human = sim::render_human_demo(task, profile, o, tmp.path() / "human");
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError("--context", "task " + task.id() + " reference: " + e.what());
+  }
+  if (interrupt::requested()) throw std::runtime_error("task reference: interrupted");
+  for (const auto& w : human.warnings) progress << "task reference: warning: " << w << "\n";
+  context::DemoPreparationOptions p;
+  p.views = {{sim::kHumanViewCamera, human.video}};
+  p.mode = context::DemoMode::video;
+  p.source = "human";
+  p.instruction = task.instruction_for("human_video");
+  p.title = task.id() + " human demonstration (seed " + std::to_string(spec.seed) + ")";
+  p.stages = context::load_stage_notes(tmp.path() / "human" / "stages.json");
+  if (spec.keyframes > 0) {
+    // The paper's human references have 6-8 keyframes: the count is a target and a cap.
+    p.selection.heuristic_target = spec.keyframes;
+    p.selection.max_keyframes = spec.keyframes;
+  }
+  p.out = tmp.path() / "video";
+  p.progress = &progress;
+  progress << "task reference: preparing video\n";
+  json prepared;
+  try {
+    const auto r = context::prepare_demonstration(p);
+    prepared = {{"video", {{"keyframes", r.demo.keyframes.size()}, {"warnings", r.warnings}}}};
+  } catch (const context::DemoPreparationError& e) {
+    throw std::runtime_error("task reference: video: " + std::string(context::to_string(e.code())) +
+                             ": " + e.what());
+  }
+  if (interrupt::requested()) throw std::runtime_error("task reference: interrupted");
+  agent::write_json_file(tmp.path() / "reference.json", {{"version", kTaskReferenceVersion},
+                                                         {"code_sha256", kReferenceInputsDigest},
+                                                         {"task", task.id()},
+                                                         {"robot", profile.name},
+                                                         {"spec", spec.to_json()},
+                                                         {"source", "human"},
+                                                         {"duration_s", human.duration_s},
+                                                         {"grasped", human.grasped},
+                                                         {"missed", human.missed},
+                                                         {"prepared", prepared}});
+  if (!install_entry(tmp, cache, key, ref.dir)) return ref;
+  ref.generated = true;
+  progress << "task reference: ready: " << ref.dir.string() << "\n";
+  return ref;
+}
+
+}  // namespace
+
 TaskReference ensure_task_reference(const sim::Task& task, const robot::RobotProfile& profile,
                                     const std::string& robot_option, const ReferenceSpec& spec,
                                     bool refresh, std::ostream& progress) {
@@ -166,6 +277,8 @@ TaskReference ensure_task_reference(const sim::Task& task, const robot::RobotPro
   std::error_code ec;
   const bool complete = fs::is_regular_file(ref.dir / "reference.json", ec);
   if (complete && !refresh) return ref;
+  if (spec.source == "human")
+    return make_human_reference(task, profile, spec, cache, key, std::move(ref), progress);
 
   agent::DemoRecordingConfig rc;
   rc.task = task.id();
@@ -238,20 +351,7 @@ TaskReference ensure_task_reference(const sim::Task& task, const robot::RobotPro
                           {"outcome", rec.status.value("outcome", "unlabeled")},
                           {"decisions", rec.result.decisions},
                           {"prepared", prepared}});
-  // The entry appears whole or not at all; an older one (refresh) goes first.
-  if (fs::exists(ref.dir, ec)) {
-    const fs::path old = cache / (kTempPrefix + key + "-old-" + std::to_string(::getpid()));
-    fs::rename(ref.dir, old, ec);
-    fs::remove_all(old, ec);
-  }
-  fs::rename(tmp.path(), ref.dir, ec);
-  if (ec) {
-    // Another process may have made the same entry meanwhile: it is the same content.
-    if (fs::is_regular_file(ref.dir / "reference.json")) return ref;
-    throw std::runtime_error("cannot rename " + tmp.path().string() + " to " + ref.dir.string() +
-                             ": " + ec.message());
-  }
-  tmp.release();
+  if (!install_entry(tmp, cache, key, ref.dir)) return ref;
   ref.generated = true;
   progress << "task reference: ready: " << ref.dir.string() << "\n";
   return ref;

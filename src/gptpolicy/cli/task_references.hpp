@@ -1,9 +1,10 @@
 // A task's own references for the demonstration conditions (issue 11): the task's scripted
 // oracle recorded with `demo record` from the seed its file names (references.<condition>:
 // {"seed", "cameras", "keyframes", "fps", "max_decisions"}), prepared in Video and in
-// Video + Action from the same keyframes, and cached by content (task file, robot profile,
-// reference spec, kTaskReferenceVersion, and the digest of the code and assets that make a
-// recording: kReferenceInputsDigest) so that it is made once and reproducibly.
+// Video + Action from the same keyframes; for human_video (issue 12: {"seed", "keyframes",
+// "fps"}) the task's human demonstration rendered and prepared as a human video; cached by content
+// (task file, robot profile, reference spec, kTaskReferenceVersion, and the digest of the code and
+// assets that make a recording: kReferenceInputsDigest) so that it is made once and reproducibly.
 #pragma once
 
 #include <filesystem>
@@ -29,10 +30,14 @@ struct ReferenceSpec {
   int keyframes = 0;                 //!< 0: the heuristic selector's default
   double fps = 2.0;                  //!< video frames per simulated second
   int max_decisions = 200;
+  //! "robot": the scripted oracle recorded (robot_video, robot_video_action); "human": the
+  //! task's scripted human demonstration rendered (human_video; one view, no actions).
+  std::string source = "robot";
   nlohmann::json to_json() const;
 };
 
-//! The demonstration conditions a recorded reference serves.
+//! The demonstration conditions a task reference made in the simulator serves: robot_video and
+//! robot_video_action (recorded), human_video (rendered by the human demonstrator).
 bool is_recorded_condition(const std::string& condition);
 
 //! references.<condition> of the task; throws agent::ConfigError("--context") when the task does
@@ -48,7 +53,9 @@ std::string task_reference_key(const sim::Task& task, const robot::RobotProfile&
                                const ReferenceSpec& spec);
 
 //! One cache entry: DIR/recording (videos, actions.jsonl, stages.json, recording.json),
-//! DIR/video and DIR/video_action (demo.json with the same images), DIR/reference.json.
+//! DIR/video and DIR/video_action (demo.json with the same images), DIR/reference.json; a human
+//! one: DIR/human (human.mp4, human.json, stages.json), DIR/video (demo.json, source human),
+//! DIR/reference.json.
 struct TaskReference {
   std::filesystem::path dir;
   bool generated = false;  //!< made now (false: found in the cache)
