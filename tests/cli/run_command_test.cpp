@@ -184,7 +184,8 @@ TEST(Tasks, ListsEveryTaskWithItsInstruction) {
   EXPECT_NE(sh(bin() + " run --task juggle --policy noop --out " + list.string() +
                ".run > /dev/null 2>&1"),
             0);
-  EXPECT_NE(sh(bin() + " run --context human_video --policy noop --out " + list.string() +
+  EXPECT_NE(sh(bin() + " run --task tabletop --context human_video --policy noop --out " +
+               list.string() +
                ".run2 > /dev/null 2>&1"),
             0);
   fs::remove(list);
@@ -246,7 +247,7 @@ TEST(Run, EveryBadOptionIsRefusedBeforeTheRunDirectoryExists) {
       {"--policy openai-chat", "--model"},
       {"--policy anthropic --model m --key-file " + missing_key.string(), "--key-file"},
       {"--policy noop --review-policy anthropic", "--review-model"},
-      {"--policy noop --context human_video", "--demo"},
+      {"--task tabletop --policy noop --context human_video", "--demo"},
       {"--policy noop --context none --demo /tmp", "--demo"},
       {"--policy noop --context robot_video --demo " + fresh("no-such-demo").string(), "--demo"},
       {"--policy noop --input " + fresh("no-such-input.json").string(), "--input"},

@@ -97,7 +97,7 @@ TEST(TasksCommand, TextShowsOneBlockPerTaskWithEverything) {
   EXPECT_NE(r.out.find("arrange_t_shape: " + t_shape["title"].get<std::string>() + "\n"),
             std::string::npos);
   EXPECT_NE(r.out.find("position_tolerance_m=0.015"), std::string::npos);
-  EXPECT_NE(r.out.find("  conditions: none, goal_image\n"), std::string::npos);
+  EXPECT_NE(r.out.find("  conditions: none, goal_image, human_video\n"), std::string::npos);
 }
 
 // A test asset tree: the shipped assets beside a task with recorded references.
@@ -231,8 +231,8 @@ TEST_F(TaskReferenceTest, ARunMakesTheReferenceOnceAndBothModesShareItsImages) {
 
 TEST_F(TaskReferenceTest, AConditionWithoutAReferenceIsRefusedBeforeAnythingIsWritten) {
   const fs::path run = root_ / "run";
-  // arrange_t_shape lists no robot demonstration.
-  for (const char* c : {"robot_video", "robot_video_action", "human_video"}) {
+  // arrange_t_shape lists no robot demonstration (its human_video one: human_reference_test).
+  for (const char* c : {"robot_video", "robot_video_action"}) {
     const auto r = run_binary(std::string("run --task arrange_t_shape --context ") + c +
                                   " --policy noop --out " + run.string(),
                               "", true);

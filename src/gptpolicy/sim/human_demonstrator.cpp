@@ -404,6 +404,8 @@ HumanDemoResult render_human_demo(const Task& task, const robot::RobotProfile& p
   if (interrupt::requested()) throw std::runtime_error("demo human: interrupted");
 
   HumanDemoResult r;
+  // What the task's checker says of the scene the human left (the arms never moved).
+  const TaskCheck check = task.check(robot);
   r.duration_s = frames / options.fps;
   r.frames = frames;
   json notes = json::array(), stages = json::array(), grasps = json::array();
@@ -444,6 +446,10 @@ HumanDemoResult render_human_demo(const Task& task, const robot::RobotProfile& p
                 {"grasps", grasps},
                 {"grasped", r.grasped},
                 {"missed", r.missed},
+                {"task_check",
+                 {{"has_criterion", check.has_criterion},
+                  {"success", check.success},
+                  {"progress", check.progress}}},
                 {"arm_joint_travel_rad", travel},
                 {"arm_joint_max_deviation_rad", deviation},
                 {"warnings", r.warnings}};
