@@ -11,6 +11,7 @@
 #include "gptpolicy/sim/tasks/remove_reinsert_plug.hpp"
 #include "gptpolicy/sim/tasks/arrange_fruit.hpp"
 #include "gptpolicy/sim/tasks/pick_red_towel.hpp"
+#include "gptpolicy/sim/tasks/pick_up_notebook.hpp"
 
 namespace gptpolicy::sim {
 namespace {
@@ -140,6 +141,7 @@ const std::map<std::string, TaskFactory>& task_kinds() {
       {"plug", &tasks::make_plug_task},
       {"fruit", &tasks::make_arrange_fruit},
       {"towel", &tasks::make_pick_red_towel},
+      {"notebook", &tasks::make_pick_up_notebook},
   };
   return kinds;
 }
