@@ -10,6 +10,7 @@
 #include "gptpolicy/sim/tasks/unscrew_bottle_cap.hpp"
 #include "gptpolicy/sim/tasks/remove_reinsert_plug.hpp"
 #include "gptpolicy/sim/tasks/arrange_fruit.hpp"
+#include "gptpolicy/sim/tasks/lemon_to_pink_plate.hpp"
 
 namespace gptpolicy::sim {
 namespace {
@@ -138,6 +139,7 @@ const std::map<std::string, TaskFactory>& task_kinds() {
       {"bottle_cap", &tasks::make_unscrew_bottle_cap},
       {"plug", &tasks::make_plug_task},
       {"fruit", &tasks::make_arrange_fruit},
+      {"hidden_plate", &tasks::make_hidden_plate},
   };
   return kinds;
 }
