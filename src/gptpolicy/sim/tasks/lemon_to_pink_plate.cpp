@@ -21,9 +21,10 @@ constexpr double kTowelPregrasp = 0.6;   //!< narrower: the neighbouring nodes s
 constexpr double kPlaceDrop = 0.004;     //!< the lemon is released this far above its rest
 constexpr double kPadClearance = 0.003;  //!< finger pads above the table at a grasp
 constexpr double kHeldMin = 0.1;         //!< a closed gripper above this holds the lemon
-constexpr double kTowelLift = 0.04;      //!< the pinched edge is dragged this high
-constexpr double kDragPast = 0.08;       //!< the towel's far edge ends this far past the plate
-constexpr int kTowelAttempts = 3;
+constexpr double kTowelLiftZ = 0.16;     //!< TCP height of the carry: the towel hangs clear
+constexpr double kTowelDropZ = 0.07;  //!< TCP height at which the towel is let go beside the plate
+constexpr double kTowelAside = 0.33;  //!< the drop point's distance from the plate's centre (y)
+constexpr int kTowelAttempts = 4;
 constexpr double kReach = 0.42;  //!< tool-down reach from a base the oracle plans for
 
 std::string numbers(const double* v, std::size_t n) {
@@ -286,16 +287,16 @@ class HiddenPlateOracle : public Oracle {
         return towel_approach();
       case Phase::towel_open:
         phase_ = Phase::towel_descend;
-        return gripper(towel_arm_, kTowelPregrasp, "open around the towel's edge");
+        return gripper(towel_arm_, kTowelPregrasp, "open above the towel");
       case Phase::towel_descend:
         phase_ = Phase::towel_close;
-        return move(towel_arm_, {{node_.x(), node_.y(), grasp_z(towel_arm_, 0.0), yaw_}},
-                    "lower the fingers around the towel's edge");
+        return move(towel_arm_, {{node_.x(), node_.y(), node_.z(), yaw_}},
+                    "lower the fingers around a fold of the towel");
       case Phase::towel_close:
-        phase_ = Phase::towel_drag;
-        return gripper(towel_arm_, 0.0, "pinch the towel's edge");
-      case Phase::towel_drag:
-        return towel_drag();
+        phase_ = Phase::towel_aside;
+        return gripper(towel_arm_, 0.0, "pinch the towel");
+      case Phase::towel_aside:
+        return towel_aside();
       case Phase::towel_release:
         phase_ = Phase::towel_retreat;
         return gripper(towel_arm_, kTowelPregrasp, "let go of the towel beside the plate");
@@ -355,7 +356,7 @@ class HiddenPlateOracle : public Oracle {
     towel_open,
     towel_descend,
     towel_close,
-    towel_drag,
+    towel_aside,
     towel_release,
     towel_retreat,
     towel_verify,
@@ -416,27 +417,30 @@ class HiddenPlateOracle : public Oracle {
 
   std::string towel_approach() {
     ++attempts_;
+    const auto& spec = task_.spec();
     const auto plate = robot_.body("plate").pose.position;
-    const auto nodes = cloth_nodes(robot_, task_.spec().towel);
-    // The edge node farthest toward the towel arm's side, nearest the plate's row; on the table.
-    double best = -1e9;
+    const double top = plate.z() + spec.plate_height_m;
+    const auto nodes = cloth_nodes(robot_, spec.towel);
+    // The node nearest the plate's centre: lifted there, the towel hangs on both sides of it,
+    // short enough to clear the plate (dragged by an edge, it wrapped round the far rim).
+    double best = 1e9;
     for (std::size_t i = 0; i < nodes.size(); ++i) {
-      const Eigen::Vector3d& n = nodes[i];
-      if (n.z() > task_.spec().towel.node_radius_m + 0.004) continue;
-      const double score = -side_ * (n.y() - plate.y()) - 0.5 * std::abs(n.x() - plate.x());
-      if (score > best) {
-        best = score;
+      const double d = (nodes[i] - plate).head<2>().norm();
+      if (d < best) {
+        best = d;
         node_index_ = static_cast<int>(i);
       }
     }
-    if (node_index_ < 0) return give_up_call("no towel edge lies on the table");
-    node_ = in_base(towel_arm_, nodes[static_cast<std::size_t>(node_index_)]);
+    const Eigen::Vector3d n = nodes[static_cast<std::size_t>(node_index_)];
+    node_ = in_base(towel_arm_, n);
+    // The pads' lower edge clears the plate's top (or the table) by the usual clearance.
+    node_.z() = grasp_z(towel_arm_, 0.0) + (n.z() > top ? top : 0.0);
     yaw_ = std::atan2(node_.y(), node_.x());
     std::vector<Eigen::Vector4d> path;
     lead_in(towel_arm_, path);
     path.push_back({node_.x(), node_.y(), kCruiseZ, yaw_});
     phase_ = Phase::towel_open;
-    return move(towel_arm_, path, "above the towel's edge beside the plate");
+    return move(towel_arm_, path, "above the towel's middle, over the hidden plate");
   }
 
   // Some towel node between both fingers of the towel arm (privileged contacts).
@@ -455,34 +459,23 @@ class HiddenPlateOracle : public Oracle {
     return false;
   }
 
-  std::string towel_drag() {
-    const std::string node =
-        cloth_node_name(task_.spec().towel, node_index_ / task_.spec().towel.count,
-                        node_index_ % task_.spec().towel.count);
+  // Lift the towel by its middle on a slant to beside the plate, on the towel arm's side, and
+  // lower it there: it hangs on both sides of the fingers, short enough to clear the plate.
+  // (Dragged by an edge it wrapped round the far rim and stretched; straight up from the plate
+  // the wrist met its joint limits.)
+  std::string towel_aside() {
     if (!pinched()) {
-      phase_ = attempts_ < kTowelAttempts ? Phase::towel_approach : Phase::lemon_approach;
-      return gripper(towel_arm_, kTowelPregrasp, "missed the towel's edge; open and retry");
+      // Lift and park before the next attempt (or the lemon): the arm must not stay low there.
+      phase_ = Phase::towel_retreat;
+      return gripper(towel_arm_, kTowelPregrasp, "missed the towel; open");
     }
     const auto plate = robot_.body("plate").pose.position;
-    const auto nodes = cloth_nodes(robot_, task_.spec().towel);
-    // The fingers' place now, whichever node they caught.
-    Eigen::Vector3d held = arm(towel_arm_).base_in_world.transform(tcp_of(towel_arm_));
-    held.z() = 0.0;
-    // Far enough that the towel's far edge passes the plate's near rim by kDragPast.
-    double far = 0.0;
-    for (const auto& n : nodes) far = std::max(far, side_ * (n.y() - plate.y()));
-    const double pull = far + task_.spec().plate_radius_m + kDragPast;
-    const Eigen::Vector3d end_world(held.x() - 0.04, held.y() - side_ * pull, 0.0);
-    const Eigen::Vector3d lift = in_base(towel_arm_, {held.x(), held.y(), 0.0});
-    const Eigen::Vector3d mid = in_base(towel_arm_, 0.5 * (held + end_world));
-    const Eigen::Vector3d end = in_base(towel_arm_, end_world);
-    const double z = grasp_z(towel_arm_, 0.0);
+    const Eigen::Vector3d drop =
+        in_base(towel_arm_, {plate.x() - 0.03, plate.y() - side_ * kTowelAside, 0.0});
     phase_ = Phase::towel_release;
     return move(towel_arm_,
-                {{lift.x(), lift.y(), z + kTowelLift, yaw_},
-                 {mid.x(), mid.y(), z + kTowelLift, yaw_},
-                 {end.x(), end.y(), z + 0.01, yaw_}},
-                "drag the towel off the plate to the side");
+                {{drop.x(), drop.y(), kTowelLiftZ, yaw_}, {drop.x(), drop.y(), kTowelDropZ, yaw_}},
+                "carry the towel beside the plate and lower it onto the table");
   }
 
   Eigen::Vector3d lemon_in_base() const {
