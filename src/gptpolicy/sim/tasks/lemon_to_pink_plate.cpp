@@ -443,20 +443,19 @@ class HiddenPlateOracle : public Oracle {
     return move(towel_arm_, path, "above the towel's middle, over the hidden plate");
   }
 
-  // Some towel node between both fingers of the towel arm (privileged contacts).
+  // The towel between the towel arm's fingers: each finger touches some node (one node, or a
+  // fold of two; privileged contacts).
   bool pinched() const {
     const auto& t = task_.spec().towel;
     const std::string arm = robot_.arm_names()[static_cast<std::size_t>(towel_arm_)];
+    bool a = false, b = false;
     for (int i = 0; i < t.count; ++i)
-      for (int j = 0; j < t.count; ++j) {
-        bool a = false, b = false;
+      for (int j = 0; j < t.count; ++j)
         for (const auto& c : robot_.contacts_of(cloth_node_name(t, i, j))) {
           a = a || c == arm + "_finger_a";
           b = b || c == arm + "_finger_b";
         }
-        if (a && b) return true;
-      }
-    return false;
+    return a && b;
   }
 
   // Lift the towel by its middle on a slant to beside the plate, on the towel arm's side, and
