@@ -12,6 +12,7 @@
 #include "gptpolicy/sim/tasks/arrange_fruit.hpp"
 #include "gptpolicy/sim/tasks/pick_red_towel.hpp"
 #include "gptpolicy/sim/tasks/pick_up_notebook.hpp"
+#include "gptpolicy/sim/tasks/lemon_to_pink_plate.hpp"
 
 namespace gptpolicy::sim {
 namespace {
@@ -142,6 +143,7 @@ const std::map<std::string, TaskFactory>& task_kinds() {
       {"fruit", &tasks::make_arrange_fruit},
       {"towel", &tasks::make_pick_red_towel},
       {"notebook", &tasks::make_pick_up_notebook},
+      {"hidden_plate", &tasks::make_hidden_plate},
   };
   return kinds;
 }
