@@ -71,6 +71,7 @@ class PickUpNotebookOracle : public Oracle {
     pitch_ = get("tool_pitch_rad", 0.0);
     raise_ = get("grip_raise_m", 0.012);
     approach_yaw_ = get("approach_yaw_rad", 0.0);
+    tilt_pitch_ = get("tilt_pitch_rad", 0.0);
     const Vector3d c = robot_.body(kBody).pose.position;
     arm_ = (c.y() >= 0.0 || robot_.profile().arms.size() < 2) ? 0 : 1;
     side_ = arm_ == 0 ? 1.0 : -1.0;
@@ -149,7 +150,11 @@ class PickUpNotebookOracle : public Oracle {
         const int n = 8;
         for (int i = 1; i <= n; ++i) {
           const Eigen::AngleAxisd r((tilt_ - lifted_) * i / n, tilt_axis());
-          path.push_back({pivot_ + r * (grip_ - pivot_), Quaterniond(r) * grip_tool_});
+          // The tip that let the forearm clear the table is taken out on the way up: at the
+          // top of the turn it put the wrist at a joint limit (5 of 20 seeds).
+          const Quaterniond tool =
+              Quaterniond(Eigen::AngleAxisd(tilt_pitch_ * i / n, pitch_axis())) * grip_tool_;
+          path.push_back({pivot_ + r * (grip_ - pivot_), Quaterniond(r) * tool});
         }
         tilted_ = path.back();
         aligned_ = Quaterniond(Eigen::AngleAxisd(tilt_ - lifted_, tilt_axis())) * square_tool_;
@@ -221,6 +226,7 @@ class PickUpNotebookOracle : public Oracle {
   bool jaw_up_ = true;    //!< the right arm's jaw axis up at the pinch; the left arm's is mirrored
   double pitch_ = 0.0;    //!< the level tool tipped down by this, lifting the wrist and forearm
   double raise_ = 0.012;  //!< TCP above the notebook's middle at the pinch
+  double tilt_pitch_ = 0.0;     //!< the jaws tipped further by this over the turn (rad)
   double approach_yaw_ = 0.25;  //!< the jaws' heading turned from the short side towards the table
   double lifted_ = 0.0;         //!< the notebook's tilt once pinched (rad)
   Phase phase_ = Phase::close;
@@ -231,6 +237,9 @@ class PickUpNotebookOracle : public Oracle {
   WorldPose tilted_;
   Quaterniond square_tool_, aligned_;  //!< the jaws square to the notebook: flat, stood up
   std::optional<Vector3d> expect_;     //!< where the last move should have brought the TCP
+
+  // Tipping the jaws down about this axis lifts the wrist.
+  Vector3d pitch_axis() const { return Vector3d::UnitZ().cross(approach_).normalized(); }
 
   // Turning about this axis raises the notebook's outer end (its inner bottom edge stays put).
   Vector3d tilt_axis() const { return outward_.cross(Vector3d::UnitZ()).normalized(); }
