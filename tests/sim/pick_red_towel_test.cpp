@@ -227,3 +227,36 @@ TEST(PickRedTowel, TheHumanScriptPinchesAGraspableEdgeNodeAndLiftsIt) {
 
 }  // namespace
 }  // namespace gptpolicy::sim::tasks
+
+namespace gptpolicy::sim::tasks {
+namespace {
+
+TEST(PickRedTowelHuman, TheScriptedHandLiftsTheTowelClearAndLaysItDownAgain) {
+  const auto task = make_task("pick_red_towel");
+  const auto profile = robot::load_robot_profile("yam");
+  SimRobot robot(
+      profile,
+      task->objects_xml() + human_hand_xml(task->human_graspable(), robot_body_names(profile)),
+      {.cameras = false});
+  task->reset(robot, 1000);
+  const auto& cloth = dynamic_cast<const PickRedTowelTask&>(*task).spec().cloth;
+  HumanHandPlayer player(robot, task->human_script(robot, 1000), 0.03);
+  double highest_lowest = -1.0;  // the towel's lowest point, at its highest while held
+  for (double t = 0.0; t < player.duration_s(); t += 0.1) {
+    player.advance_to(t);
+    if (!player.held().empty())
+      highest_lowest = std::max(highest_lowest, cloth_lowest_z(robot, cloth));
+  }
+  player.advance_to(player.duration_s());
+  int taken = 0;
+  for (const auto& e : player.events()) taken += !e.release && e.taken;
+  EXPECT_EQ(taken, 1);
+  EXPECT_GE(highest_lowest, 0.05);  // lifted clear, like the robot must
+  EXPECT_TRUE(player.held().empty());
+  EXPECT_LT(cloth_lowest_z(robot, cloth), 0.005);  // laid down on the table again
+  // The robot never moved: the check finds no grasp.
+  EXPECT_FALSE(task->check(robot).success);
+}
+
+}  // namespace
+}  // namespace gptpolicy::sim::tasks
