@@ -1,5 +1,7 @@
 #include "gptpolicy/sim/oracle_calls.hpp"
 
+#include <cmath>
+
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
@@ -71,6 +73,14 @@ double pad_reach_below_tcp(const SimRobot& robot, const std::string& arm) {
     below = std::max(below, (tr.transpose() * (pc + pr * corner - tc)).z());
   }
   return below;
+}
+
+double oracle_param(const json& params, const char* key, double fallback) {
+  if (!params.is_object()) return fallback;
+  const auto it = params.find(key);
+  return it != params.end() && it->is_number() && std::isfinite(it->get<double>())
+             ? it->get<double>()
+             : fallback;
 }
 
 }  // namespace gptpolicy::sim

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 namespace gptpolicy::sim {
 
 class SimRobot;
@@ -34,5 +36,9 @@ std::string give_up_call(const std::string& reason, const std::string& hindsight
 //! geometry in the current scene; 0.02 (a 4 cm pad centred on the TCP) when the model names
 //! neither `<arm>_pad_a` nor `<arm>_tcp`. Oracles keep the pads off the table with it.
 double pad_reach_below_tcp(const SimRobot& robot, const std::string& arm);
+
+//! An oracle's numeric parameter from its task file's "oracle" object (untrusted): the finite
+//! number at key, else fallback.
+double oracle_param(const nlohmann::json& params, const char* key, double fallback);
 
 }  // namespace gptpolicy::sim

@@ -80,10 +80,7 @@ class PickTowelOracle : public Oracle {
   PickTowelOracle(const PickRedTowelTask& task, SimRobot& robot, const json& params)
       : task_(task), robot_(robot) {
     const auto get = [&](const char* key, double fallback) {
-      const auto it = params.find(key);
-      return it != params.end() && it->is_number() && std::isfinite(it->get<double>())
-                 ? it->get<double>()
-                 : fallback;
+      return oracle_param(params, key, fallback);
     };
     clearance_ = get("pad_clearance_m", 0.002);
     cruise_z_ = get("cruise_z_m", 0.08);

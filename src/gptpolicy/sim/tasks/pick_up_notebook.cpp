@@ -56,10 +56,7 @@ class PickUpNotebookOracle : public Oracle {
   PickUpNotebookOracle(const PickUpNotebookTask& task, SimRobot& robot, const json& params)
       : task_(task), robot_(robot) {
     const auto get = [&](const char* key, double fallback) {
-      const auto it = params.find(key);
-      return it != params.end() && it->is_number() && std::isfinite(it->get<double>())
-                 ? it->get<double>()
-                 : fallback;
+      return oracle_param(params, key, fallback);
     };
     overhang_ = get("overhang_m", 0.065);
     edge_clearance_ = get("grip_edge_clearance_m", 0.04);

@@ -53,10 +53,7 @@ class UnscrewCapOracle : public Oracle {
   UnscrewCapOracle(const UnscrewBottleCapTask& task, SimRobot& robot, const json& params)
       : task_(task), robot_(robot) {
     const auto get = [&](const char* key, double fallback) {
-      const auto it = params.find(key);
-      return it != params.end() && it->is_number() && std::isfinite(it->get<double>())
-                 ? it->get<double>()
-                 : fallback;
+      return oracle_param(params, key, fallback);
     };
     stroke_ = get("stroke_rad", 2.6);
     center_offset_ = get("stroke_center_offset_rad", 0.0);
