@@ -15,8 +15,9 @@ gptpolicy_room_tests(kinematics gptpolicy_kinematics)
 gptpolicy_room_tests(motion gptpolicy_motion gptpolicy_robot)
 gptpolicy_room_tests(robot gptpolicy_robot)
 gptpolicy_room_tests(safety gptpolicy_safety gptpolicy_robot)
-# The task tests run their scripted oracles through the agent's episode runner.
-gptpolicy_room_tests(sim gptpolicy_sim gptpolicy_agent)
+# The task tests run their scripted oracles through the agent's episode runner; the human
+# demonstrator's tests encode with record's video encoder, as the CLI does.
+gptpolicy_room_tests(sim gptpolicy_sim gptpolicy_agent gptpolicy_record)
 gptpolicy_room_tests(perception gptpolicy_perception)
 gptpolicy_room_tests(context gptpolicy_context)
 find_package(PkgConfig REQUIRED)

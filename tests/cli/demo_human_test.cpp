@@ -189,6 +189,9 @@ TEST_F(HumanReferenceTest, ARunShowsTheHumanVideoMadeFromTheTaskFilesSeed) {
   const json demo_json = read_json(run / "inputs" / "task_reference" / "demo.json");
   EXPECT_EQ(demo_json["source"], "human");
   const json protocol = read_json(run / "protocol.json");
+  // The task file's own instruction for the condition, not the goal image's or the plain one.
+  EXPECT_EQ(protocol["instruction"],
+            read_json(kAssets / "tasks" / "arrange_t_shape.json")["instructions"]["human_video"]);
   const json& d = protocol["references"]["demonstrations"][0];
   EXPECT_EQ(d["origin"], "task");
   EXPECT_EQ(d["mode"], "human_video");

@@ -165,12 +165,34 @@ TEST(HumanDemonstrator, AMalformedScriptIsRefusedNamingTheKeyframe) {
   EXPECT_THROW(HumanHandPlayer(*s.robot, HumanScript{}, 0.03), std::runtime_error);
 }
 
+// What the CLI passes (cli::human_video_encoder): record's H.264 encoder.
+HumanDemoOptions encoding_options() {
+  HumanDemoOptions o;
+  o.encode_video = [](const std::vector<fs::path>& jpegs, double fps, const fs::path& out) {
+    const auto v = record::encode_video(jpegs, fps, out);
+    return v.ok ? std::string() : v.error;
+  };
+  return o;
+}
+
 TEST(HumanDemonstrator, ATaskWithoutAHumanDemoIsRefusedAndNothingIsWritten) {
   const auto task = make_task("tabletop");
   EXPECT_FALSE(task->has_human_demo());
   const fs::path dir = fresh("none");
-  EXPECT_THROW(render_human_demo(*task, robot::load_robot_profile("yam"), {}, dir),
+  EXPECT_THROW(render_human_demo(*task, robot::load_robot_profile("yam"), encoding_options(), dir),
                std::invalid_argument);
+  EXPECT_FALSE(fs::exists(dir));
+}
+
+TEST(HumanDemonstrator, WithoutAVideoEncoderNothingIsRenderedOrWritten) {
+  const auto task = make_task("arrange_t_shape");
+  const fs::path dir = fresh("no-encoder");
+  try {
+    render_human_demo(*task, robot::load_robot_profile("yam"), HumanDemoOptions{}, dir);
+    ADD_FAILURE() << "rendered without an encoder";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("no video encoder"), std::string::npos) << e.what();
+  }
   EXPECT_FALSE(fs::exists(dir));
 }
 
@@ -195,7 +217,7 @@ int skin_pixels(const perception::Image& im, const Eigen::Vector2d& centre, int 
 TEST(HumanDemonstrator, TheVideoDecodesShowsTheHandAndNoRobotMotion) {
   const auto task = make_task("arrange_t_shape");
   const auto profile = robot::load_robot_profile("yam");
-  HumanDemoOptions o;
+  HumanDemoOptions o = encoding_options();
   o.seed = 1000;
   o.fps = 4;
   const fs::path dir = fresh("video");
@@ -281,7 +303,7 @@ TEST(HumanDemonstrator, AnExistingNonEmptyDirectoryIsRefused) {
   const fs::path dir = fresh("busy");
   fs::create_directories(dir);
   std::ofstream(dir / "keep.txt") << "x";
-  EXPECT_THROW(render_human_demo(*task, robot::load_robot_profile("yam"), {}, dir),
+  EXPECT_THROW(render_human_demo(*task, robot::load_robot_profile("yam"), encoding_options(), dir),
                std::invalid_argument);
   EXPECT_TRUE(fs::is_regular_file(dir / "keep.txt"));
   fs::remove_all(dir);

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "gptpolicy/cli/commands.hpp"
+#include "gptpolicy/cli/task_references.hpp"
 #include "gptpolicy/interrupt.hpp"
 #include "gptpolicy/robot/robot_profile.hpp"
 #include "gptpolicy/sim/human_demonstrator.hpp"
@@ -61,6 +62,7 @@ void render(const HumanFlags& f) {
     refuse("--out", out.string() + " exists and is not empty");
 
   sim::HumanDemoOptions o;
+  o.encode_video = human_video_encoder();
   o.seed = static_cast<std::uint32_t>(f.seed);
   o.fps = f.fps;
   o.progress = &std::cerr;

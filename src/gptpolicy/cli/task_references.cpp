@@ -133,6 +133,13 @@ ReferenceSpec reference_spec(const sim::Task& task, const std::string& condition
   return s;
 }
 
+sim::HumanVideoEncoder human_video_encoder() {
+  return [](const std::vector<fs::path>& jpegs, double fps, const fs::path& out) -> std::string {
+    const auto video = record::encode_video(jpegs, fps, out);
+    return video.ok ? std::string() : video.error;
+  };
+}
+
 fs::path task_reference_cache_dir() {
   if (const char* d = std::getenv("GPTPOLICY_CACHE_DIR"); d && *d)
     return fs::path(d) / "task_references";
@@ -205,6 +212,7 @@ TaskReference make_human_reference(const sim::Task& task, const robot::RobotProf
            << spec.seed << " on " << profile.name << " into " << ref.dir.string() << "\n";
   const interrupt::SigintScope sigint;  // Ctrl+C stops between frames and removes the temporary
   sim::HumanDemoOptions o;
+  o.encode_video = human_video_encoder();
   o.seed = spec.seed;
   o.fps = spec.fps;
   o.progress = &progress;

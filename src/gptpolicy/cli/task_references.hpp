@@ -15,6 +15,7 @@
 
 #include "gptpolicy/agent/episode_setup.hpp"
 #include "gptpolicy/robot/robot_profile.hpp"
+#include "gptpolicy/sim/human_demonstrator.hpp"
 #include "gptpolicy/sim/task.hpp"
 
 namespace gptpolicy::cli {
@@ -43,6 +44,9 @@ bool is_recorded_condition(const std::string& condition);
 //! references.<condition> of the task; throws agent::ConfigError("--context") when the task does
 //! not list the condition, has no entry for it, or the entry is malformed (naming the field).
 ReferenceSpec reference_spec(const sim::Task& task, const std::string& condition);
+
+//! The human demonstrator's video encoder: record::encode_video (H.264, checked by ffprobe).
+sim::HumanVideoEncoder human_video_encoder();
 
 //! $GPTPOLICY_CACHE_DIR/task_references, else $XDG_CACHE_HOME/gptpolicy/task_references, else
 //! ~/.cache/gptpolicy/task_references (empty without HOME).

@@ -6,5 +6,4 @@ file(GLOB GPTPOLICY_SIM_TASKS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/task
 add_library(gptpolicy_sim block_task.cpp cloth.cpp human_demonstrator.cpp oracle.cpp oracle_calls.cpp renderer.cpp scene.cpp sim_robot.cpp
             simulator_error.cpp stream_check.cpp task.cpp task_spec_reader.cpp ${GPTPOLICY_SIM_TASKS})
 target_include_directories(gptpolicy_sim PRIVATE ${OSMESA_INCLUDE_DIR})
-# gptpolicy_record: the human demonstrator encodes its video (record/ needs no sim/).
-target_link_libraries(gptpolicy_sim PUBLIC gptpolicy_robot mujoco::mujoco PRIVATE gptpolicy_record ${CMAKE_DL_LIBS})
+target_link_libraries(gptpolicy_sim PUBLIC gptpolicy_robot mujoco::mujoco PRIVATE ${CMAKE_DL_LIBS})

@@ -14,7 +14,6 @@
 
 #include "gptpolicy/interrupt.hpp"
 #include "gptpolicy/perception/image.hpp"
-#include "gptpolicy/record/video_encoder.hpp"
 #include "gptpolicy/sim/renderer.hpp"
 #include "gptpolicy/sim/sim_robot.hpp"
 #include "gptpolicy/sim/task.hpp"
@@ -338,6 +337,7 @@ HumanDemoResult render_human_demo(const Task& task, const robot::RobotProfile& p
                                   const HumanDemoOptions& options, const fs::path& dir) {
   if (!task.has_human_demo())
     throw std::invalid_argument("task " + task.id() + " has no scripted human demonstration");
+  if (!options.encode_video) throw std::invalid_argument("demo human: no video encoder given");
   if (!std::isfinite(options.fps) || options.fps <= 0 || options.fps > 60)
     throw std::invalid_argument("demo human: fps must be in (0, 60]");
   if (options.width <= 0 || options.height <= 0 || options.width > 640 || options.height > 480)
@@ -398,8 +398,8 @@ HumanDemoResult render_human_demo(const Task& task, const robot::RobotProfile& p
       *options.progress << "demo human: frame " << k + 1 << " of " << frames << "\n";
   }
   if (options.progress) *options.progress << "demo human: encoding " << frames << " frames\n";
-  const auto video = record::encode_video(jpegs, options.fps, tmp / "human.mp4");
-  if (!video.ok) throw std::runtime_error("demo human: encoding failed: " + video.error);
+  const std::string encode_error = options.encode_video(jpegs, options.fps, tmp / "human.mp4");
+  if (!encode_error.empty()) throw std::runtime_error("demo human: encoding failed: " + encode_error);
   fs::remove_all(tmp / ".parts", ec);
   if (interrupt::requested()) throw std::runtime_error("demo human: interrupted");
 

@@ -70,7 +70,13 @@ HandKeyframe human_rest_pose();
 Eigen::Quaterniond hand_orientation(double yaw, double pitch);
 
 //! How a human demonstration is made.
+//! Encodes JPEG files (in order) at fps into an H.264 MP4; returns why it failed, or "" when the
+//! file is written. sim/ does not encode video itself: the caller passes record::encode_video.
+using HumanVideoEncoder = std::function<std::string(
+    const std::vector<std::filesystem::path>& jpegs, double fps, const std::filesystem::path& out)>;
+
 struct HumanDemoOptions {
+  HumanVideoEncoder encode_video;  //!< required
   std::uint32_t seed = 1000;
   double fps = 15.0;  //!< video frames per simulated second
   int width = 640, height = 480;
