@@ -71,9 +71,10 @@ HandKeyframe key(const Eigen::Vector3d& p, double duration_s, std::string grasp 
 TEST(HumanDemonstrator, AGraspWeldsOnlyWithinReach) {
   Scene s(1);
   const Eigen::Vector3d red = s.at("red_block");
+  const auto start = s.robot->body("red_block").pose;
   HumanScript script;
-  // 5 cm beside the block, then on it; each followed by a lift.
-  const Eigen::Vector3d beside = red + Eigen::Vector3d(0.0, 0.05, 0.0);
+  // 6 cm beside the block's centre (4 cm from its side), then on it; each followed by a lift.
+  const Eigen::Vector3d beside = red + Eigen::Vector3d(0.0, 0.06, 0.0);
   script.keyframes = {key(beside + Eigen::Vector3d(0, 0, 0.1), 1.0),
                       key(beside + Eigen::Vector3d(0, 0, 0.01), 0.6, "red_block"),
                       key(beside + Eigen::Vector3d(0, 0, 0.1), 0.5),
@@ -91,8 +92,61 @@ TEST(HumanDemonstrator, AGraspWeldsOnlyWithinReach) {
   ASSERT_EQ(player.events().size(), 2u);
   EXPECT_FALSE(player.events()[0].taken);
   EXPECT_NE(player.events()[0].why.find("out of reach"), std::string::npos);
-  EXPECT_NEAR(player.events()[0].distance_m, std::hypot(0.05, 0.01), 0.003);
+  // Measured to the block's surface (its seeded yaw brings a corner nearer), not its centre.
+  const Eigen::Vector3d local = start.inverse().transform(beside + Eigen::Vector3d(0, 0, 0.01));
+  Eigen::Vector3d half;
+  for (const auto& b : dynamic_cast<const BlockArrangementTask&>(*s.task).blocks())
+    if (b.name == "red_block") half = b.half_size;
+  EXPECT_NEAR(player.events()[0].distance_m, (local - local.cwiseMax(-half).cwiseMin(half)).norm(),
+              0.003);
+  EXPECT_GT(player.events()[0].distance_m, 0.03);
   EXPECT_TRUE(player.events()[1].taken);
+}
+
+// A slab (a box 18 x 8 x 2 cm) on the table with the hand, which does not touch it, so only the
+// reach decides; a large visual-only sphere round it must not count as its surface.
+struct SlabScene {
+  std::unique_ptr<SimRobot> robot;
+  SlabScene() {
+    const auto profile = robot::load_robot_profile("yam");
+    auto exclude = robot_body_names(profile);
+    exclude.push_back("slab");
+    const std::string slab =
+        "<body name=\"slab\" pos=\"0.35 0 0.0102\"><freejoint/>"
+        "<geom type=\"box\" size=\"0.09 0.04 0.01\" mass=\"0.05\"/>"
+        "<geom type=\"sphere\" size=\"0.2\" contype=\"0\" conaffinity=\"0\" mass=\"0.001\"/>"
+        "</body>\n";
+    SimOptions o;
+    o.cameras = false;
+    robot = std::make_unique<SimRobot>(profile, slab + human_hand_xml({"slab"}, exclude), o);
+    robot->hold(0.3);
+  }
+  Eigen::Vector3d at() const { return robot->body("slab").pose.position; }
+};
+
+TEST(HumanDemonstrator, AGraspOnTheBodysSurfaceFarFromItsOriginTakesAndOneOffItMisses) {
+  for (const double above_surface : {0.0, 0.035}) {
+    SlabScene s;
+    const Eigen::Vector3d start = s.at();
+    // On the top face 7 cm along the slab from its centre (beyond the reach of the origin).
+    const Eigen::Vector3d grasp = start + Eigen::Vector3d(0.07, 0.0, 0.01 + above_surface);
+    HumanScript script;
+    script.keyframes = {key(grasp + Eigen::Vector3d(0, 0, 0.1), 1.0), key(grasp, 0.6, "slab"),
+                        key(grasp + Eigen::Vector3d(0, 0, 0.1), 0.6)};
+    HumanHandPlayer player(*s.robot, script, 0.03);
+    player.advance_to(0.5 + 1.0 + 0.6 + 0.6);
+    ASSERT_EQ(player.events().size(), 1u) << above_surface;
+    const auto& e = player.events()[0];
+    EXPECT_NEAR(e.distance_m, above_surface, 0.002);
+    if (above_surface == 0.0) {
+      EXPECT_TRUE(e.taken) << e.why;
+      EXPECT_NEAR(s.at().z(), start.z() + 0.1, 0.005);
+    } else {
+      EXPECT_FALSE(e.taken);
+      EXPECT_NE(e.why.find("out of reach"), std::string::npos) << e.why;
+      EXPECT_NEAR(s.at().z(), start.z(), 0.002);
+    }
+  }
 }
 
 TEST(HumanDemonstrator, TheCarriedBlockMovesWithTheHandAndStaysWhereReleased) {

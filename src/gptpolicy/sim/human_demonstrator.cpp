@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <ostream>
 #include <regex>
 #include <set>
@@ -101,7 +102,52 @@ std::vector<double> arm_state(SimRobot& robot) {
   return q;
 }
 
+// Distance from p (geom frame) to a geom of that type and size; 0 inside. Shapes without a
+// closed form here (mesh, plane, ...) count as their bounding sphere.
+double geom_distance(int type, const mjtNum* size, double rbound, const Eigen::Vector3d& p) {
+  switch (type) {
+    case mjGEOM_BOX: {
+      const Eigen::Vector3d h(size[0], size[1], size[2]);
+      return (p - p.cwiseMax(-h).cwiseMin(h)).norm();
+    }
+    case mjGEOM_SPHERE:
+      return std::max(0.0, p.norm() - size[0]);
+    case mjGEOM_CAPSULE: {
+      const Eigen::Vector3d axis(0.0, 0.0, std::clamp(p.z(), -size[1], size[1]));
+      return std::max(0.0, (p - axis).norm() - size[0]);
+    }
+    case mjGEOM_CYLINDER:
+      return std::hypot(std::max(0.0, std::hypot(p.x(), p.y()) - size[0]),
+                        std::max(0.0, std::abs(p.z()) - size[1]));
+    case mjGEOM_ELLIPSOID: {
+      // Along the ray to the centre: exact on a sphere, an over-estimate elsewhere.
+      const double scaled = p.cwiseQuotient(Eigen::Vector3d(size[0], size[1], size[2])).norm();
+      return scaled <= 1.0 ? 0.0 : p.norm() * (1.0 - 1.0 / scaled);
+    }
+    default:
+      return std::max(0.0, p.norm() - rbound);
+  }
+}
+
 }  // namespace
+
+double body_surface_distance(const mjModel* m, const mjData* d, int body,
+                             const Eigen::Vector3d& point) {
+  double best = std::numeric_limits<double>::infinity();
+  for (int g = m->body_geomadr[body]; g >= 0 && g < m->body_geomadr[body] + m->body_geomnum[body];
+       ++g) {
+    if (m->geom_contype[g] == 0 && m->geom_conaffinity[g] == 0) continue;  // visual only
+    const Eigen::Map<const Eigen::Matrix<mjtNum, 3, 3, Eigen::RowMajor>> rot(d->geom_xmat + 9 * g);
+    const Eigen::Vector3d local =
+        rot.transpose() * (point - Eigen::Vector3d(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1],
+                                                   d->geom_xpos[3 * g + 2]));
+    best = std::min(best,
+                    geom_distance(m->geom_type[g], m->geom_size + 3 * g, m->geom_rbound[g], local));
+  }
+  if (std::isfinite(best)) return best;
+  return (Eigen::Vector3d(d->xpos[3 * body], d->xpos[3 * body + 1], d->xpos[3 * body + 2]) - point)
+      .norm();
+}
 
 std::string human_weld_name(const std::string& body) { return "human_grasp_" + body; }
 
@@ -290,11 +336,11 @@ void HumanHandPlayer::arrive(const Segment& s) {
     events_.push_back(e);
     return;
   }
-  const Eigen::Vector3d hand_pos(d->xpos + 3 * hand), body_pos(d->xpos + 3 * body);
-  e.distance_m = (body_pos - hand_pos).norm();
+  const Eigen::Vector3d hand_pos(d->xpos + 3 * hand);
+  e.distance_m = body_surface_distance(m, d, body, hand_pos);
   if (e.distance_m > reach_m_) {
-    e.why = "out of reach: " + num(e.distance_m) + " m from the grasp point (reach " +
-            num(reach_m_) + " m)";
+    e.why = "out of reach: its surface is " + num(e.distance_m) +
+            " m from the grasp point (reach " + num(reach_m_) + " m)";
     events_.push_back(e);
     return;
   }

@@ -5,6 +5,8 @@
 // human_video reference of a task (`gptpolicy demo human`).
 #pragma once
 
+#include <mujoco/mujoco.h>
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
@@ -66,6 +68,12 @@ std::vector<std::string> robot_body_names(const robot::RobotProfile& profile);
 //! side (+x), fingers pointing at the robot (yaw pi).
 HandKeyframe human_rest_pose();
 
+//! Distance from a world point to the nearest of the body's collision geoms (0 inside one):
+//! closed form for box, sphere, capsule, cylinder, ellipsoid (approximate), the bounding sphere
+//! for other shapes; the body's origin when it has no collision geom. Needs mj_forward'ed data.
+double body_surface_distance(const mjModel* m, const mjData* d, int body,
+                             const Eigen::Vector3d& point);
+
 //! World orientation of the hand for a heading and a downward tilt of the fingers.
 Eigen::Quaterniond hand_orientation(double yaw, double pitch);
 
@@ -74,8 +82,9 @@ struct HumanDemoOptions {
   std::uint32_t seed = 1000;
   double fps = 15.0;  //!< video frames per simulated second
   int width = 640, height = 480;
-  double grasp_reach_m = 0.03;   //!< a grasp takes when the body is this close to the grasp point
-  double min_duration_s = 10.0;  //!< a shorter script is padded with still time at the end
+  double grasp_reach_m = 0.03;       //!< a grasp takes when the body's surface is this close to the
+                                     //!< grasp point (body_surface_distance)
+  double min_duration_s = 10.0;      //!< a shorter script is padded with still time at the end
   std::ostream* progress = nullptr;  //!< a line per stage and every tenth of the frames
 };
 
@@ -85,7 +94,7 @@ struct HandGraspEvent {
   std::string body;
   bool release = false;
   bool taken = false;       //!< a grasp: the weld switched on
-  double distance_m = 0.0;  //!< a grasp: body origin to grasp point when it was tried
+  double distance_m = 0.0;  //!< a grasp: grasp point to the body's surface when it was tried
   std::string why;          //!< a grasp not taken: the reason
 };
 
