@@ -7,6 +7,7 @@
 #include "gptpolicy/agent/episode.hpp"
 #include "gptpolicy/providers/offline.hpp"
 #include "gptpolicy/robot/robot_profile.hpp"
+#include "gptpolicy/sim/human_demonstrator.hpp"
 #include "gptpolicy/sim/oracle_calls.hpp"
 
 namespace gptpolicy::sim::tasks {
@@ -18,8 +19,13 @@ struct NotebookScene {
   std::unique_ptr<Task> task = make_task("pick_up_notebook");
   const PickUpNotebookTask& nb = dynamic_cast<const PickUpNotebookTask&>(*task);
   SimRobot robot;
-  explicit NotebookScene(unsigned seed = 0, const std::string& arm = "yam")
-      : robot(robot::load_robot_profile(arm), task->objects_xml(),
+  //! with_hand: the human demonstrator's hand is in the scene (as render_human_demo builds it).
+  explicit NotebookScene(unsigned seed = 0, const std::string& arm = "yam", bool with_hand = false)
+      : robot(robot::load_robot_profile(arm),
+              task->objects_xml() +
+                  (with_hand ? human_hand_xml(task->human_graspable(),
+                                              robot_body_names(robot::load_robot_profile(arm)))
+                             : std::string()),
               {.image_width = 160, .image_height = 120, .cameras = false}) {
     task->reset(robot, seed);
   }
@@ -273,10 +279,10 @@ TEST(PickUpNotebook, TheHumanScriptSlidesThenTakesTheOverhangAndLifts) {
       if (!k.grasp.empty()) {
         ++grasps;
         EXPECT_EQ(k.grasp, "notebook");
-        // The grasp is beyond the table's side edge (the overhang after the slide) at the
-        // notebook's height, in line with where it was.
+        // The grasp is beyond the table's side edge (the overhang after the slide) within
+        // reach of the cover, in line with where it was.
         EXPECT_GT(side * k.position.y(), 0.65);
-        EXPECT_LT(k.position.z(), s.nb.spec().thickness + 0.01);
+        EXPECT_LT(k.position.z(), s.nb.spec().thickness + HumanDemoOptions{}.grasp_reach_m);
         EXPECT_NEAR(k.position.x(), start.x(), 0.01);
       }
     }
@@ -288,6 +294,24 @@ TEST(PickUpNotebook, TheHumanScriptSlidesThenTakesTheOverhangAndLifts) {
     const auto& last = h.keyframes.back();
     EXPECT_GT(last.position.z(), 0.1);
   }
+}
+
+TEST(PickUpNotebook, TheHumanHandTakesTheOverhangAndEndsWithTheNotebookLiftedClear) {
+  NotebookScene s(1000, "yam", true);
+  HumanHandPlayer player(s.robot, s.task->human_script(s.robot, 1000),
+                         HumanDemoOptions{}.grasp_reach_m);
+  // Until the grasp the hand slides the notebook flat over the table (no wedging under it).
+  double highest = 0.0;
+  for (double t = 0.0; player.events().empty() && t < player.duration_s(); t += 0.25) {
+    player.advance_to(t);
+    highest = std::max(highest, s.pose().position.z());
+  }
+  EXPECT_LT(highest, s.nb.spec().thickness / 2 + 0.003);
+  player.advance_to(player.duration_s());
+  ASSERT_FALSE(player.events().empty());
+  EXPECT_TRUE(player.events()[0].taken) << player.events()[0].why;
+  EXPECT_EQ(player.held(), std::vector<std::string>{"notebook"});
+  EXPECT_GE(s.lowest_corner(), s.nb.spec().corner_clearance_m);
 }
 
 }  // namespace

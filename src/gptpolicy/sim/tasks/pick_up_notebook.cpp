@@ -510,11 +510,18 @@ HumanScript PickUpNotebookTask::human_script(SimRobot& robot, std::uint32_t /*se
   const double overhang = 0.07;  // the hand slides it out this far beyond the edge
   const double travel = std::max(0.0, edge + overhang - outer);
   const double yaw_out = std::atan2(side, 0.0);  // fingers pointing towards the side edge
-  const double z_push = s.thickness * 0.6;
-  const Vector3d behind(c.x(), side * (inner - 0.03), z_push);
-  const Vector3d pushed(c.x(), side * (inner - 0.015 + travel), z_push);
-  // After the slide the overhang's middle: the hand takes it from outside the table.
-  const Vector3d grip(c.x(), side * (edge + overhang / 2), t.z + s.thickness / 2);
+  // The fingertips' front pushes (human_hand_xml: capsules ending 2.9 cm ahead of the grasp
+  // point, 7.5 mm thick); tipped up by push_pitch they stand vertical, 8.8 mm above the grasp
+  // point at their lower ends, so they cover the notebook's edge and do not wedge under it.
+  const double push_pitch = -0.17, finger_front = 0.037;
+  const double z_push = t.z + 0.001 - 0.0088;
+  const Vector3d behind(c.x(), side * (inner - finger_front - 0.015), z_push);
+  const Vector3d pushed(c.x(), side * (inner - finger_front + travel), z_push);
+  // After the slide the overhang's middle, taken from outside the table with the fingers on the
+  // cover: at pitch 0.3 the fingertips reach 1.23 cm below the grasp point, which stays 1.3 cm
+  // above the cover (within grasp_reach_m of its surface).
+  const double grip_pitch = 0.3;
+  const Vector3d grip(c.x(), side * (edge + overhang / 2), t.z + s.thickness + 0.0133);
   HumanScript h;
   auto add = [&](Vector3d p, double yaw, double pitch, double dur, std::string grasp, bool release,
                  std::string note) {
@@ -528,16 +535,20 @@ HumanScript PickUpNotebookTask::human_script(SimRobot& robot, std::uint32_t /*se
     k.note = std::move(note);
     h.keyframes.push_back(std::move(k));
   };
-  add(behind + Vector3d(0, 0, 0.12), yaw_out, 0.0, 2.0, "", false,
+  add(behind + Vector3d(0, 0, 0.12), yaw_out, push_pitch, 2.0, "", false,
       "the hand comes over the notebook's inner side");
-  add(behind, yaw_out, 0.0, 1.5, "", false, "the hand lowers onto the table beside the notebook");
-  add(pushed, yaw_out, 0.0, 3.0, "", false,
+  add(behind, yaw_out, push_pitch, 1.5, "", false,
+      "the hand lowers onto the table beside the notebook");
+  add(pushed, yaw_out, push_pitch, 4.0, "", false,
       "the hand slides the notebook out over the table's edge");
-  add(grip + Vector3d(0, side * 0.06, 0.05), yaw_out + M_PI, 0.3, 2.0, "", false,
+  // Up first, so that the hand turning round does not sweep the notebook back.
+  add(pushed + Vector3d(0, 0, 0.08), yaw_out, push_pitch, 1.0, "", false,
+      "the hand lifts off the notebook");
+  add(grip + Vector3d(0, side * 0.06, 0.05), yaw_out + M_PI, grip_pitch, 2.0, "", false,
       "the hand moves round to the overhanging part, outside the table");
-  add(grip, yaw_out + M_PI, 0.3, 1.5, kBody, false,
-      "the hand takes the notebook by its overhang, thumb below, fingers on top");
-  add(grip + Vector3d(0, side * 0.03, 0.15), yaw_out + M_PI, 0.3, 2.5, "", false,
+  add(grip, yaw_out + M_PI, grip_pitch, 1.5, kBody, false,
+      "the hand takes the notebook by its overhang, fingers on the cover");
+  add(grip + Vector3d(0, side * 0.03, 0.15), yaw_out + M_PI, grip_pitch, 2.5, "", false,
       "the hand lifts the notebook clear of the table");
   h.hold_end_s = 1.5;
   return h;

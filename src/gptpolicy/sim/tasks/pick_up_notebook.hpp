@@ -16,7 +16,7 @@ namespace gptpolicy::sim::tasks {
 //! The scene's numbers (assets/tasks/pick_up_notebook.json "notebook", "placement", "success").
 struct NotebookSpec {
   double length = 0.21, width = 0.15, thickness = 0.012;  //!< box edges along its x, y, z (m)
-  double mass = 0.1, friction = 0.8;
+  double mass = 0.06, friction = 0.8;
   std::array<double, 4> rgba{0.15, 0.35, 0.7, 1.0};
   std::array<double, 2> x_range{0.26, 0.36};          //!< centre x (world)
   std::array<double, 2> y_abs_range{0.16, 0.3};       //!< |centre y| on the seeded side
