@@ -69,6 +69,7 @@ class PickUpNotebookOracle : public Oracle {
     raise_ = get("grip_raise_m", 0.012);
     approach_yaw_ = get("approach_yaw_rad", 0.0);
     tilt_pitch_ = get("tilt_pitch_rad", 0.0);
+    tilt_spin_ = get("tilt_spin_rad", 0.0);
     const Vector3d c = robot_.body(kBody).pose.position;
     arm_ = (c.y() >= 0.0 || robot_.profile().arms.size() < 2) ? 0 : 1;
     side_ = arm_ == 0 ? 1.0 : -1.0;
@@ -147,11 +148,14 @@ class PickUpNotebookOracle : public Oracle {
         const int n = 8;
         for (int i = 1; i <= n; ++i) {
           const Eigen::AngleAxisd r((tilt_ - lifted_) * i / n, tilt_axis());
-          // The tip that let the forearm clear the table is taken out on the way up: at the
-          // top of the turn it put the wrist at a joint limit (5 of 20 seeds).
           const Quaterniond tool =
               Quaterniond(Eigen::AngleAxisd(tilt_pitch_ * i / n, pitch_axis())) * grip_tool_;
-          path.push_back({pivot_ + r * (grip_ - pivot_), Quaterniond(r) * tool});
+          // Turned with the notebook alone, the wrist's pitch joint passed its limit at the top
+          // (5 of 20 seeds); the jaws also turn about the notebook's normal (the pads twist on
+          // its faces, the pinch holds), which keeps it inside.
+          const Vector3d normal = Eigen::AngleAxisd(lifted_, tilt_axis()) * Vector3d::UnitZ();
+          const Quaterniond spin(Eigen::AngleAxisd(side_ * tilt_spin_ * i / n, normal));
+          path.push_back({pivot_ + r * (grip_ - pivot_), Quaterniond(r) * spin * tool});
         }
         tilted_ = path.back();
         aligned_ = Quaterniond(Eigen::AngleAxisd(tilt_ - lifted_, tilt_axis())) * square_tool_;
@@ -224,6 +228,7 @@ class PickUpNotebookOracle : public Oracle {
   double pitch_ = 0.0;    //!< the level tool tipped down by this, lifting the wrist and forearm
   double raise_ = 0.012;  //!< TCP above the notebook's middle at the pinch
   double tilt_pitch_ = 0.0;     //!< the jaws tipped further by this over the turn (rad)
+  double tilt_spin_ = 0.0;      //!< the jaws turned about the notebook's normal over the turn (rad)
   double approach_yaw_ = 0.25;  //!< the jaws' heading turned from the short side towards the table
   double lifted_ = 0.0;         //!< the notebook's tilt once pinched (rad)
   Phase phase_ = Phase::close;
