@@ -248,15 +248,19 @@ TEST(PickUpNotebook, ANaiveTopDownPinchAtTheCentreDoesNotLiftIt) {
   }
 }
 
+// Seeds 13 (right arm) and 14 (left arm): turned without the jaws' spin, the stand-up turn put
+// the YAM wrist's pitch joint past its limit there.
 TEST(PickUpNotebook, TheScriptedOracleLiftsTheNotebookThroughTheRunner) {
-  NotebookScene s(0);
-  const auto oracle = s.task->make_oracle(s.robot);
-  ASSERT_NE(oracle, nullptr);
-  const auto r = run_replies(s, [&] { return oracle->next_reply(); });
-  EXPECT_EQ(std::string(agent::to_string(r.model_outcome)), "done") << r.message;
-  const auto c = s.task->check(s.robot);
-  EXPECT_TRUE(c.success) << c.details.dump(1);
-  EXPECT_GE(s.lowest_corner(), s.nb.spec().corner_clearance_m);
+  for (unsigned seed : {13u, 14u}) {
+    NotebookScene s(seed);
+    const auto oracle = s.task->make_oracle(s.robot);
+    ASSERT_NE(oracle, nullptr);
+    const auto r = run_replies(s, [&] { return oracle->next_reply(); });
+    EXPECT_EQ(std::string(agent::to_string(r.model_outcome)), "done") << seed << r.message;
+    const auto c = s.task->check(s.robot);
+    EXPECT_TRUE(c.success) << seed << c.details.dump(1);
+    EXPECT_GE(s.lowest_corner(), s.nb.spec().corner_clearance_m) << seed;
+  }
 }
 
 TEST(PickUpNotebook, TheHumanScriptSlidesThenTakesTheOverhangAndLifts) {
