@@ -4,6 +4,8 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <functional>
+#include <optional>
 
 #include "gptpolicy/agent/episode.hpp"
 #include "gptpolicy/providers/offline.hpp"
@@ -49,9 +51,17 @@ struct NullObserver : agent::EpisodeObserver {
   void usage(const json&) override {}
 };
 
-agent::EpisodeResult run_oracle(Scene& s, int max_decisions = 80) {
+// before_reply sees each oracle reply before it executes (the previous one has), to check the
+// scene mid-episode without a second run.
+agent::EpisodeResult run_oracle(Scene& s,
+                                const std::function<void(const std::string&)>& before_reply = {},
+                                int max_decisions = 80) {
   const auto oracle = s.task->make_oracle(s.robot);
-  providers::ScriptedProvider p([&] { return oracle->next_reply(); });
+  providers::ScriptedProvider p([&] {
+    std::string reply = oracle->next_reply();
+    if (before_reply) before_reply(reply);
+    return reply;
+  });
   NullObserver obs;
   return agent::EpisodeRunner(
              s.robot, p, obs,
@@ -147,24 +157,28 @@ TEST(LemonToPinkPlate, CheckFailsAtResetAndWithTheLemonBesideThePlate) {
 
 TEST(LemonToPinkPlate, CheckSucceedsWithTheLemonRestingOnThePlateGrippersOpen) {
   Scene s(3);
-  s.towel_away();
   const auto p = s.plate_at();
-  s.put_lemon(p.x() + 0.02, p.y() - 0.01, s.spec().plate_height_m + 1e-4);
+  // The lemon on the towel that still covers the plate sits too high.
+  s.put_lemon(p.x(), p.y(), s.spec().plate_height_m + 2 * s.spec().towel.node_radius_m + 1e-4);
+  s.robot.hold(0.4);
+  EXPECT_FALSE(s.task->check(s.robot).success) << s.task->check(s.robot).details.dump();
+  s.towel_away();
+  const auto q = s.plate_at();
+  s.put_lemon(q.x() + 0.02, q.y() - 0.01, s.spec().plate_height_m + 1e-4);
   s.robot.hold(0.4);
   const auto c = s.task->check(s.robot);
   EXPECT_TRUE(c.success) << c.details.dump(1);
   EXPECT_DOUBLE_EQ(c.progress, 1.0);
-  // The same lemon on the towel that still covers the plate sits too high.
-  Scene t(3);
-  const auto q = t.plate_at();
-  t.put_lemon(q.x(), q.y(), t.spec().plate_height_m + 2 * t.spec().towel.node_radius_m + 1e-4);
-  t.robot.hold(0.4);
-  EXPECT_FALSE(t.task->check(t.robot).success) << t.task->check(t.robot).details.dump();
 }
 
 TEST(LemonToPinkPlate, TheOracleSucceedsAndTheLemonHeldOverThePlateIsNotYetSuccess) {
   Scene s(1);
-  const auto r = run_oracle(s);
+  // Checked when the oracle is about to release: the carry is done, the lemon still in the fingers.
+  std::optional<TaskCheck> held;
+  const auto r = run_oracle(s, [&](const std::string& reply) {
+    if (!held && reply.find("the lemon rests on the pink plate; release") != std::string::npos)
+      held = s.task->check(s.robot);
+  });
   EXPECT_EQ(std::string(agent::to_string(r.model_outcome)), "done") << r.message;
   const auto c = s.task->check(s.robot);
   EXPECT_TRUE(c.success) << c.details.dump(1);
@@ -173,21 +187,19 @@ TEST(LemonToPinkPlate, TheOracleSucceedsAndTheLemonHeldOverThePlateIsNotYetSucce
   const double top = s.plate_at().z() + s.spec().plate_height_m;
   EXPECT_NEAR(s.robot.body("lemon").pose.position.z(), top, 0.004);
 
-  // The same seed stopped after the carry: the lemon is still in the fingers.
-  Scene h(1);
-  run_oracle(h, 12);
-  const auto held = h.task->check(h.robot);
-  ASSERT_TRUE(held.details["lemon_touched_by_robot"].get<bool>()) << held.details.dump(1);
-  EXPECT_FALSE(held.success);
-  EXPECT_NEAR(held.progress, 2.0 / 3.0, 1e-6) << held.details.dump(1);
+  ASSERT_TRUE(held.has_value()) << "the oracle never released the lemon";
+  ASSERT_TRUE(held->details["lemon_touched_by_robot"].get<bool>()) << held->details.dump(1);
+  EXPECT_FALSE(held->success);
+  EXPECT_NEAR(held->progress, 2.0 / 3.0, 1e-6) << held->details.dump(1);
 }
 
 TEST(LemonToPinkPlate, NoopFails) {
   Scene s(6);
-  s.robot.hold(2.0);
+  s.robot.hold(1.0);
   const auto c = s.task->check(s.robot);
   EXPECT_FALSE(c.success);
   EXPECT_LT(c.progress, 1.0);
+  EXPECT_FALSE(c.details["plate_uncovered"].get<bool>()) << c.details.dump(1);
 }
 
 // Counts the pixels of two frames that differ by more than 24 in some channel.
