@@ -71,22 +71,24 @@ agent::EpisodeResult run_oracle(Scene& s,
 
 std::vector<double> qpos(SimRobot& r) { return {r.data()->qpos, r.data()->qpos + r.model()->nq}; }
 
+// No scene: the task file alone (a reset costs about a second of simulated cloth).
 TEST(LemonToPinkPlate, IsAHiddenPlateTaskWithSelfHistoryAndAnOracle) {
-  Scene s(0);
-  EXPECT_EQ(s.task->info().kind, "hidden_plate");
-  EXPECT_EQ(s.task->title(), "Lemon To Pink Plate");
-  EXPECT_TRUE(s.task->has_oracle());
-  EXPECT_TRUE(s.task->supports("self_history"));
-  EXPECT_NE(s.task->instruction_for("self_history"), s.task->instruction());
+  const auto task = make_task("lemon_to_pink_plate");
+  const auto& spec = dynamic_cast<const HiddenPlateTask&>(*task).spec();
+  EXPECT_EQ(task->info().kind, "hidden_plate");
+  EXPECT_EQ(task->title(), "Lemon To Pink Plate");
+  EXPECT_TRUE(task->has_oracle());
+  EXPECT_TRUE(task->supports("self_history"));
+  EXPECT_NE(task->instruction_for("self_history"), task->instruction());
   // The documented thresholds are the ones the check uses.
-  const auto& t = s.task->info().thresholds;
-  EXPECT_DOUBLE_EQ(t["rest_height_tolerance_m"].get<double>(), s.spec().rest_height_tolerance_m);
-  EXPECT_DOUBLE_EQ(t["edge_margin_m"].get<double>(), s.spec().edge_margin_m);
-  EXPECT_DOUBLE_EQ(t["tilt_tolerance_rad"].get<double>(), s.spec().tilt_tolerance_rad);
-  EXPECT_DOUBLE_EQ(t["open_min"].get<double>(), s.spec().open_min);
-  EXPECT_DOUBLE_EQ(t["uncovered_max_share"].get<double>(), s.spec().uncovered_max_share);
-  EXPECT_DOUBLE_EQ(t["cover_radius_m"].get<double>(), s.spec().cover_radius_m);
-  EXPECT_DOUBLE_EQ(t["lifted_m"].get<double>(), s.spec().lifted_m);
+  const auto& t = task->info().thresholds;
+  EXPECT_DOUBLE_EQ(t["rest_height_tolerance_m"].get<double>(), spec.rest_height_tolerance_m);
+  EXPECT_DOUBLE_EQ(t["edge_margin_m"].get<double>(), spec.edge_margin_m);
+  EXPECT_DOUBLE_EQ(t["tilt_tolerance_rad"].get<double>(), spec.tilt_tolerance_rad);
+  EXPECT_DOUBLE_EQ(t["open_min"].get<double>(), spec.open_min);
+  EXPECT_DOUBLE_EQ(t["uncovered_max_share"].get<double>(), spec.uncovered_max_share);
+  EXPECT_DOUBLE_EQ(t["cover_radius_m"].get<double>(), spec.cover_radius_m);
+  EXPECT_DOUBLE_EQ(t["lifted_m"].get<double>(), spec.lifted_m);
 }
 
 TEST(LemonToPinkPlate, SameSeedSameSceneInTheDocumentedRegions) {
