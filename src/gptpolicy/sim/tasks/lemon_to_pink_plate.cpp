@@ -24,7 +24,8 @@ constexpr double kHeldMin = 0.1;         //!< a closed gripper above this holds 
 constexpr double kTowelLiftZ = 0.16;     //!< TCP height of the carry: the towel hangs clear
 constexpr double kTowelDropZ = 0.07;  //!< TCP height at which the towel is let go beside the plate
 constexpr double kTowelAside = 0.33;  //!< the drop point's distance from the plate's centre (y)
-constexpr int kTowelAttempts = 4;
+//! A pinch that slips still drags the towel some way (ARX X5 seed 1: off at the third).
+constexpr int kTowelAttempts = 8;
 constexpr double kReach = 0.42;  //!< tool-down reach from a base the oracle plans for
 
 std::string numbers(const double* v, std::size_t n) {
