@@ -347,8 +347,8 @@ class HiddenPlateOracle : public Oracle {
         break;
     }
     return done_call("the towel is off the pink plate and the lemon rests on the plate",
-                     "uncovered the plate by dragging the towel aside by an edge, then carried "
-                     "the lemon across its narrow side");
+                     "uncovered the plate by lifting the towel by its middle to beside it, then "
+                     "carried the lemon across its narrow side");
   }
 
  private:

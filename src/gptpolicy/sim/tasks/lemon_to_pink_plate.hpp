@@ -1,7 +1,7 @@
 // Lemon To Pink Plate (kind "hidden_plate", paper Case 7): a pink plate hidden under a towel (a
 // composite cloth draped over it) and a lemon elsewhere on the table; the lemon must end resting
-// on the plate, released. The scripted oracle drags the towel off the plate by an edge node, then
-// picks the lemon and sets it on the plate.
+// on the plate, released. The scripted oracle lifts the towel off the plate by its middle node,
+// then picks the lemon and sets it on the plate.
 #pragma once
 
 #include <Eigen/Core>
