@@ -445,7 +445,8 @@ HumanDemoResult render_human_demo(const Task& task, const robot::RobotProfile& p
   }
   if (options.progress) *options.progress << "demo human: encoding " << frames << " frames\n";
   const std::string encode_error = options.encode_video(jpegs, options.fps, tmp / "human.mp4");
-  if (!encode_error.empty()) throw std::runtime_error("demo human: encoding failed: " + encode_error);
+  if (!encode_error.empty())
+    throw std::runtime_error("demo human: encoding failed: " + encode_error);
   fs::remove_all(tmp / ".parts", ec);
   if (interrupt::requested()) throw std::runtime_error("demo human: interrupted");
 

@@ -77,12 +77,12 @@ double body_surface_distance(const mjModel* m, const mjData* d, int body,
 //! World orientation of the hand for a heading and a downward tilt of the fingers.
 Eigen::Quaterniond hand_orientation(double yaw, double pitch);
 
-//! How a human demonstration is made.
 //! Encodes JPEG files (in order) at fps into an H.264 MP4; returns why it failed, or "" when the
 //! file is written. sim/ does not encode video itself: the caller passes record::encode_video.
-using HumanVideoEncoder = std::function<std::string(
-    const std::vector<std::filesystem::path>& jpegs, double fps, const std::filesystem::path& out)>;
+using HumanVideoEncoder = std::function<std::string(const std::vector<std::filesystem::path>& jpegs,
+                                                    double fps, const std::filesystem::path& out)>;
 
+//! How a human demonstration is made.
 struct HumanDemoOptions {
   HumanVideoEncoder encode_video;  //!< required
   std::uint32_t seed = 1000;

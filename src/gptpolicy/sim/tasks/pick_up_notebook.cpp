@@ -66,7 +66,7 @@ class PickUpNotebookOracle : public Oracle {
     max_pushes_ = static_cast<int>(get("max_pushes", 3));
     jaw_up_ = get("jaw_axis_up", 1.0) > 0.5;
     pitch_ = get("tool_pitch_rad", 0.0);
-    raise_ = get("grip_raise_m", 0.012);
+    raise_ = get("grip_raise_m", 0.0);
     approach_yaw_ = get("approach_yaw_rad", 0.0);
     tilt_pitch_ = get("tilt_pitch_rad", 0.0);
     tilt_spin_ = get("tilt_spin_rad", 0.0);
@@ -224,9 +224,9 @@ class PickUpNotebookOracle : public Oracle {
   int arm_ = 0, pushes_ = 0, max_pushes_ = 3;
   double side_ = 1.0, pad_reach_ = 0.02;
   double overhang_ = 0.065, edge_clearance_ = 0.04, bite_ = 0.035, tilt_ = 1.45, lift_ = 0.16;
-  bool jaw_up_ = true;    //!< the right arm's jaw axis up at the pinch; the left arm's is mirrored
-  double pitch_ = 0.0;    //!< the level tool tipped down by this, lifting the wrist and forearm
-  double raise_ = 0.012;  //!< TCP above the notebook's middle at the pinch
+  bool jaw_up_ = true;  //!< the right arm's jaw axis up at the pinch; the left arm's is mirrored
+  double pitch_ = 0.0;  //!< the level tool tipped down by this, lifting the wrist and forearm
+  double raise_ = 0.0;  //!< TCP above the notebook's middle at the pinch
   double tilt_pitch_ = 0.0;     //!< the jaws tipped further by this over the turn (rad)
   double tilt_spin_ = 0.0;      //!< the jaws turned about the notebook's normal over the turn (rad)
   double approach_yaw_ = 0.25;  //!< the jaws' heading turned from the short side towards the table
