@@ -119,6 +119,10 @@ class Robot {
   //! monitor->observe at the other ticks (gripper moves, holds). nullptr: no monitor. The
   //! monitor must outlive its use.
   virtual void set_safety_monitor(safety::RuntimeMonitor* monitor) = 0;
+  //! A person's hand is inside the shared workspace now (issue 13): the executor refuses
+  //! motion requests then (human_in_workspace) and the backend stops a motion under way. false
+  //! when the backend cannot sense it.
+  virtual bool human_in_workspace() const { return false; }
 };
 
 }  // namespace gptpolicy::robot

@@ -108,6 +108,7 @@ void SimRobot::reset() {
   mj_resetData(m, data_.get());
   steps_ = 0;
   monitor_ = nullptr;
+  actor_ = nullptr;
   marks_.clear();
   for (size_t i = 0; i < arms_.size(); ++i) {
     arms_[i].gripper_command = arms_[i].gripper_reference = 1.0;
@@ -207,6 +208,7 @@ void SimRobot::physics_step() {
   // forces of this state are applied at the next step.
   for (const auto& a : arms_)
     for (int d : a.dof) data_->qfrc_applied[d] = data_->qfrc_bias[d];
+  if (actor_) actor_->step(*this);
   if (monitor_) monitor_(*this);
   if (safety_monitor_ && steps_ % static_cast<std::uint64_t>(steps_per_tick()) == 0) safety_tick();
   if (observer_ && data_->time + 1e-12 >= observer_next_) {

@@ -15,6 +15,7 @@
 
 #include "gptpolicy/robot/robot.hpp"
 #include "gptpolicy/sim/renderer.hpp"
+#include "gptpolicy/sim/scene_actor.hpp"
 #include "gptpolicy/sim/scene.hpp"
 #include "gptpolicy/sim/simulator_error.hpp"
 #include "gptpolicy/sim/stream_check.hpp"
@@ -59,6 +60,12 @@ class SimRobot : public robot::Robot {
   //! false: the monitor only counts (observe) during executions and never stops them; for the
   //! test-only switch that shows what the protection prevents.
   void set_safety_interventions(bool on) { safety_interventions_ = on; }
+  //! The scene actor's hand is inside the shared workspace (false without an actor).
+  bool human_in_workspace() const override { return actor_ && actor_->in_workspace(); }
+  //! The interactive task's simulated human (not owned), stepped after every physics step;
+  //! nullptr removes it. reset() removes it.
+  void set_scene_actor(SceneActor* actor) { actor_ = actor; }
+  SceneActor* scene_actor() const { return actor_; }
   //! MuJoCo contacts now between a geom of one arm's bodies and a geom of another arm's.
   int arm_arm_contacts() const;
 
@@ -94,6 +101,7 @@ class SimRobot : public robot::Robot {
 
  private:
   safety::RuntimeMonitor* safety_monitor_ = nullptr;  //!< run-time protection (issue 16), not owned
+  SceneActor* actor_ = nullptr;                       //!< the simulated human (issue 13), not owned
   bool safety_interventions_ = true;
   bool executing_ = false;  //!< inside execute(): the monitor checks, else it observes
   std::optional<safety::Intervention> safety_stop_;  //!< set by a tick during execute()

@@ -90,6 +90,19 @@ TaskInfo parse_task_info(const json& spec) {
       info.thresholds = spec["thresholds"];
       if (!info.thresholds.is_object()) throw std::runtime_error("is not an object");
     }
+    if (spec.contains("interaction")) {
+      field = "interaction";
+      const json& i = spec["interaction"];
+      if (!i.is_object()) throw std::runtime_error("is not an object");
+      info.interactive = true;
+      field = "interaction.offline_think_time_s";
+      const json& t = member(i, field, "offline_think_time_s");
+      // An offline policy answers at once: without a think time the partner would never act.
+      if (!t.is_number() || !std::isfinite(t.get<double>()) || t.get<double>() < 0.1 ||
+          t.get<double>() > 30.0)
+        throw std::runtime_error("must be a number of seconds in [0.1, 30]");
+      info.offline_think_time_s = t.get<double>();
+    }
   } catch (const std::exception& e) {
     throw std::runtime_error("task: field \"" + field + "\": " + e.what());
   }
@@ -112,22 +125,29 @@ bool Task::supports(const std::string& condition) const {
 
 std::unique_ptr<Oracle> Task::make_oracle(SimRobot& /*robot*/) const { return nullptr; }
 
+std::unique_ptr<SceneActor> Task::make_actor(SimRobot& /*robot*/, std::uint32_t /*seed*/) const {
+  return nullptr;
+}
+
 perception::Image Task::render_goal(const robot::RobotProfile& /*profile*/, std::uint32_t /*seed*/,
                                     int /*width*/, int /*height*/) const {
   throw std::logic_error("task " + info_.id + " has no goal image");
 }
 
 nlohmann::json Task::describe() const {
-  return {{"id", info_.id},
-          {"title", info_.title},
-          {"kind", info_.kind},
-          {"conditions", info_.conditions},
-          {"instructions", info_.instructions},
-          {"success", info_.success},
-          {"progress", info_.progress},
-          {"thresholds", info_.thresholds},
-          {"references", info_.references},
-          {"oracle", has_oracle_}};
+  json d = {{"id", info_.id},
+            {"title", info_.title},
+            {"kind", info_.kind},
+            {"conditions", info_.conditions},
+            {"instructions", info_.instructions},
+            {"success", info_.success},
+            {"progress", info_.progress},
+            {"thresholds", info_.thresholds},
+            {"references", info_.references},
+            {"oracle", has_oracle_},
+            {"interactive", info_.interactive}};
+  if (info_.interactive) d["offline_think_time_s"] = info_.offline_think_time_s;
+  return d;
 }
 
 HumanScript Task::human_script(SimRobot&, std::uint32_t) const {

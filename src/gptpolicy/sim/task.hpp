@@ -15,6 +15,7 @@
 
 #include "gptpolicy/perception/image.hpp"
 #include "gptpolicy/sim/human_demonstrator.hpp"
+#include "gptpolicy/sim/scene_actor.hpp"
 #include "gptpolicy/sim/sim_robot.hpp"
 
 namespace gptpolicy::sim {
@@ -52,6 +53,12 @@ struct TaskInfo {
   std::string success;   //!< the success check in words
   std::string progress;  //!< what the task-progress measure counts
   nlohmann::json thresholds = nlohmann::json::object();  //!< the check's documented numbers
+  //! An interactive task (issue 13; the file's "interaction" object): a simulated human acts
+  //! while the model decides, and simulated time runs on during each decision.
+  bool interactive = false;
+  //! The think time of an offline policy (scripted, noop, replay), which has no latency of
+  //! its own, in an interactive task (s; "interaction.offline_think_time_s").
+  double offline_think_time_s = 0.0;
 };
 
 //! The common fields of a task file; throws std::runtime_error naming the field ("task: field
@@ -91,10 +98,14 @@ class Task {
   //! The scripted human demonstration on robot's scene after reset(robot, seed) (the hand's
   //! path and grasps; privileged state allowed). Throws std::logic_error for a task without one.
   virtual HumanScript human_script(SimRobot& robot, std::uint32_t seed) const;
+  //! The simulated human of an interactive task for an episode on robot after reset(robot, seed):
+  //! the caller sets it on the robot (set_scene_actor) and keeps it alive while the robot runs.
+  //! nullptr for a task without one.
+  virtual std::unique_ptr<SceneActor> make_actor(SimRobot& robot, std::uint32_t seed) const;
   //! Whether `demo human` can render this task.
   virtual bool has_human_demo() const { return false; }
   //! The `gptpolicy tasks --json` entry: id, title, kind, conditions, instructions, success,
-  //! progress, thresholds, references, oracle.
+  //! progress, thresholds, references, oracle, interactive (and offline_think_time_s).
   nlohmann::json describe() const;
 
  protected:
