@@ -15,6 +15,7 @@
 
 #include "gptpolicy/interrupt.hpp"
 #include "gptpolicy/perception/image.hpp"
+#include "gptpolicy/sim/hand_gestures.hpp"
 #include "gptpolicy/sim/renderer.hpp"
 #include "gptpolicy/sim/sim_robot.hpp"
 #include "gptpolicy/sim/task.hpp"
@@ -26,8 +27,8 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 // Pinker than the table's wood (0.62 0.52 0.4) so that skin and table stay apart in the image.
-constexpr const char* kSkin = "0.9 0.6 0.5 1";
-constexpr const char* kSkinShade = "0.84 0.55 0.46 1";
+constexpr const char* kSkin = kHumanSkinRgba;
+constexpr const char* kSkinShade = kHumanSkinShadeRgba;
 // The weld is stiff (timeconst at MuJoCo's 2 x timestep floor) so a carried body barely sags.
 constexpr const char* kWeldSolref = "0.004 1";
 constexpr double kLeadIn_s = 0.5;  // still at rest before the first motion
@@ -169,6 +170,11 @@ std::string human_hand_xml(const std::vector<std::string>& graspable) {
 
 std::string human_hand_xml(const std::vector<std::string>& graspable,
                            const std::vector<std::string>& no_contact_bodies) {
+  return human_hand_xml(graspable, no_contact_bodies, false);
+}
+
+std::string human_hand_xml(const std::vector<std::string>& graspable,
+                           const std::vector<std::string>& no_contact_bodies, bool with_gestures) {
   // Hand frame: origin at the grasp point, x along the fingers, z up out of the back of the
   // hand. Fingers and thumb reach down beside a 4 cm cube to below its middle and stay within
   // 4 cm of its centre, so they fit the 2 cm gaps between the T shape's slots.
@@ -188,6 +194,7 @@ std::string human_hand_xml(const std::vector<std::string>& graspable,
   x +=
       capsule("human_thumb", {-0.036, -0.03, 0.032}, {-0.029, -0.004, 0.006}, 0.0085, kSkin) + "\n";
   x += capsule("human_forearm", {-0.05, 0, 0.05}, {-0.34, 0, 0.17}, 0.032, kSkinShade) + "\n";
+  if (with_gestures) x += gesture_geoms_xml();
   x += "</body>\n";
   // Across the table from the robot, to the side, looking down at the workspace.
   const Eigen::Vector3d cam_pos(0.98, -0.72, 0.68), cam_target(0.32, 0.02, 0.0);

@@ -53,6 +53,11 @@ std::string human_hand_xml(const std::vector<std::string>& graspable);
 std::string human_hand_xml(const std::vector<std::string>& graspable,
                            const std::vector<std::string>& no_contact_bodies);
 
+//! with_gestures: the pointing and OK hands' geoms too, hidden until set_hand_gesture shows one
+//! (hand_gestures.hpp); the grasping hand shows first.
+std::string human_hand_xml(const std::vector<std::string>& graspable,
+                           const std::vector<std::string>& no_contact_bodies, bool with_gestures);
+
 //! The hand's mocap body (its origin is the grasp point) and the third-person camera.
 inline constexpr const char* kHumanHandBody = "human_hand";
 inline constexpr const char* kHumanViewCamera = "human_view";
