@@ -108,62 +108,68 @@ LayoutMatch match_layout(const std::vector<Eigen::Vector2d>& current,
   return m;
 }
 
+std::vector<FruitSpec> read_fruits(TaskSpecReader& r, const json& fruits, const std::string& path) {
+  r.field = path;
+  std::vector<FruitSpec> out;
+  if (!fruits.is_array() || fruits.empty()) throw std::runtime_error("is not a non-empty array");
+  for (std::size_t i = 0; i < fruits.size(); ++i) {
+    const std::string where = path + "[" + std::to_string(i) + "].";
+    FruitSpec f;
+    const json& name = r.member(fruits[i], where, "name");
+    if (!name.is_string() || name.get<std::string>().empty())
+      throw std::runtime_error("is not a non-empty string");
+    f.name = name.get<std::string>();
+    for (const auto& other : out)
+      if (other.name == f.name) throw std::runtime_error("repeats \"" + f.name + "\"");
+    if (fruits[i].contains("grasp_height_m"))
+      f.grasp_height_m = r.positive(fruits[i], where, "grasp_height_m");
+    const json& geoms = r.member(fruits[i], where, "geoms");
+    if (!geoms.is_array() || geoms.empty()) throw std::runtime_error("is not a non-empty array");
+    for (std::size_t k = 0; k < geoms.size(); ++k) {
+      const std::string gw = where + "geoms[" + std::to_string(k) + "].";
+      FruitGeom g;
+      const json& type = r.member(geoms[k], gw, "type");
+      if (!type.is_string()) throw std::runtime_error("is not a string");
+      g.type = type.get<std::string>();
+      const std::size_t count = size_count(g.type);
+      if (geoms[k].contains("fromto")) {
+        g.fromto = finite_numbers(r.member(geoms[k], gw, "fromto"), 6);
+        if (g.type != "capsule") throw std::runtime_error("is only for capsules");
+      }
+      g.size = finite_numbers(r.member(geoms[k], gw, "size"), g.fromto.empty() ? count : 1);
+      for (double s : g.size)
+        if (s <= 0.0) throw std::runtime_error("holds a size that is not positive");
+      if (geoms[k].contains("pos")) {
+        const auto p = finite_numbers(r.member(geoms[k], gw, "pos"), 3);
+        g.pos = {p[0], p[1], p[2]};
+      }
+      if (geoms[k].contains("rgba")) {
+        const auto c = finite_numbers(r.member(geoms[k], gw, "rgba"), 4);
+        g.rgba = {c[0], c[1], c[2], c[3]};
+      }
+      if (geoms[k].contains("mass")) g.mass = r.positive(geoms[k], gw, "mass");
+      if (geoms[k].contains("collide")) {
+        const json& c = r.member(geoms[k], gw, "collide");
+        if (!c.is_boolean()) throw std::runtime_error("is not true or false");
+        g.collide = c.get<bool>();
+      }
+      f.footprint_m = std::max(f.footprint_m, footprint(g));
+      f.geoms.push_back(std::move(g));
+    }
+    r.field = where + "geoms";
+    if (std::none_of(f.geoms.begin(), f.geoms.end(),
+                     [](const FruitGeom& g) { return g.collide; }))
+      throw std::runtime_error("has no geom that collides");
+    out.push_back(std::move(f));
+  }
+  return out;
+}
+
 FruitArrangementTask::FruitArrangementTask(const json& spec, TaskInfo info)
     : Task(std::move(info), true) {
   TaskSpecReader r;
   try {
-    const json& fruits = r.member(spec, "", "fruits");
-    if (!fruits.is_array() || fruits.empty()) throw std::runtime_error("is not a non-empty array");
-    for (std::size_t i = 0; i < fruits.size(); ++i) {
-      const std::string where = "fruits[" + std::to_string(i) + "].";
-      FruitSpec f;
-      const json& name = r.member(fruits[i], where, "name");
-      if (!name.is_string() || name.get<std::string>().empty())
-        throw std::runtime_error("is not a non-empty string");
-      f.name = name.get<std::string>();
-      for (const auto& other : fruits_)
-        if (other.name == f.name) throw std::runtime_error("repeats \"" + f.name + "\"");
-      if (fruits[i].contains("grasp_height_m"))
-        f.grasp_height_m = r.positive(fruits[i], where, "grasp_height_m");
-      const json& geoms = r.member(fruits[i], where, "geoms");
-      if (!geoms.is_array() || geoms.empty()) throw std::runtime_error("is not a non-empty array");
-      for (std::size_t k = 0; k < geoms.size(); ++k) {
-        const std::string gw = where + "geoms[" + std::to_string(k) + "].";
-        FruitGeom g;
-        const json& type = r.member(geoms[k], gw, "type");
-        if (!type.is_string()) throw std::runtime_error("is not a string");
-        g.type = type.get<std::string>();
-        const std::size_t count = size_count(g.type);
-        if (geoms[k].contains("fromto")) {
-          g.fromto = finite_numbers(r.member(geoms[k], gw, "fromto"), 6);
-          if (g.type != "capsule") throw std::runtime_error("is only for capsules");
-        }
-        g.size = finite_numbers(r.member(geoms[k], gw, "size"), g.fromto.empty() ? count : 1);
-        for (double s : g.size)
-          if (s <= 0.0) throw std::runtime_error("holds a size that is not positive");
-        if (geoms[k].contains("pos")) {
-          const auto p = finite_numbers(r.member(geoms[k], gw, "pos"), 3);
-          g.pos = {p[0], p[1], p[2]};
-        }
-        if (geoms[k].contains("rgba")) {
-          const auto c = finite_numbers(r.member(geoms[k], gw, "rgba"), 4);
-          g.rgba = {c[0], c[1], c[2], c[3]};
-        }
-        if (geoms[k].contains("mass")) g.mass = r.positive(geoms[k], gw, "mass");
-        if (geoms[k].contains("collide")) {
-          const json& c = r.member(geoms[k], gw, "collide");
-          if (!c.is_boolean()) throw std::runtime_error("is not true or false");
-          g.collide = c.get<bool>();
-        }
-        f.footprint_m = std::max(f.footprint_m, footprint(g));
-        f.geoms.push_back(std::move(g));
-      }
-      r.field = where + "geoms";
-      if (std::none_of(f.geoms.begin(), f.geoms.end(),
-                       [](const FruitGeom& g) { return g.collide; }))
-        throw std::runtime_error("has no geom that collides");
-      fruits_.push_back(std::move(f));
-    }
+    fruits_ = read_fruits(r, r.member(spec, "", "fruits"), "fruits");
     const json& layout = r.member(spec, "", "layout");
     goal_x_ = range_of(r.member(r.member(layout, "layout.", "goal"), "layout.goal.", "x"));
     goal_y_ = range_of(r.member(layout["goal"], "layout.goal.", "y"));
@@ -300,9 +306,9 @@ std::uint32_t FruitArrangementTask::seed_of(const SimRobot& robot) {
   return static_cast<std::uint32_t>(it->second);
 }
 
-std::string FruitArrangementTask::objects_xml() const {
+std::string fruit_bodies_xml(const std::vector<FruitSpec>& fruits) {
   std::string xml;
-  for (const auto& f : fruits_) {
+  for (const auto& f : fruits) {
     xml += "<body name=\"" + f.name + "\" pos=\"0.3 0 0\"><freejoint name=\"" + f.name + "\"/>";
     for (std::size_t k = 0; k < f.geoms.size(); ++k) {
       const auto& g = f.geoms[k];
@@ -322,6 +328,8 @@ std::string FruitArrangementTask::objects_xml() const {
   }
   return xml;
 }
+
+std::string FruitArrangementTask::objects_xml() const { return fruit_bodies_xml(fruits_); }
 
 void FruitArrangementTask::place(SimRobot& robot, const FruitLayout& layout) const {
   for (std::size_t i = 0; i < fruits_.size(); ++i) {

@@ -12,6 +12,10 @@
 
 #include "gptpolicy/sim/task.hpp"
 
+namespace gptpolicy::sim {
+class TaskSpecReader;
+}
+
 namespace gptpolicy::sim::tasks {
 
 //! One primitive of a fruit, in the fruit's body frame (origin at its base on the table).
@@ -31,6 +35,13 @@ struct FruitSpec {
   double grasp_height_m = 0.02;  //!< height of the widest section, where the pads close
   double footprint_m = 0.0;      //!< horizontal reach of the geoms from the origin (computed)
 };
+
+//! Reads a task file's array of fruits (name, grasp_height_m, geoms), path naming it in errors
+//! ("fruits"); throws std::runtime_error through r (the caller's fail() names the field).
+std::vector<FruitSpec> read_fruits(TaskSpecReader& r, const nlohmann::json& fruits,
+                                   const std::string& path);
+//! The fruits' free bodies (origin at the middle of the base), for a task's objects_xml.
+std::string fruit_bodies_xml(const std::vector<FruitSpec>& fruits);
 
 //! Where each fruit lies, in the order of fruits(): world x, y (m) and yaw (rad).
 using FruitLayout = std::vector<Eigen::Vector3d>;
