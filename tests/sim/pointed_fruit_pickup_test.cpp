@@ -339,5 +339,55 @@ TEST(PointedFruitPickup, TheOkSignIsDistinguishableFromPointingInTheImages) {
   EXPECT_LT(width, 0.025 * px_per_m);
 }
 
+// The scripted oracle through the episode runner with the partner acting; the think time is held
+// before each reply (as the interactive episode does). Each reply's starting state goes to
+// `states` (qpos and time) for comparing runs.
+struct OracleRun {
+  agent::EpisodeResult result;
+  TaskCheck check;
+  json partner;
+  std::vector<std::vector<double>> states;
+};
+
+OracleRun run_oracle(std::uint32_t seed, int max_decisions) {
+  Scene s(seed, true);
+  auto actor = s.task->make_actor(s.robot, seed);
+  s.robot.set_scene_actor(actor.get());
+  const auto oracle = s.task->make_oracle(s.robot);
+  OracleRun run;
+  providers::ScriptedProvider p([&] {
+    s.robot.hold(s.task->info().offline_think_time_s);
+    std::vector<double> state(s.robot.data()->qpos, s.robot.data()->qpos + s.robot.model()->nq);
+    state.push_back(s.robot.now());
+    run.states.push_back(state);
+    return oracle->next_reply();
+  });
+  NullObserver obs;
+  run.result = agent::EpisodeRunner(
+                   s.robot, p, obs,
+                   {.instruction = s.task->instruction(), .max_decisions = max_decisions})
+                   .run();
+  run.check = s.task->check(s.robot);
+  run.partner = actor->record();
+  return run;
+}
+
+// Seed 5 points at two fruits.
+TEST(PointedFruitPickup, TheOracleSucceedsAndTheSameSeedAndThinkTimeGiveTheSameEpisode) {
+  const OracleRun full = run_oracle(5, 60);
+  EXPECT_EQ(full.result.model_outcome, agent::ModelOutcome::done) << full.result.message;
+  EXPECT_TRUE(full.check.success) << full.check.details;
+  EXPECT_EQ(full.partner["order"].size(), 2u);
+  EXPECT_TRUE(full.partner["finished"].get<bool>() || full.partner["ok"].is_object());
+  // The done came after the OK sign began, and nothing moved after it.
+  EXPECT_TRUE(full.check.details["ok_shown"].get<bool>());
+  EXPECT_LE(full.check.details["tcp_motion_after_ok_m"].get<double>(), 0.001);
+  // A second run of the first 14 decisions: the same states at every decision.
+  const OracleRun part = run_oracle(5, 14);
+  ASSERT_EQ(part.states.size(), 14u);
+  for (std::size_t k = 0; k < part.states.size(); ++k) EXPECT_EQ(part.states[k], full.states[k]) << k;
+  EXPECT_EQ(part.partner["points"][0], full.partner["points"][0]);
+}
+
 }  // namespace
 }  // namespace gptpolicy::sim::tasks

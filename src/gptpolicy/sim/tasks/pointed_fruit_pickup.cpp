@@ -31,9 +31,9 @@ constexpr double kHeldMin = 0.15;        //!< a closed gripper above this holds 
 constexpr double kPadClearance = 0.003;  //!< finger pads above the table at the grasp
 constexpr double kOracleReach = 0.42;    //!< tool-down reach from a base the oracle plans for
 constexpr double kSlotStep = 0.01;       //!< the grid of places on the plate the oracle tries
-//! Where an arm waits (world, relative to its base: x forward, y outward, z up): high and near
-//! its base, clear of the hand's paths over the table.
-const Eigen::Vector3d kWithdrawn(0.16, 0.08, 0.22);
+//! Where an arm waits, tool down in its base frame: over its own side, above the fruits and the
+//! hand's reach (arrange_fruit's park, reachable from home and from the table).
+const Eigen::Vector3d kWithdrawn(0.3, 0.0, 0.15);
 
 constexpr int kSenseEvery = 10;  //!< physics steps between the partner's looks at the arms
 constexpr double kHandBeyondFruit_m = 0.12;  //!< how far past a fruit a viewer reads the finger
@@ -512,7 +512,6 @@ bool PointingPartner::choose_pointing_pose(SimRobot& robot, const std::string& f
 
 void PointingPartner::start_move(SimRobot& robot, const HandKeyframe& to, HandGesture gesture,
                                  double duration) {
-  from_ = blend_hand_poses(from_, to_, 1.0);
   to_ = to;
   move_s_ = duration;
   move_done_s_ = 0.0;
@@ -605,6 +604,7 @@ void PointingPartner::step(SimRobot& robot) {
         paused_ = !path_clear(robot, from_, to_, gesture_, u);
       if (!paused_) move_done_s_ = std::min(move_s_, move_done_s_ + dt);
       if (move_done_s_ < move_s_) break;
+      from_ = to_;  // arrived: the next move starts here
       if (phase_ == Phase::moving_in) {
         hold_until_s_ = now + draw(showing_ok_ ? a.ok_hold_s : a.point_hold_s);
         if (showing_ok_)
@@ -662,9 +662,10 @@ json PointingPartner::record() const {
 
 namespace {
 
+// A decision that does not move, so the think time passes (a pixel inside any image size).
 std::string wait_call(const std::string& note) {
   return json{{"name", "locate_point"},
-              {"arguments", {{"camera", "top"}, {"pixel_xy", {320, 240}}, {"note", note}}}}
+              {"arguments", {{"camera", "top"}, {"pixel_xy", {8, 8}}, {"note", note}}}}
       .dump();
 }
 
@@ -729,13 +730,9 @@ class PointedFruitOracle : public Oracle {
   std::string gripper(double opening, const std::string& note) {
     return single_arm_gripper_call(robot_.arm_names(), arm_, opening, note);
   }
-  // The withdrawn pose of an arm (base frame, tool down).
-  Eigen::Vector4d withdrawn_pose(int a) const {
-    const Eigen::Vector3d b = mount(a).base_in_world.position;
-    const double out = b.y() >= 0 ? 1.0 : -1.0;
-    const Eigen::Vector3d p =
-        in_base(a, {b.x() + kWithdrawn.x(), b.y() + out * kWithdrawn.y(), kWithdrawn.z()});
-    return {p.x(), p.y(), p.z(), 0.0};
+  //! At the tool's yaw now: turning it on the way up met a joint limit.
+  static Eigen::Vector4d withdrawn_pose(double yaw) {
+    return {kWithdrawn.x(), kWithdrawn.y(), kWithdrawn.z(), yaw};
   }
   bool withdrawn(int a) {
     return tcp(a).z() >= task_.spec().partner.withdrawn_min_z_m + 0.02;
@@ -749,7 +746,7 @@ class PointedFruitOracle : public Oracle {
     for (std::size_t a = 0; a < robot_.arm_names().size(); ++a)
       if (!withdrawn(static_cast<int>(a))) {
         const auto t = tcp(static_cast<int>(a));
-        return move(static_cast<int>(a), {{t.x(), t.y(), kCruiseZ + 0.04, yaw_}, withdrawn_pose(static_cast<int>(a))},
+        return move(static_cast<int>(a), {{t.x(), t.y(), kCruiseZ + 0.04, yaw_}, withdrawn_pose(yaw_)},
                     "withdraw the arm so that the person can reach over the table");
       }
     return wait_call("waiting");
@@ -809,7 +806,9 @@ class PointedFruitOracle : public Oracle {
         const double az = std::atan2(f.y(), f.x());
         yaw_ = az + wrap_half(block_yaw(truth.pose.orientation) - base_yaw - az);
         std::vector<Eigen::Vector4d> path;
-        if (t.z() > kCruiseZ + 0.01) path.push_back({t.x(), t.y(), t.z(), yaw_});
+        // From home by the withdrawn pose (turning the tool down in place at home meets a joint
+        // limit), else straight over.
+        if (t.z() > kWithdrawn.z() + 0.05) path.push_back(withdrawn_pose(0.0));
         path.push_back({f.x(), f.y(), kCruiseZ, yaw_});
         phase_ = Phase::open;
         return move(arm_, path, "above the " + fruit_ + " the person pointed at");
@@ -853,7 +852,7 @@ class PointedFruitOracle : public Oracle {
         return gripper(kPregrasp, "the " + fruit_ + " rests on the plate; release");
       case Phase::retreat: {
         fruit_.clear();
-        return move(arm_, {{t.x(), t.y(), kCruiseZ + 0.04, yaw_}, withdrawn_pose(arm_)},
+        return move(arm_, {{t.x(), t.y(), kCruiseZ + 0.04, yaw_}, withdrawn_pose(yaw_)},
                     "lift clear of the plate and withdraw the arm for the person");
       }
     }
