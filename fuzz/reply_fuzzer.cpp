@@ -9,8 +9,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace gptpolicy::protocol;
   static const ToolCatalog& bimanual = ToolCatalog::builtin(Embodiment::bimanual);
   static const ToolCatalog& single = ToolCatalog::builtin(Embodiment::single);
+  // The optional wait tool enabled (--tools +wait).
+  static const ToolCatalog& with_wait = ToolCatalog::builtin(Embodiment::bimanual, {"wait"});
   const std::string_view text(reinterpret_cast<const char*>(data), size);
-  const auto& catalog = (size > 0 && (data[0] & 1)) ? single : bimanual;
+  const auto& catalog =
+      size > 0 && (data[0] & 1) ? single : (size > 0 && (data[0] & 2) ? with_wait : bimanual);
   auto call = normalize_reply(text, catalog);
   // Every refusal carries a real reason code and a message.
   if (!call &&

@@ -262,6 +262,10 @@ TEST(Run, EveryBadOptionIsRefusedBeforeTheRunDirectoryExists) {
       {"--policy noop --max-decisions 0", "--max-decisions"},
       {"--policy noop --label maybe", "--label"},
       {"--policy noop --tool-mode xml", "--tool-mode"},
+      {"--policy noop --think-time 61", "--think-time"},
+      {"--policy noop --think-time -1", "--think-time"},
+      {"--policy noop --tools wait", "--tools"},
+      {"--policy noop --tools +teleport", "--tools"},
   };
   for (const auto& [args, flag] : cases) {
     const auto [code, text] = run_capture("run " + args + " --out " + out.string());

@@ -155,6 +155,7 @@ TEST(Request, EveryReasonCodeIsReachableFromAReply) {
       Reason::motion_not_executed,  // agent/executor.cpp: the planner refused a valid request
       Reason::completion_rejected,  // agent/episode.cpp: the completion review said not done
       Reason::provider_error,       // not produced by any code today (see docs/protocol.md)
+      Reason::human_in_workspace,   // agent/executor.cpp: a hand in the workspace, nothing moved
   };
   for (Reason r : all_reasons())
     EXPECT_NE(reached.count(r), produced_elsewhere.count(r))

@@ -59,7 +59,21 @@ EpisodeRunner::EpisodeRunner(robot::Robot& robot, providers::Provider& provider,
       provider_(provider),
       observer_(observer),
       options_(std::move(options)),
-      executor_(robot, options_.safety) {}
+      executor_(robot, options_.safety),
+      catalog_(protocol::ToolCatalog::builtin(options_.embodiment, options_.optional_tools)) {}
+
+void EpisodeRunner::think(int step, double latency_s) {
+  if (options_.think_time == ThinkTime::none) return;
+  const bool fixed = options_.think_time == ThinkTime::fixed;
+  const double seconds =
+      fixed ? options_.think_time_s : std::clamp(latency_s, 0.0, options_.max_think_time_s);
+  const double start = robot_.now();
+  robot_.hold(seconds);
+  observer_.event({{"type", "think_time"},
+                   {"step", step},
+                   {"source", fixed ? "fixed" : "measured"},
+                   {"seconds", robot_.now() - start}});
+}
 
 void EpisodeRunner::pause(double seconds) {
   const int ms = static_cast<int>(std::ceil(std::max(0.0, seconds) * 1000.0));
@@ -162,9 +176,8 @@ bool EpisodeRunner::stop_if_interrupted(Loop& loop) {
 }
 
 void EpisodeRunner::begin(Loop& loop) {
-  const auto& catalog = protocol::ToolCatalog::builtin(options_.embodiment);
   loop.conversation.system = context::load_system_prompt();
-  loop.conversation.tools = catalog.to_json();
+  loop.conversation.tools = catalog_.to_json();
   context::ReferenceFit fit;
   if (!options_.references.empty()) {
     context::Turn refs;
@@ -242,7 +255,7 @@ EpisodeRunner::Decision EpisodeRunner::ask(Loop& loop, int step) {
 
 Expected<protocol::ToolCall, protocol::Rejection> EpisodeRunner::validate(
     const providers::Reply& reply) const {
-  const auto& catalog = protocol::ToolCatalog::builtin(options_.embodiment);
+  const auto& catalog = catalog_;
   if (reply.tool_calls > 1)
     return unexpected(
         protocol::Rejection{protocol::Reason::multiple_objects,
@@ -380,6 +393,9 @@ void EpisodeRunner::step(Loop& loop, int step) {
   if (!d.reply) return end_on_provider_error(loop, step, d.reply.error());
   record_usage(loop, step, d);
   // A reply that arrives after Ctrl+C is recorded but never executed.
+  if (stop_if_interrupted(loop)) return;
+  // The scene went on while the policy decided; the reply acts on the world as it is now.
+  think(step, d.latency_s);
   if (stop_if_interrupted(loop)) return;
 
   const auto parse_start = Clock::now();

@@ -22,6 +22,10 @@
 
 namespace gptpolicy::agent {
 
+//! How simulated time passes while the policy decides (issue 13): not at all (the paper's
+//! tasks), a fixed time per decision (--think-time, deterministic), or the measured latency.
+enum class ThinkTime { none, fixed, measured };
+
 struct EpisodeOptions {
   std::string instruction{};
   protocol::Embodiment embodiment = protocol::Embodiment::bimanual;
@@ -47,6 +51,13 @@ struct EpisodeOptions {
   int max_reviews = 2;                      //!< reviews per episode; later done requests stand
   //! The episode's safety layer (issue 16); nullptr: the executor builds its own.
   EpisodeSafety* safety = nullptr;
+  //! After each reply and before it is executed, the arms hold while simulated time advances by
+  //! the think time, so that the scene (a simulated human) goes on meanwhile.
+  ThinkTime think_time = ThinkTime::none;
+  double think_time_s = 0.0;        //!< ThinkTime::fixed
+  double max_think_time_s = 120.0;  //!< ThinkTime::measured: the latency is capped here
+  //! Optional tools of the catalog offered besides the paper's seven (--tools +wait).
+  std::vector<std::string> optional_tools{};
 };
 
 //! Whose eyes a frame was captured for: the decision's observation or the completion review.
@@ -120,8 +131,11 @@ class EpisodeRunner {
   std::mt19937 rng_{12345};  //!< retry jitter
   int reviews_ = 0;
   std::vector<context::OperatorMessage> pending_messages_;  //!< arrived for this step
+  const protocol::ToolCatalog& catalog_;  //!< the seven tools and the enabled optional ones
 
   void begin(Loop& loop);
+  //! Holds the arms for the decision's think time (interactive tasks) and records it.
+  void think(int step, double latency_s);
   //! One decision: observe, ask, validate, execute, feed back, and decide whether it ended.
   void step(Loop& loop, int step);
   //! Stops the arms and ends the episode as interrupted when the operator asked; true then.

@@ -46,7 +46,7 @@ void EpisodeSafety::count_plan(const safety::SafetyVerdict& verdict) {
 void EpisodeSafety::reset() {
   monitor_->reset();
   rejections_.clear();
-  plan_near_misses_ = plans_checked_ = recoveries_ = 0;
+  plan_near_misses_ = plans_checked_ = recoveries_ = human_refusals_ = 0;
   plan_min_separation_m_ = 1e9;
 }
 
@@ -65,7 +65,9 @@ nlohmann::json EpisodeSafety::status_json() const {
           {"plans_checked", plans_checked_},
           {"plan_near_misses", plan_near_misses_},
           {"plan_min_separation_m", distance(plan_min_separation_m_)},
-          {"recoveries", recoveries_}};
+          {"recoveries", recoveries_},
+          {"human_in_workspace_refusals", human_refusals_},
+          {"human_stops", c.human_stops}};
 }
 
 }  // namespace gptpolicy::agent

@@ -40,6 +40,9 @@ class EpisodeSafety {
   void count_rejection(safety::SafetyRejectionReason reason);
   void count_plan(const safety::SafetyVerdict& verdict);
   void count_recovery() { ++recoveries_; }
+  //! A motion request refused because a hand was in the shared workspace (issue 13).
+  void count_human_refusal() { ++human_refusals_; }
+  int human_refusals() const { return human_refusals_; }
   const std::map<std::string, int>& rejections() const { return rejections_; }
   int recoveries() const { return recoveries_; }
 
@@ -53,7 +56,7 @@ class EpisodeSafety {
   std::unique_ptr<safety::RuntimeMonitor> monitor_;
   bool plan_checks_ = true, interventions_ = true;
   std::map<std::string, int> rejections_;
-  int plan_near_misses_ = 0, plans_checked_ = 0, recoveries_ = 0;
+  int plan_near_misses_ = 0, plans_checked_ = 0, recoveries_ = 0, human_refusals_ = 0;
   double plan_min_separation_m_ = 1e9;
 };
 

@@ -20,6 +20,20 @@
 namespace gptpolicy::agent {
 namespace {
 
+// What the simulated human says reaches the model as its own operator messages (F5).
+class ActorMessages : public context::OperatorChannel {
+ public:
+  explicit ActorMessages(sim::SceneActor& actor) : actor_(actor) {}
+  std::vector<context::OperatorMessage> poll() override {
+    std::vector<context::OperatorMessage> out;
+    for (auto& m : actor_.take_messages()) out.push_back({"simulated_human", std::move(m.text), m.t_s});
+    return out;
+  }
+
+ private:
+  sim::SceneActor& actor_;
+};
+
 using nlohmann::json;
 
 std::string timestamp() {
@@ -371,6 +385,33 @@ void validate_references(const EpisodeConfig& c, ValidatedConfig& v,
 
 }  // namespace
 
+std::vector<std::string> parse_tools_option(const std::string& value) {
+  std::vector<std::string> names;
+  if (value.empty()) return names;
+  std::vector<std::string> optional;
+  try {
+    optional = protocol::ToolCatalog::builtin_optional();
+  } catch (const std::exception& e) {
+    throw ConfigError("--tools", e.what());
+  }
+  std::string list;
+  for (const auto& o : optional) list += (list.empty() ? "+" : ", +") + o;
+  std::size_t start = 0;
+  while (start <= value.size()) {
+    const std::size_t comma = std::min(value.find(',', start), value.size());
+    const std::string item = value.substr(start, comma - start);
+    start = comma + 1;
+    if (item.size() < 2 || item[0] != '+')
+      throw ConfigError("--tools", "\"" + item + "\" is not +NAME; the paper's seven tools are " +
+                                       "always offered, optional ones are added: " + list);
+    const std::string name = item.substr(1);
+    if (std::find(optional.begin(), optional.end(), name) == optional.end())
+      throw ConfigError("--tools", "\"" + name + "\" is not an optional tool (" + list + ")");
+    if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);
+  }
+  return names;
+}
+
 const std::vector<std::string>& context_names() {
   static const std::vector<std::string> names = {
       "none",       "human_video",  "robot_video", "robot_video_action",
@@ -476,6 +517,18 @@ ValidatedConfig validate(const EpisodeConfig& given) {
     throw ConfigError("--robot", e.what());
   }
   v.instruction = c.instruction.empty() ? v.task->instruction_for(c.context) : c.instruction;
+  if (c.think_time_s >= 0.0 || !std::isfinite(c.think_time_s)) {
+    if (!std::isfinite(c.think_time_s) || c.think_time_s > 60.0)
+      throw ConfigError("--think-time", "must be a number of seconds in [0, 60]");
+    v.think_time = ThinkTime::fixed;
+    v.think_time_s = c.think_time_s;
+  } else if (v.task->info().interactive) {
+    // An offline policy answers at once; a person or a model takes the time it takes.
+    const bool instant = c.policy == "scripted" || c.policy == "noop" || c.policy == "replay";
+    v.think_time = instant ? ThinkTime::fixed : ThinkTime::measured;
+    v.think_time_s = instant ? v.task->info().offline_think_time_s : 0.0;
+  }
+  v.optional_tools = parse_tools_option(c.tools);
   std::vector<PendingPreparation> pending;
   validate_references(c, v, pending);
   if (v.instruction.find_first_not_of(" \t\r\n") == std::string::npos)
@@ -558,6 +611,13 @@ EpisodeSetup::EpisodeSetup(ValidatedConfig config, int operator_fd, std::ostream
   robot_->set_safety_interventions(safety_->interventions());
   config_.task->reset(*robot_, c.seed);
   safety_->reset();  // the task's reset placed the scene; the episode's counts start here
+  // The simulated human acts from the first physics step on; the oracle may read it.
+  actor_ = config_.task->make_actor(*robot_, c.seed);
+  if (actor_) {
+    robot_->set_scene_actor(actor_.get());
+    actor_messages_ = std::make_unique<ActorMessages>(*actor_);
+    messages_.add(actor_messages_.get());
+  }
   if (c.policy == "scripted") {
     oracle_ = config_.task->make_oracle(*robot_);
     auto* raw = oracle_.get();
@@ -695,11 +755,20 @@ json EpisodeSetup::config_json() const {
           {"input", o.input.empty() ? json(nullptr) : json(o.input)},
           {"history_from", o.history_from.empty() ? json(nullptr) : json(o.history_from)},
           {"operator_messages",
-           o.operator_messages.empty() ? json(nullptr) : json(o.operator_messages)}};
+           o.operator_messages.empty() ? json(nullptr) : json(o.operator_messages)},
+          {"think_time",
+           config_.think_time == ThinkTime::none
+               ? json(nullptr)
+               : json{{"source", config_.think_time == ThinkTime::fixed ? "fixed" : "measured"},
+                      {"seconds", config_.think_time == ThinkTime::fixed
+                                      ? json(config_.think_time_s)
+                                      : json(nullptr)}}},
+          {"optional_tools", config_.optional_tools}};
 }
 
 json EpisodeSetup::protocol_json() const {
-  const auto& catalog = protocol::ToolCatalog::builtin(protocol::Embodiment::bimanual);
+  const auto& catalog =
+      protocol::ToolCatalog::builtin(protocol::Embodiment::bimanual, config_.optional_tools);
   return {{"system", context::load_system_prompt()},
           {"tools", catalog.to_json()},
           {"instruction", config_.instruction},
@@ -709,6 +778,7 @@ json EpisodeSetup::protocol_json() const {
 
 EpisodeSetup::~EpisodeSetup() {
   if (robot_) robot_->set_safety_monitor(nullptr);
+  if (robot_) robot_->set_scene_actor(nullptr);
 }
 
 EpisodeOptions EpisodeSetup::options() const {
@@ -732,6 +802,9 @@ EpisodeOptions EpisodeSetup::options() const {
   eo.retry.total_deadline_s = o.retry_deadline_s;
   eo.reviewer = reviewer_.get();
   eo.max_reviews = o.max_reviews;
+  eo.think_time = config_.think_time;
+  eo.think_time_s = config_.think_time_s;
+  eo.optional_tools = config_.optional_tools;
   return eo;
 }
 
@@ -743,6 +816,7 @@ json EpisodeSetup::final_status(const EpisodeResult& result,
             {"message", result.message},
             {"host_overhead_median_s", median(result.host_overhead_s)},
             {"safety", safety_->status_json()}};
+  if (actor_) s["partner"] = actor_->record();
   if (result.model_outcome == ModelOutcome::fault) s["error"] = result.message;
   // The simulator's checker, or the operator; the model's done never is a label.
   std::optional<sim::TaskCheck> check;

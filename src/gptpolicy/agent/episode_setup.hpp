@@ -73,6 +73,9 @@ struct EpisodeConfig {
   std::string input;              //!< --input TASK.json: instruction and references
   std::string history_from;       //!< --history-from RUN: an earlier run's retained turns
   std::string operator_messages;  //!< --operator-messages PATH: a file or FIFO
+  //! --think-time S: simulated time held per decision (< 0: the default, see ThinkTime).
+  double think_time_s = -1.0;
+  std::string tools;  //!< --tools "+wait[,+NAME...]": optional tools offered besides the seven
   //! Without a demonstration given, a demonstration condition shows the task's own from here
   //! (called last in validate, after every other check); unset: --demo or --input is needed.
   TaskDemonstrationSource task_demonstration;
@@ -153,7 +156,17 @@ struct ValidatedConfig {
   std::vector<ShownDemonstration> demonstrations;
   std::vector<GoalImageFile> goal_images;    //!< from --input; none: the task's rendered goal
   std::optional<context::RunHistory> prior;  //!< --history-from
+  //! How time passes per decision: --think-time when given (fixed); in an interactive task the
+  //! task's offline think time for scripted, noop and replay (fixed), the measured latency for
+  //! the human and model policies; otherwise none.
+  ThinkTime think_time = ThinkTime::none;
+  double think_time_s = 0.0;
+  std::vector<std::string> optional_tools;  //!< from --tools
 };
+
+//! The optional tool names of a --tools value ("+wait,+other"), checked against the catalog's
+//! optional list; throws ConfigError("--tools", ...).
+std::vector<std::string> parse_tools_option(const std::string& value);
 
 //! Checks every value and loads the task and the robot profile; reads the key and the replay
 //! file; writes nothing. Throws ConfigError naming the option.
@@ -203,6 +216,8 @@ class EpisodeSetup {
   std::vector<context::Block> references_;
   std::unique_ptr<sim::SimRobot> robot_;
   std::unique_ptr<EpisodeSafety> safety_;
+  std::unique_ptr<sim::SceneActor> actor_;  //!< an interactive task's simulated human
+  std::unique_ptr<context::OperatorChannel> actor_messages_;
   std::unique_ptr<sim::Oracle> oracle_;
   std::unique_ptr<providers::Provider> provider_;
   std::unique_ptr<providers::Provider> reviewer_;

@@ -210,7 +210,10 @@ Execution Executor::motion(const std::vector<motion::Waypoint>& waypoints, const
     fb["safety_stop"] = report->safety_stop->to_json();
     fb["safety_stop"]["message"] =
         "the safety monitor stopped this motion (" + report->safety_stop->reason +
-        "); the arms hold where they stopped and the rest of the request was not executed";
+        "); the arms hold where they stopped and the rest of the request was not executed" +
+        (report->safety_stop->reason == "human_in_workspace"
+             ? ". A person's hand entered the workspace: wait until it has left"
+             : "");
     out.result.result["completed"] = false;
   }
   out.result.execution_feedback = fb;
@@ -387,6 +390,33 @@ Execution Executor::locate(const protocol::LocatePoint& l, int step) {
 }
 
 Execution Executor::execute(const protocol::ToolCall& call, int step) {
+  // A person's hand in the shared workspace: nothing that moves is planned or sent.
+  const bool moves = std::holds_alternative<protocol::MoveTo>(call.request) ||
+                     std::holds_alternative<protocol::MoveEefChunk>(call.request) ||
+                     std::holds_alternative<protocol::SetGripper>(call.request);
+  if (moves && robot_.human_in_workspace()) {
+    safety_->count_human_refusal();
+    Execution out;
+    out.result = protocol::rejected(
+        call.name, {protocol::Reason::human_in_workspace,
+                    "a person's hand is in the shared workspace; nothing moved. Wait until the "
+                    "hand has left, then send the request again",
+                    ""});
+    return out;
+  }
+  if (const auto* w = std::get_if<protocol::Wait>(&call.request)) {
+    Execution out;
+    out.result.tool = call.name;
+    out.result.status = protocol::ResultStatus::answered;
+    const double start = robot_.now();
+    const auto wall = std::chrono::steady_clock::now();
+    robot_.hold(w->seconds);
+    out.dispatch_wall_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall).count();
+    out.result.result = {{"waited_s", robot_.now() - start},
+                         {"message", "the arms held their targets; a fresh observation follows"}};
+    return out;
+  }
   if (const auto* m = std::get_if<protocol::MoveTo>(&call.request))
     return motion({m->target}, call.name, true);
   if (const auto* c = std::get_if<protocol::MoveEefChunk>(&call.request))
@@ -452,6 +482,14 @@ motion::Plan joint_space_plan(const robot::RobotProfile& profile,
 Execution Executor::return_home() {
   Execution out;
   out.result.tool = "return_home";
+  if (robot_.human_in_workspace()) {
+    safety_->count_human_refusal();
+    out.result = protocol::rejected(
+        "return_home", {protocol::Reason::human_in_workspace,
+                        "a person's hand is in the shared workspace; the arms stay where they are",
+                        ""});
+    return out;
+  }
   const auto& profile = robot_.profile();
   const auto state = robot_.measure();
   std::vector<std::string> names;

@@ -207,6 +207,13 @@ void add_run_commands(CLI::App& app) {
                   "hri)");
   run->add_option("--operator-messages", o->operator_messages,
                   "File or FIFO of operator messages, one per line (hri)");
+  run->add_option("--think-time", o->think_time_s,
+                  "Simulated seconds the arms hold per decision while the scene goes on "
+                  "(default: interactive tasks only, the task's offline think time for scripted, "
+                  "noop and replay, the measured latency otherwise)")
+      ->check(CLI::Range(0.0, 60.0));
+  run->add_option("--tools", o->tools,
+                  "Optional tools offered besides the paper's seven, e.g. +wait (off by default)");
 
   // `check`: the configuration loads; with --ping, one minimal request to the provider.
   auto c = std::make_shared<EpisodeConfig>();

@@ -1,5 +1,6 @@
 #include "gptpolicy/protocol/catalog.hpp"
 
+#include <algorithm>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -40,7 +41,34 @@ const std::vector<std::string>& arm_names(Embodiment e) {
   return e == Embodiment::single ? single : bimanual;
 }
 
-ToolCatalog ToolCatalog::load(const std::filesystem::path& dir, Embodiment embodiment) {
+namespace {
+
+// The names of an index's list ("tools" or "optional"); throws naming the file.
+std::vector<std::string> index_names(const json& index, const char* key,
+                                     const std::filesystem::path& index_path) {
+  std::vector<std::string> names;
+  if (!index.is_object() || !index.contains(key)) return names;
+  if (!index[key].is_array())
+    throw std::runtime_error("tool catalog: " + index_path.string() + ": \"" + key +
+                             "\" must be an array");
+  for (const auto& entry : index[key]) {
+    if (!entry.is_string())
+      throw std::runtime_error("tool catalog: " + index_path.string() + ": " + key +
+                               " must be names, got " + entry.dump());
+    names.push_back(entry.get<std::string>());
+  }
+  return names;
+}
+
+}  // namespace
+
+std::vector<std::string> ToolCatalog::builtin_optional() {
+  const auto index_path = asset_dir() / "tools" / "catalog.json";
+  return index_names(read_json_file(index_path), "optional", index_path);
+}
+
+ToolCatalog ToolCatalog::load(const std::filesystem::path& dir, Embodiment embodiment,
+                              const std::vector<std::string>& optional) {
   const auto index_path = dir / "catalog.json";
   const json index = read_json_file(index_path);
   const json defs_file = read_json_file(dir / "defs.json");
@@ -65,11 +93,18 @@ ToolCatalog ToolCatalog::load(const std::filesystem::path& dir, Embodiment embod
   ToolCatalog catalog;
   catalog.embodiment_ = embodiment;
   const std::string key(to_string(embodiment));
-  for (const auto& entry : index["tools"]) {
-    if (!entry.is_string())
-      throw std::runtime_error("tool catalog: " + index_path.string() +
-                               ": tools must be names, got " + entry.dump());
-    const std::string name = entry.get<std::string>();
+  std::vector<std::string> names = index_names(index, "tools", index_path);
+  const std::vector<std::string> allowed = index_names(index, "optional", index_path);
+  for (const auto& name : optional) {
+    if (std::find(allowed.begin(), allowed.end(), name) == allowed.end()) {
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      throw std::runtime_error("tool catalog: \"" + name + "\" is not an optional tool (" +
+                               (list.empty() ? "there are none" : "optional: " + list) + ")");
+    }
+    if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);
+  }
+  for (const std::string& name : names) {
     const auto path = dir / (name + ".json");
     const std::string where = "tool catalog: " + path.string() + " (tool " + name + ")";
     const json tool = read_json_file(path);
@@ -101,12 +136,15 @@ ToolCatalog ToolCatalog::load(const std::filesystem::path& dir, Embodiment embod
   return catalog;
 }
 
-const ToolCatalog& ToolCatalog::builtin(Embodiment embodiment) {
+const ToolCatalog& ToolCatalog::builtin(Embodiment embodiment,
+                                        const std::vector<std::string>& optional) {
   static std::mutex mutex;
-  static std::map<Embodiment, std::unique_ptr<ToolCatalog>> cache;
+  static std::map<std::pair<Embodiment, std::vector<std::string>>, std::unique_ptr<ToolCatalog>>
+      cache;
   std::lock_guard lock(mutex);
-  auto& slot = cache[embodiment];
-  if (!slot) slot = std::make_unique<ToolCatalog>(load(asset_dir() / "tools", embodiment));
+  auto& slot = cache[{embodiment, optional}];
+  if (!slot)
+    slot = std::make_unique<ToolCatalog>(load(asset_dir() / "tools", embodiment, optional));
   return *slot;
 }
 

@@ -27,11 +27,16 @@ struct ToolSpec {
 
 class ToolCatalog {
  public:
-  //! Reads dir/catalog.json, dir/defs.json and one file per tool; throws std::runtime_error with
-  //! the file and problem when the catalog is broken.
-  static ToolCatalog load(const std::filesystem::path& dir, Embodiment embodiment);
-  //! load(asset_dir() / "tools", embodiment), cached per embodiment.
-  static const ToolCatalog& builtin(Embodiment embodiment);
+  //! Reads dir/catalog.json, dir/defs.json and one file per tool: the "tools" in order, then
+  //! the named ones of its "optional" list (the `wait` tool). Throws std::runtime_error with
+  //! the file and problem when the catalog is broken or a name is not an optional tool.
+  static ToolCatalog load(const std::filesystem::path& dir, Embodiment embodiment,
+                          const std::vector<std::string>& optional = {});
+  //! load(asset_dir() / "tools", embodiment, optional), cached per embodiment and names.
+  static const ToolCatalog& builtin(Embodiment embodiment,
+                                    const std::vector<std::string>& optional = {});
+  //! The "optional" names of asset_dir() / "tools" / catalog.json (what --tools may add).
+  static std::vector<std::string> builtin_optional();
 
   Embodiment embodiment() const { return embodiment_; }
   const std::vector<ToolSpec>& tools() const { return tools_; }

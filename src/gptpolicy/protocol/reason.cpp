@@ -39,6 +39,8 @@ constexpr std::array kReasons = {
                "the reply had several tool calls, none, or an unusable shape"},
     ReasonInfo{Reason::completion_rejected, "completion_rejected",
                "the completion review found the task not done; the episode goes on"},
+    ReasonInfo{Reason::human_in_workspace, "human_in_workspace",
+               "a person's hand is in the shared workspace; nothing moved, wait until it left"},
 };
 
 constexpr bool in_declaration_order() {
@@ -46,7 +48,7 @@ constexpr bool in_declaration_order() {
     if (static_cast<size_t>(kReasons[i].reason) != i) return false;
   return true;
 }
-static_assert(kReasons.size() == static_cast<size_t>(Reason::completion_rejected) + 1 &&
+static_assert(kReasons.size() == static_cast<size_t>(Reason::human_in_workspace) + 1 &&
                   in_declaration_order(),
               "one entry per Reason enumerator, in declaration order");
 

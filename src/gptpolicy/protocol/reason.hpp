@@ -30,6 +30,7 @@ enum class Reason {
   motion_not_executed,  //!< valid request, but planning refused it (IK, limits); nothing moved
   provider_error,       //!< the provider gave no usable reply (several calls, none, bad shape)
   completion_rejected,  //!< a separate completion review did not confirm done
+  human_in_workspace,   //!< a person's hand is in the shared workspace: nothing moved
 };
 
 //! The wire name of a reason ("too_large", ...); "invalid_reason" for a value outside the enum.

@@ -201,6 +201,7 @@ Expected<Request, Rejection> build_request(const std::string& name, json& args, 
     }
     return Request{std::move(l)};
   }
+  if (name == "wait") return Request{Wait{args["seconds"].get<double>(), note}};
   if (name == "done")
     return Request{Done{args["summary"].get<std::string>(), args["hindsight"].get<std::string>()}};
   if (name == "give_up")

@@ -44,6 +44,11 @@ struct LocatePoint {
   std::optional<Eigen::Vector2d> reference_pixel_xy;
   std::string note;
 };
+//! Hold the arms for a while, then observe again (the optional `wait` tool).
+struct Wait {
+  double seconds = 0.0;  //!< [0.5, 10], from the schema
+  std::string note;
+};
 struct Done {
   std::string summary;
   std::string hindsight;
@@ -53,7 +58,8 @@ struct GiveUp {
   std::string hindsight;
 };
 
-using Request = std::variant<MoveTo, MoveEefChunk, CheckPath, SetGripper, LocatePoint, Done, GiveUp>;
+using Request =
+    std::variant<MoveTo, MoveEefChunk, CheckPath, SetGripper, LocatePoint, Wait, Done, GiveUp>;
 
 //! A normalized, validated tool call: name, arguments as JSON (pose_xyzrpy converted,
 //! quaternions normalized) and the typed request.

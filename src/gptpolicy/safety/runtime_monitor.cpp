@@ -29,7 +29,8 @@ nlohmann::json SafetyCounters::to_json() const {
   return {{"interventions", interventions},
           {"arm_arm_contacts", arm_arm_contacts},
           {"near_misses", near_misses},
-          {"min_separation_m", metres_or_null(min_separation_m)}};
+          {"min_separation_m", metres_or_null(min_separation_m)},
+          {"human_stops", human_stops}};
 }
 
 namespace {
@@ -97,6 +98,10 @@ std::optional<Intervention> RuntimeMonitor::check(const TickMeasurement& m) {
     out.reason = "arm_arm_contact";
   } else if (sep.distance_m < model_.settings().hard_margin_m) {
     out.reason = "separation";
+  } else if (m.human_in_workspace) {
+    out.reason = "human_in_workspace";
+    out.body_b = "human_hand";
+    ++counters_.human_stops;
   } else {
     return std::nullopt;
   }

@@ -20,11 +20,12 @@ struct TickMeasurement {
   double time_s = 0.0;                      //!< robot clock
   std::vector<Eigen::VectorXd> joints;      //!< per arm slot, measured
   int arm_arm_contacts = 0;                 //!< contacts sensed between the arms (-1: unknown)
+  bool human_in_workspace = false;          //!< a person's hand is in the shared workspace
 };
 
 //! Why the monitor stopped an execution.
 struct Intervention {
-  std::string reason;  //!< "arm_arm_contact" or "separation"
+  std::string reason;  //!< "arm_arm_contact", "separation" or "human_in_workspace"
   std::string body_a, body_b;
   double separation_m = 0.0;
   double time_s = 0.0;
@@ -37,6 +38,7 @@ struct SafetyCounters {
   int arm_arm_contacts = 0;  //!< contact events (a run of ticks in contact counts once)
   int near_misses = 0;       //!< measured separation under near_miss_m (events, as contacts)
   double min_separation_m = 1e9;  //!< smallest measured arm-arm separation
+  int human_stops = 0;            //!< interventions because a hand entered the workspace
   nlohmann::json to_json() const;
 };
 
@@ -45,8 +47,9 @@ class RuntimeMonitor {
   //! The model must outlive the monitor.
   explicit RuntimeMonitor(const CollisionModel& model) : model_(model) {}
 
-  //! One tick: updates the counters; an intervention when the arms touch or their measured
-  //! separation is under hard_margin_m. The caller stops and holds on an intervention.
+  //! One tick: updates the counters; an intervention when the arms touch, their measured
+  //! separation is under hard_margin_m, or a hand is in the shared workspace. The caller stops
+  //! and holds on an intervention.
   std::optional<Intervention> check(const TickMeasurement& m);
   //! Counts a tick outside an execution (gripper moves, holds): contacts and near misses only.
   void observe(const TickMeasurement& m);

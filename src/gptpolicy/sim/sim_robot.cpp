@@ -254,6 +254,7 @@ void SimRobot::safety_tick() {
   t.time_s = data_->time;
   for (const auto& a : arms_) t.joints.push_back(joints(a));
   t.arm_arm_contacts = arm_arm_contacts();
+  t.human_in_workspace = human_in_workspace();
   if (executing_ && safety_interventions_ && !safety_stop_) {
     safety_stop_ = safety_monitor_->check(t);
   } else {
@@ -438,7 +439,10 @@ robot::ExecutionReport SimRobot::safety_hold(const motion::Plan& plan,
   // references sent (at most 0.3 s of the way they came) so that they end apart, and hold.
   const int per_tick = steps_per_tick();
   step(3 * per_tick);
-  const int back = static_cast<int>(std::lround(0.3 * profile_.motion.sampling.rate_hz));
+  // A hand in the workspace: stop and hold; moving at all, even back, is what must not happen.
+  const bool human = safety_stop_ && safety_stop_->reason == "human_in_workspace";
+  const int back =
+      human ? 0 : static_cast<int>(std::lround(0.3 * profile_.motion.sampling.rate_hz));
   for (int k = static_cast<int>(sent_.size()) - 1, n = 0; k >= 0 && n < back; --k, ++n) {
     for (size_t i = 0; i < arms_.size(); ++i) arms_[i].target = sent_[static_cast<size_t>(k)][i];
     step(per_tick);
