@@ -339,9 +339,9 @@ TEST(PointedFruitPickup, TheOkSignIsDistinguishableFromPointingInTheImages) {
   EXPECT_LT(width, 0.025 * px_per_m);
 }
 
-// The scripted oracle through the episode runner with the partner acting; the think time is held
-// before each reply (as the interactive episode does). Each reply's starting state goes to
-// `states` (qpos and time) for comparing runs.
+// The scripted oracle through the episode runner with the partner acting and the task's offline
+// think time held after each reply (as `gptpolicy run --policy scripted` does). Each decision's
+// state when it is asked (qpos and time) goes to `states`, to compare runs.
 struct OracleRun {
   agent::EpisodeResult result;
   TaskCheck check;
@@ -356,7 +356,6 @@ OracleRun run_oracle(std::uint32_t seed, int max_decisions) {
   const auto oracle = s.task->make_oracle(s.robot);
   OracleRun run;
   providers::ScriptedProvider p([&] {
-    s.robot.hold(s.task->info().offline_think_time_s);
     std::vector<double> state(s.robot.data()->qpos, s.robot.data()->qpos + s.robot.model()->nq);
     state.push_back(s.robot.now());
     run.states.push_back(state);
@@ -365,7 +364,10 @@ OracleRun run_oracle(std::uint32_t seed, int max_decisions) {
   NullObserver obs;
   run.result = agent::EpisodeRunner(
                    s.robot, p, obs,
-                   {.instruction = s.task->instruction(), .max_decisions = max_decisions})
+                   {.instruction = s.task->instruction(),
+                    .max_decisions = max_decisions,
+                    .think_time = agent::ThinkTime::fixed,
+                    .think_time_s = s.task->info().offline_think_time_s})
                    .run();
   run.check = s.task->check(s.robot);
   run.partner = actor->record();

@@ -36,6 +36,7 @@ constexpr double kSlotStep = 0.01;       //!< the grid of places on the plate th
 const Eigen::Vector3d kWithdrawn(0.3, 0.0, 0.15);
 
 constexpr int kSenseEvery = 10;  //!< physics steps between the partner's looks at the arms
+constexpr int kRetryEvery = 50;  //!< ... and between its tries for a clear path when blocked
 constexpr double kHandBeyondFruit_m = 0.12;  //!< how far past a fruit a viewer reads the finger
 constexpr double kRayClearance_m = 0.03;     //!< other fruits this far from that line or more
 
@@ -477,7 +478,8 @@ bool PointingPartner::choose_pointing_pose(SimRobot& robot, const std::string& f
   const double towards_rest = std::atan2(rest.y() - centre.y(), rest.x() - centre.x());
   // Headings from the fruit towards the human's side, nearest the rest pose's first.
   std::vector<double> headings;
-  for (int k = -7; k <= 7; ++k) headings.push_back(k * 10.0 * M_PI / 180.0);
+  // Over the table from the human's side, or reaching round to the side edges (up to 100 deg).
+  for (int k = -10; k <= 10; ++k) headings.push_back(k * 10.0 * M_PI / 180.0);
   std::stable_sort(headings.begin(), headings.end(), [&](double x, double y) {
     return std::abs(std::remainder(x - towards_rest, 2 * M_PI)) <
            std::abs(std::remainder(y - towards_rest, 2 * M_PI));
@@ -571,8 +573,9 @@ void PointingPartner::step(SimRobot& robot) {
       break;
     }
     case Phase::reacting: {
-      if (now < react_until_s_ || steps_ % kSenseEvery != 0 || !withdrawn_) break;
+      if (now < react_until_s_ || steps_ % kRetryEvery != 0 || !withdrawn_) break;
       HandKeyframe pose;
+      blocked_ = true;  // until a clear path is found
       if (showing_ok_) {
         pose.position = a.ok_position;
         pose.yaw = M_PI;  // fingers towards the robot, palm (and ring) up to the top camera
@@ -593,6 +596,7 @@ void PointingPartner::step(SimRobot& robot) {
         p.repeat = !points_.empty() && points_.back().fruit == target_;
         points_.push_back(p);
       }
+      blocked_ = false;
       phase_ = Phase::moving_in;
       break;
     }
@@ -677,6 +681,7 @@ class PointedFruitOracle : public Oracle {
   PointedFruitOracle(const PointedFruitTask& task, SimRobot& robot) : task_(task), robot_(robot) {
     for (const auto& arm : robot.arm_names())
       pad_below_tcp_.push_back(pad_reach_below_tcp(robot, arm));
+    arm_yaw_.assign(robot.arm_names().size(), 0.0);
   }
 
   std::string next_reply() override {
@@ -689,6 +694,7 @@ class PointedFruitOracle : public Oracle {
                          "the plate",
                          "waited for each point and for the hand to leave before moving");
       }
+      if (partner->waiting_for_arms() && withdrawn_all()) return make_way(*partner);
       const std::string target = partner->shown_target();
       if (target.empty() || task_.on_plate(robot_, target))
         return withdrawn_all() ? wait_call("waiting for the person to point at a fruit")
@@ -713,6 +719,8 @@ class PointedFruitOracle : public Oracle {
   int retries_ = 0;
   double yaw_ = 0.0;
   Eigen::Vector2d slot_ = Eigen::Vector2d::Zero();
+  std::vector<double> arm_yaw_;  //!< per arm: the tool's yaw it was last sent to
+  int make_way_tries_ = 0;
 
   const robot::ArmMount& mount(int a) const {
     return robot_.profile().arms[static_cast<std::size_t>(a)];
@@ -725,6 +733,7 @@ class PointedFruitOracle : public Oracle {
     return std::max(want, pad_below_tcp_[static_cast<std::size_t>(arm_)] + kPadClearance);
   }
   std::string move(int a, const std::vector<Eigen::Vector4d>& poses, const std::string& note) {
+    arm_yaw_[static_cast<std::size_t>(a)] = poses.back().w();
     return single_arm_move_call(robot_.arm_names(), a, poses, note);
   }
   std::string gripper(double opening, const std::string& note) {
@@ -746,10 +755,41 @@ class PointedFruitOracle : public Oracle {
     for (std::size_t a = 0; a < robot_.arm_names().size(); ++a)
       if (!withdrawn(static_cast<int>(a))) {
         const auto t = tcp(static_cast<int>(a));
-        return move(static_cast<int>(a), {{t.x(), t.y(), kCruiseZ + 0.04, yaw_}, withdrawn_pose(yaw_)},
+        const double yaw = arm_yaw_[a];
+        return move(static_cast<int>(a), {{t.x(), t.y(), kCruiseZ + 0.04, yaw}, withdrawn_pose(yaw)},
                     "withdraw the arm so that the person can reach over the table");
       }
     return wait_call("waiting");
+  }
+
+  // The person waits for an arm in the way of its hand: the arm nearest where the hand goes
+  // moves to another withdrawn place, the one farthest from there (the next try the next one).
+  std::string make_way(const PointingPartner& partner) {
+    const std::string next = partner.next_target();
+    const Eigen::Vector3d goal =
+        next.empty() ? task_.spec().partner.ok_position : robot_.body(next).pose.position;
+    const Eigen::Vector2d spot = goal.head<2>();
+    int arm = 0;
+    double nearest = 1e9;
+    for (std::size_t a = 0; a < robot_.arm_names().size(); ++a) {
+      const Eigen::Vector3d w = mount(static_cast<int>(a)).base_in_world.transform(tcp(static_cast<int>(a)));
+      if ((w.head<2>() - spot).norm() < nearest) {
+        nearest = (w.head<2>() - spot).norm();
+        arm = static_cast<int>(a);
+      }
+    }
+    const double out = mount(arm).base_in_world.position.y() >= 0 ? 1.0 : -1.0;
+    std::vector<Eigen::Vector3d> places = {kWithdrawn, {0.2, 0.0, 0.15}, {0.3, 0.1 * out, 0.15},
+                                           {0.2, 0.1 * out, 0.18}};
+    std::stable_sort(places.begin(), places.end(), [&](const Eigen::Vector3d& x,
+                                                       const Eigen::Vector3d& y) {
+      return (mount(arm).base_in_world.transform(x).head<2>() - spot).norm() >
+             (mount(arm).base_in_world.transform(y).head<2>() - spot).norm();
+    });
+    const Eigen::Vector3d p = places[static_cast<std::size_t>(make_way_tries_++) % places.size()];
+    const double yaw = arm_yaw_[static_cast<std::size_t>(arm)];
+    return move(arm, {{p.x(), p.y(), p.z(), yaw}},
+                "make way for the person's hand: withdraw the arm farther from the fruit");
   }
 
   void choose_arm() {

@@ -114,6 +114,10 @@ class PointingPartner : public SceneActor {
   //! The OK sign has begun (the hand took the OK shape to come in).
   bool ok_begun() const { return ok_begun_s_ >= 0; }
   bool finished() const { return phase_ == Phase::finished; }
+  //! Ready to move but an arm is in the way of every path (privileged, for the oracle).
+  bool waiting_for_arms() const { return blocked_; }
+  //! The fruit it points at or will point at next ("" once the OK sign is due).
+  const std::string& next_target() const { return target_; }
 
  private:
   enum class Phase { waiting, reacting, moving_in, holding, moving_out, finished };
@@ -141,6 +145,7 @@ class PointingPartner : public SceneActor {
   HandGesture gesture_ = HandGesture::grasp;
   double move_s_ = 0, move_done_s_ = 0;  //!< duration and progress (paused time not counted)
   bool paused_ = false;                  //!< an arm is near the rest of the hand's path
+  bool blocked_ = false;                 //!< due to move, no path clear of the arms
   double hold_until_s_ = 0;
   double ok_begun_s_ = -1;
   std::vector<Point> points_;
