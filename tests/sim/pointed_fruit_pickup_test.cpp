@@ -347,14 +347,30 @@ struct OracleRun {
   TaskCheck check;
   json partner;
   std::vector<std::vector<double>> states;
+  std::vector<std::string> hand_touched;  //!< bodies the hand touched, over every physics step
+};
+
+// The partner, watched after each of its steps for contacts of the hand.
+class WatchedPartner : public PointingPartner {
+ public:
+  WatchedPartner(const PointedFruitTask& task, SimRobot& robot, std::uint32_t seed,
+                 std::vector<std::string>& touched)
+      : PointingPartner(task, robot, seed), touched_(touched) {}
+  void step(SimRobot& robot) override {
+    PointingPartner::step(robot);
+    for (const auto& b : hand_contacts(robot)) touched_.push_back(b);
+  }
+
+ private:
+  std::vector<std::string>& touched_;
 };
 
 OracleRun run_oracle(std::uint32_t seed, int max_decisions) {
   Scene s(seed, true);
-  auto actor = s.task->make_actor(s.robot, seed);
+  OracleRun run;
+  auto actor = std::make_unique<WatchedPartner>(s.fruit, s.robot, seed, run.hand_touched);
   s.robot.set_scene_actor(actor.get());
   const auto oracle = s.task->make_oracle(s.robot);
-  OracleRun run;
   providers::ScriptedProvider p([&] {
     std::vector<double> state(s.robot.data()->qpos, s.robot.data()->qpos + s.robot.model()->nq);
     state.push_back(s.robot.now());
@@ -384,6 +400,8 @@ TEST(PointedFruitPickup, TheOracleSucceedsAndTheSameSeedAndThinkTimeGiveTheSameE
   // The done came after the OK sign began, and nothing moved after it.
   EXPECT_TRUE(full.check.details["ok_shown"].get<bool>());
   EXPECT_LE(full.check.details["tcp_motion_after_ok_m"].get<double>(), 0.001);
+  // The hand never touched an arm or a fruit while the arms worked around it.
+  EXPECT_TRUE(full.hand_touched.empty()) << full.hand_touched.front();
   // A second run of the first 14 decisions: the same states at every decision.
   const OracleRun part = run_oracle(5, 14);
   ASSERT_EQ(part.states.size(), 14u);

@@ -227,7 +227,20 @@ std::vector<HandHullSphere> gesture_hull(HandGesture gesture) {
   std::vector<HandHullSphere> out;
   for (const auto& g : gesture == HandGesture::point ? pointing_hand() : ok_hand()) {
     if (g.box) {
-      out.push_back({g.a, g.b.norm()});
+      // Cells about as long as the box is thin, each covered by its own bounding sphere.
+      const double thin = g.b.minCoeff();
+      const Eigen::Vector3i n(static_cast<int>(std::ceil(g.b.x() / thin)),
+                              static_cast<int>(std::ceil(g.b.y() / thin)),
+                              static_cast<int>(std::ceil(g.b.z() / thin)));
+      const Eigen::Vector3d cell = g.b.cwiseQuotient(n.cast<double>());
+      for (int i = 0; i < n.x(); ++i)
+        for (int j = 0; j < n.y(); ++j)
+          for (int k = 0; k < n.z(); ++k) {
+            const Eigen::Vector3d c(-g.b.x() + (2 * i + 1) * cell.x(),
+                                    -g.b.y() + (2 * j + 1) * cell.y(),
+                                    -g.b.z() + (2 * k + 1) * cell.z());
+            out.push_back({g.a + c, cell.norm()});
+          }
       continue;
     }
     // Spheres along the capsule no farther apart than its radius cover it within 1.2 radii.

@@ -37,6 +37,8 @@ const Eigen::Vector3d kWithdrawn(0.3, 0.0, 0.15);
 
 constexpr int kSenseEvery = 10;  //!< physics steps between the partner's looks at the arms
 constexpr int kRetryEvery = 50;  //!< ... and between its tries for a clear path when blocked
+constexpr double kPathStep_m = 0.02;  //!< the hand's path is checked at poses this far apart
+constexpr double kGiveUpPause_s = 3.0;  //!< a point paused this long turns back
 constexpr double kHandBeyondFruit_m = 0.12;  //!< how far past a fruit a viewer reads the finger
 constexpr double kRayClearance_m = 0.03;     //!< other fruits this far from that line or more
 
@@ -449,9 +451,13 @@ bool PointingPartner::path_clear(SimRobot& robot, const HandKeyframe& from, cons
   const auto hull = gesture_hull(gesture);
   const mjModel* m = robot.model();
   const mjData* d = robot.data();
-  constexpr int kSamples = 8;
-  for (int k = 0; k <= kSamples; ++k) {
-    const double u = from_u + (1.0 - from_u) * k / kSamples;
+  // Poses at most 2 cm apart on a grid fixed for the move: a check part-way through tests the
+  // same poses ahead as the check before it started.
+  const int samples = std::max(
+      4, static_cast<int>(std::ceil((to.position - from.position).norm() / kPathStep_m)));
+  for (int k = 0; k <= samples; ++k) {
+    const double u = static_cast<double>(k) / samples;
+    if (u < from_u) continue;
     const HandKeyframe p = blend_hand_poses(from, to, u);
     const Eigen::Quaterniond q = hand_orientation(p.yaw, p.pitch);
     for (const auto& s : hull) {
@@ -602,10 +608,22 @@ void PointingPartner::step(SimRobot& robot) {
     }
     case Phase::moving_in:
     case Phase::moving_out: {
-      // Pauses while an arm is near the rest of its path.
+      // Coming in, pauses while an arm is near the rest of its path; a point paused long turns
+      // back and is tried again (the arms cannot move while the hand is over the table).
       const double u = move_done_s_ / move_s_;
-      if (steps_ % kSenseEvery == 0)
+      if (phase_ == Phase::moving_in && steps_ % kRetryEvery == 0) {
+        const bool was = paused_;
         paused_ = !path_clear(robot, from_, to_, gesture_, u);
+        if (paused_ && !was) paused_since_s_ = now;
+        if (paused_ && !showing_ok_ && now - paused_since_s_ >= kGiveUpPause_s) {
+          from_ = blend_hand_poses(from_, to_, u);
+          start_move(robot, human_rest_pose(), gesture_, draw(a.move_s));
+          points_.back().aborted = true;
+          paused_ = false;
+          phase_ = Phase::moving_out;
+          break;
+        }
+      }
       if (!paused_) move_done_s_ = std::min(move_s_, move_done_s_ + dt);
       if (move_done_s_ < move_s_) break;
       from_ = to_;  // arrived: the next move starts here
@@ -622,6 +640,10 @@ void PointingPartner::step(SimRobot& robot) {
         if (showing_ok_) {
           ok_record_["back_s"] = now;
           phase_ = Phase::finished;
+        } else if (points_.back().aborted) {
+          points_.back().back_s = now;
+          react_until_s_ = now;  // straight back in when a path is clear
+          phase_ = Phase::reacting;
         } else {
           points_.back().back_s = now;
           phase_ = Phase::waiting;
@@ -654,7 +676,8 @@ json PointingPartner::record() const {
               {"withdraw_s", p.leave_s},
               {"back_s", p.back_s},
               {"fingertip_m", {p.fingertip.x(), p.fingertip.y(), p.fingertip.z()}},
-              {"repeat", p.repeat}};
+              {"repeat", p.repeat},
+              {"turned_back", p.aborted}};
     points.push_back(j);
   }
   json r = {{"order", order_}, {"points", points}, {"finished", phase_ == Phase::finished}};
@@ -701,6 +724,8 @@ class PointedFruitOracle : public Oracle {
                                : withdraw_next();
       if (robot_.human_in_workspace()) return wait_call("waiting for the hand to leave the table");
       fruit_ = target;
+      plain_carry_ = false;
+      failed_slots_.clear();
       choose_arm();
       phase_ = Phase::approach;
       retries_ = 0;
@@ -720,6 +745,9 @@ class PointedFruitOracle : public Oracle {
   double yaw_ = 0.0;
   Eigen::Vector2d slot_ = Eigen::Vector2d::Zero();
   std::vector<double> arm_yaw_;  //!< per arm: the tool's yaw it was last sent to
+  bool plain_carry_ = false;     //!< the carry was refused: turn the tool to the place's azimuth
+  double carry_yaw_ = 0.0;
+  std::vector<Eigen::Vector2d> failed_slots_;  //!< places no carry reached (this fruit)
   int make_way_tries_ = 0;
 
   const robot::ArmMount& mount(int a) const {
@@ -815,6 +843,9 @@ class PointedFruitOracle : public Oracle {
       for (double y = -inner; y <= inner + 1e-9; y += kSlotStep) {
         const Eigen::Vector2d p = plate + Eigen::Vector2d(x, y);
         if (std::hypot(x, y) > inner || (p - base).norm() > kOracleReach) continue;
+        if (std::any_of(failed_slots_.begin(), failed_slots_.end(),
+                        [&](const Eigen::Vector2d& q) { return (q - p).norm() < 0.03; }))
+          continue;
         double clear = 1.0;
         for (const auto& f : s.fruits) {
           if (f.name == fruit_ || !task_.on_plate(robot_, f.name)) continue;
@@ -831,6 +862,15 @@ class PointedFruitOracle : public Oracle {
         }
       }
     return best;
+  }
+
+  double plate_top() const {
+    return robot_.body("plate").pose.position.z() + task_.spec().plate_height_m;
+  }
+  // The TCP where the fruit is let go over slot_, in the arm's base frame.
+  Eigen::Vector3d place_in_base() const {
+    return in_base(arm_, {slot_.x(), slot_.y(),
+                          plate_top() + grasp_z(task_.fruit(fruit_).grasp_height_m)});
   }
 
   std::string pick_and_place() {
@@ -875,21 +915,35 @@ class PointedFruitOracle : public Oracle {
           phase_ = Phase::approach;
           return gripper(kPregrasp, "missed the " + fruit_ + "; open and retry");
         }
-        slot_ = choose_slot();
-        const auto& s = task_.spec();
-        const double top = robot_.body("plate").pose.position.z() + s.plate_height_m;
-        const Eigen::Vector3d p =
-            in_base(arm_, {slot_.x(), slot_.y(), top + grasp_z(spec.grasp_height_m)});
+        // A carry the planner refused is tried again turning the tool to the place's azimuth,
+        // and after that to another place.
+        if (!plain_carry_) slot_ = choose_slot();
+        const Eigen::Vector3d p = place_in_base();
+        const double place_yaw = plain_carry_ ? std::atan2(p.y(), p.x()) : yaw_;
         phase_ = Phase::release;
-        return move(arm_,
-                    {{f.x(), f.y(), kCruiseZ, yaw_},
-                     {p.x(), p.y(), kCruiseZ + top, yaw_},
-                     {p.x(), p.y(), p.z() + kPlaceDrop, yaw_}},
-                    "carry the " + fruit_ + " over the plate and lower it onto it");
+        std::vector<Eigen::Vector4d> path = {{f.x(), f.y(), kCruiseZ, yaw_},
+                                             {p.x(), p.y(), kCruiseZ + plate_top(), place_yaw},
+                                             {p.x(), p.y(), p.z() + kPlaceDrop, place_yaw}};
+        carry_yaw_ = place_yaw;
+        return move(arm_, path, "carry the " + fruit_ + " over the plate and lower it onto it");
       }
-      case Phase::release:
+      case Phase::release: {
+        const Eigen::Vector3d p = place_in_base();
+        if ((t.head<2>() - p.head<2>()).norm() > 0.015) {
+          if (!plain_carry_) {
+            plain_carry_ = true;
+            phase_ = Phase::carry;
+            return pick_and_place();
+          }
+          failed_slots_.push_back(slot_);
+          plain_carry_ = false;
+          phase_ = Phase::carry;
+          return pick_and_place();
+        }
+        yaw_ = carry_yaw_;
         phase_ = Phase::retreat;
         return gripper(kPregrasp, "the " + fruit_ + " rests on the plate; release");
+      }
       case Phase::retreat: {
         fruit_.clear();
         return move(arm_, {{t.x(), t.y(), kCruiseZ + 0.04, yaw_}, withdrawn_pose(yaw_)},

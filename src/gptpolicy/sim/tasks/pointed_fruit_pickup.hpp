@@ -114,8 +114,8 @@ class PointingPartner : public SceneActor {
   //! The OK sign has begun (the hand took the OK shape to come in).
   bool ok_begun() const { return ok_begun_s_ >= 0; }
   bool finished() const { return phase_ == Phase::finished; }
-  //! Ready to move but an arm is in the way of every path (privileged, for the oracle).
-  bool waiting_for_arms() const { return blocked_; }
+  //! Ready to move (or paused in a move) but an arm is in the way (privileged, for the oracle).
+  bool waiting_for_arms() const { return blocked_ || paused_; }
   //! The fruit it points at or will point at next ("" once the OK sign is due).
   const std::string& next_target() const { return target_; }
 
@@ -126,6 +126,7 @@ class PointingPartner : public SceneActor {
     double cue_s = 0, start_s = 0, hold_s = -1, leave_s = -1, back_s = -1;
     Eigen::Vector3d fingertip = Eigen::Vector3d::Zero();
     bool repeat = false;
+    bool aborted = false;  //!< turned back on the way in (an arm in the way)
   };
   const PointedFruitTask& task_;
   std::vector<std::string> order_;
@@ -146,6 +147,7 @@ class PointingPartner : public SceneActor {
   double move_s_ = 0, move_done_s_ = 0;  //!< duration and progress (paused time not counted)
   bool paused_ = false;                  //!< an arm is near the rest of the hand's path
   bool blocked_ = false;                 //!< due to move, no path clear of the arms
+  double paused_since_s_ = 0;
   double hold_until_s_ = 0;
   double ok_begun_s_ = -1;
   std::vector<Point> points_;
