@@ -709,7 +709,11 @@ class PointedFruitOracle : public Oracle {
 
   std::string next_reply() override {
     auto* partner = dynamic_cast<PointingPartner*>(robot_.scene_actor());
-    if (!partner) return give_up_call("there is no person in the scene to point at fruit");
+    if (!partner)
+      return give_up_call("there is no person in the scene to point at fruit",
+                          "this task needs its simulated partner (Task::make_actor)");
+    if (!partner->ok_begun() && robot_.human_in_workspace())
+      return wait_call("waiting for the hand to leave the table");
     if (fruit_.empty()) {
       if (partner->ok_begun()) {
         if (!withdrawn_all()) return withdraw_next();
@@ -722,9 +726,9 @@ class PointedFruitOracle : public Oracle {
       if (target.empty() || task_.on_plate(robot_, target))
         return withdrawn_all() ? wait_call("waiting for the person to point at a fruit")
                                : withdraw_next();
-      if (robot_.human_in_workspace()) return wait_call("waiting for the hand to leave the table");
       fruit_ = target;
       plain_carry_ = false;
+      approach_tries_ = 0;
       failed_slots_.clear();
       choose_arm();
       phase_ = Phase::approach;
@@ -746,6 +750,7 @@ class PointedFruitOracle : public Oracle {
   Eigen::Vector2d slot_ = Eigen::Vector2d::Zero();
   std::vector<double> arm_yaw_;  //!< per arm: the tool's yaw it was last sent to
   bool plain_carry_ = false;     //!< the carry was refused: turn the tool to the place's azimuth
+  int approach_tries_ = 0;       //!< refused approaches of this fruit
   double carry_yaw_ = 0.0;
   std::vector<Eigen::Vector2d> failed_slots_;  //!< places no carry reached (this fruit)
   int make_way_tries_ = 0;
@@ -885,6 +890,9 @@ class PointedFruitOracle : public Oracle {
         // Across the fruit's narrow side (its body y), the equivalent yaw nearest the azimuth.
         const double az = std::atan2(f.y(), f.x());
         yaw_ = az + wrap_half(block_yaw(truth.pose.orientation) - base_yaw - az);
+        // A refused approach is tried at the other equivalent yaw (the wrist turned the other
+        // way), then with the other arm.
+        if (approach_tries_ % 2 == 1) yaw_ = std::remainder(yaw_ + M_PI, 2 * M_PI);
         std::vector<Eigen::Vector4d> path;
         // From home by the withdrawn pose (turning the tool down in place at home meets a joint
         // limit), else straight over.
@@ -894,7 +902,12 @@ class PointedFruitOracle : public Oracle {
         return move(arm_, path, "above the " + fruit_ + " the person pointed at");
       }
       case Phase::open:
-        if ((t.head<2>() - f.head<2>()).norm() > 0.01 && ++retries_ <= 3) {
+        if ((t.head<2>() - f.head<2>()).norm() > 0.01) {
+          if (++approach_tries_ >= 6) {  // wait for the person to point again, then afresh
+            fruit_.clear();
+            return wait_call("no arm reached the fruit; waiting for the next gesture");
+          }
+          if (approach_tries_ % 2 == 0) arm_ = (arm_ + 1) % static_cast<int>(robot_.arm_names().size());
           phase_ = Phase::approach;
           return pick_and_place();
         }
@@ -910,7 +923,8 @@ class PointedFruitOracle : public Oracle {
         if (robot_.measure()[static_cast<std::size_t>(arm_)].gripper_normalized < kHeldMin) {
           if (++retries_ > 3) {
             fruit_.clear();
-            return give_up_call("the gripper kept missing the pointed fruit");
+            return give_up_call("the gripper kept missing the pointed fruit",
+                                "closed on nothing four times at the fruit's widest section");
           }
           phase_ = Phase::approach;
           return gripper(kPregrasp, "missed the " + fruit_ + "; open and retry");
