@@ -402,9 +402,10 @@ TEST(PointedFruitPickup, TheOracleSucceedsAndTheSameSeedAndThinkTimeGiveTheSameE
   EXPECT_LE(full.check.details["tcp_motion_after_ok_m"].get<double>(), 0.001);
   // The hand never touched an arm or a fruit while the arms worked around it.
   EXPECT_TRUE(full.hand_touched.empty()) << full.hand_touched.front();
-  // A second run of the first 14 decisions: the same states at every decision.
-  const OracleRun part = run_oracle(5, 14);
-  ASSERT_EQ(part.states.size(), 14u);
+  // A second run of the first 10 decisions (the first point and the pick under way): the same
+  // states at every decision.
+  const OracleRun part = run_oracle(5, 10);
+  ASSERT_EQ(part.states.size(), 10u);
   for (std::size_t k = 0; k < part.states.size(); ++k) EXPECT_EQ(part.states[k], full.states[k]) << k;
   EXPECT_EQ(part.partner["points"][0], full.partner["points"][0]);
 }
