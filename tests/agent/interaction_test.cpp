@@ -58,9 +58,9 @@ struct Fixture {
   }
   // The oracle's first reply: a real approach move of one arm.
   protocol::ToolCall first_move() {
-    const auto call = protocol::normalize_reply(task->make_oracle(robot)->next_reply(),
-                                                protocol::ToolCatalog::builtin(
-                                                    protocol::Embodiment::bimanual));
+    const auto call =
+        protocol::normalize_reply(task->make_oracle(robot)->next_reply(),
+                                  protocol::ToolCatalog::builtin(protocol::Embodiment::bimanual));
     EXPECT_TRUE(call.has_value());
     EXPECT_TRUE(call->name == "move_to" || call->name == "move_eef_chunk") << call->name;
     return *call;
@@ -123,7 +123,8 @@ TEST(HumanInWorkspace, AHandEnteringDuringAMotionStopsItAndTheArmsHoldWithoutRet
   const auto start = f.joints();
   // How far the arms are from the start, at 100 Hz through the motion and the stop.
   std::vector<double> away;
-  f.robot.set_observer(0.01, [&](sim::SimRobot&) { away.push_back(max_change(start, f.joints())); });
+  f.robot.set_observer(0.01,
+                       [&](sim::SimRobot&) { away.push_back(max_change(start, f.joints())); });
   const auto ex = executor.execute(call, 0);
   f.robot.set_observer(0.0, nullptr);
   ASSERT_FALSE(ex.fault.has_value());
@@ -173,6 +174,7 @@ class ListProvider : public providers::Provider {
   Expected<providers::Reply, providers::ProviderError> decide(
       const context::Conversation& c) override {
     tools = c.tools;
+    system = c.system;
     if (next_ >= replies_.size())
       return unexpected(
           providers::ProviderError{providers::ProviderErrorCode::replay_exhausted, "end", false});
@@ -181,6 +183,7 @@ class ListProvider : public providers::Provider {
     return r;
   }
   json tools;
+  std::string system;
 
  private:
   std::vector<std::string> replies_;
@@ -231,7 +234,8 @@ TEST(ThinkTime, WithoutThinkTimeSimulatedTimeStandsStillBetweenQueries) {
 }
 
 TEST(WaitTool, OffByDefaultAndWhenEnabledHoldsForItsSecondsThenObservesAgain) {
-  const std::string wait2 = R"({"name": "wait", "arguments": {"seconds": 2, "note": "their turn"}})";
+  const std::string wait2 =
+      R"({"name": "wait", "arguments": {"seconds": 2, "note": "their turn"}})";
   {
     Fixture f;
     ListProvider p({wait2, kDone});
@@ -243,8 +247,8 @@ TEST(WaitTool, OffByDefaultAndWhenEnabledHoldsForItsSecondsThenObservesAgain) {
     for (const auto& t : p.tools) EXPECT_NE(t["name"], "wait");
   }
   Fixture f;
-  ListProvider p({wait2, R"({"name": "wait", "arguments": {"seconds": 0.2, "note": "short"}})",
-                  kDone});
+  ListProvider p(
+      {wait2, R"({"name": "wait", "arguments": {"seconds": 0.2, "note": "short"}})", kDone});
   MemoryObserver obs;
   EpisodeOptions o{.instruction = "w"};
   o.safety = &f.safety;
@@ -254,6 +258,7 @@ TEST(WaitTool, OffByDefaultAndWhenEnabledHoldsForItsSecondsThenObservesAgain) {
   bool offered = false;
   for (const auto& t : p.tools) offered = offered || t["name"] == "wait";
   EXPECT_TRUE(offered);
+  EXPECT_NE(p.system.find("also offers the tool wait"), std::string::npos);
   const auto t = observation_stamps(obs);
   ASSERT_EQ(t.size(), 3u);
   EXPECT_NEAR(t[1] - t[0], 2.0, 0.02);

@@ -62,6 +62,15 @@ EpisodeRunner::EpisodeRunner(robot::Robot& robot, providers::Provider& provider,
       executor_(robot, options_.safety),
       catalog_(protocol::ToolCatalog::builtin(options_.embodiment, options_.optional_tools)) {}
 
+std::string episode_system_prompt(const protocol::ToolCatalog& catalog,
+                                  const std::vector<std::string>& optional_tools) {
+  std::string prompt = context::load_system_prompt();
+  for (const auto& name : optional_tools)
+    if (const auto* tool = catalog.find(name))
+      prompt += "\n\nThis run also offers the tool " + name + ": " + tool->description;
+  return prompt;
+}
+
 void EpisodeRunner::think(int step, double latency_s) {
   if (options_.think_time == ThinkTime::none) return;
   const bool fixed = options_.think_time == ThinkTime::fixed;
@@ -176,7 +185,7 @@ bool EpisodeRunner::stop_if_interrupted(Loop& loop) {
 }
 
 void EpisodeRunner::begin(Loop& loop) {
-  loop.conversation.system = context::load_system_prompt();
+  loop.conversation.system = episode_system_prompt(catalog_, options_.optional_tools);
   loop.conversation.tools = catalog_.to_json();
   context::ReferenceFit fit;
   if (!options_.references.empty()) {

@@ -87,6 +87,11 @@ struct EpisodeResult {
   std::vector<double> host_overhead_s;  //!< per decision, without model latency and motion
 };
 
+//! The system instructions of an episode: the prompt (assets/prompts/system.md, which names the
+//! seven tools), plus a line per optional tool the run offers, with its description.
+std::string episode_system_prompt(const protocol::ToolCatalog& catalog,
+                                  const std::vector<std::string>& optional_tools);
+
 class EpisodeRunner {
  public:
   EpisodeRunner(robot::Robot& robot, providers::Provider& provider, EpisodeObserver& observer,

@@ -26,7 +26,8 @@ class ActorMessages : public context::OperatorChannel {
   explicit ActorMessages(sim::SceneActor& actor) : actor_(actor) {}
   std::vector<context::OperatorMessage> poll() override {
     std::vector<context::OperatorMessage> out;
-    for (auto& m : actor_.take_messages()) out.push_back({"simulated_human", std::move(m.text), m.t_s});
+    for (auto& m : actor_.take_messages())
+      out.push_back({"simulated_human", std::move(m.text), m.t_s});
     return out;
   }
 
@@ -463,7 +464,9 @@ ValidatedConfig validate(const EpisodeConfig& given) {
   if (c.context.empty()) {  // the task's default; a task that does not load is refused below
     c.context = "none";
     try {
-      if (sim::make_task(c.task)->has_goal_image()) c.context = "goal_image";
+      const auto task = sim::make_task(c.task);
+      if (task->has_goal_image()) c.context = "goal_image";
+      if (task->info().interactive) c.context = "hri";  // the partner's cues are its context
     } catch (const std::exception&) {
     }
   }
@@ -615,8 +618,11 @@ EpisodeSetup::EpisodeSetup(ValidatedConfig config, int operator_fd, std::ostream
   actor_ = config_.task->make_actor(*robot_, c.seed);
   if (actor_) {
     robot_->set_scene_actor(actor_.get());
-    actor_messages_ = std::make_unique<ActorMessages>(*actor_);
-    messages_.add(actor_messages_.get());
+    // What the human says is a live cue of the hri condition; in the others only images show it.
+    if (c.context == "hri") {
+      actor_messages_ = std::make_unique<ActorMessages>(*actor_);
+      messages_.add(actor_messages_.get());
+    }
   }
   if (c.policy == "scripted") {
     oracle_ = config_.task->make_oracle(*robot_);
@@ -724,52 +730,52 @@ void EpisodeSetup::build_references() {
 
 json EpisodeSetup::config_json() const {
   const auto& o = config_.plain;
-  return {{"task", o.task},
-          {"seed", o.seed},
-          {"context", o.context},
-          {"policy", o.policy},
-          {"model", o.model},
-          {"base_url", o.base_url},
-          {"robot", config_.profile.name},
-          {"robot_profile", config_.profile.resolved},
-          {"max_decisions", o.max_decisions},
-          {"max_consecutive_protocol_errors", o.max_protocol_errors},
-          {"replay", o.replay},
-          {"label", o.label},
-          {"video_fps", o.video_fps},
-          {"return_home", o.return_home},
-          {"stop_on_success", o.stop_on_success},
-          {"instruction", config_.instruction},
-          {"tool_mode", o.tool_mode},
-          {"history", o.history},
-          {"timeout_s", o.timeout_s},
-          {"max_output_tokens", o.max_output_tokens},
-          {"max_tokens_field", o.max_tokens_field},
-          {"retries", o.retries},
-          {"retry_deadline_s", o.retry_deadline_s},
-          {"key_file", o.key_file.empty() ? json(nullptr) : json(o.key_file)},
-          {"review_policy", o.review_policy},
-          {"review_model", o.review_model},
-          {"max_reviews", o.max_reviews},
-          {"demo", o.demo.empty() ? json(nullptr) : json(o.demo)},
-          {"input", o.input.empty() ? json(nullptr) : json(o.input)},
-          {"history_from", o.history_from.empty() ? json(nullptr) : json(o.history_from)},
-          {"operator_messages",
-           o.operator_messages.empty() ? json(nullptr) : json(o.operator_messages)},
-          {"think_time",
-           config_.think_time == ThinkTime::none
-               ? json(nullptr)
-               : json{{"source", config_.think_time == ThinkTime::fixed ? "fixed" : "measured"},
-                      {"seconds", config_.think_time == ThinkTime::fixed
-                                      ? json(config_.think_time_s)
-                                      : json(nullptr)}}},
-          {"optional_tools", config_.optional_tools}};
+  return {
+      {"task", o.task},
+      {"seed", o.seed},
+      {"context", o.context},
+      {"policy", o.policy},
+      {"model", o.model},
+      {"base_url", o.base_url},
+      {"robot", config_.profile.name},
+      {"robot_profile", config_.profile.resolved},
+      {"max_decisions", o.max_decisions},
+      {"max_consecutive_protocol_errors", o.max_protocol_errors},
+      {"replay", o.replay},
+      {"label", o.label},
+      {"video_fps", o.video_fps},
+      {"return_home", o.return_home},
+      {"stop_on_success", o.stop_on_success},
+      {"instruction", config_.instruction},
+      {"tool_mode", o.tool_mode},
+      {"history", o.history},
+      {"timeout_s", o.timeout_s},
+      {"max_output_tokens", o.max_output_tokens},
+      {"max_tokens_field", o.max_tokens_field},
+      {"retries", o.retries},
+      {"retry_deadline_s", o.retry_deadline_s},
+      {"key_file", o.key_file.empty() ? json(nullptr) : json(o.key_file)},
+      {"review_policy", o.review_policy},
+      {"review_model", o.review_model},
+      {"max_reviews", o.max_reviews},
+      {"demo", o.demo.empty() ? json(nullptr) : json(o.demo)},
+      {"input", o.input.empty() ? json(nullptr) : json(o.input)},
+      {"history_from", o.history_from.empty() ? json(nullptr) : json(o.history_from)},
+      {"operator_messages",
+       o.operator_messages.empty() ? json(nullptr) : json(o.operator_messages)},
+      {"think_time",
+       config_.think_time == ThinkTime::none
+           ? json(nullptr)
+           : json{{"source", config_.think_time == ThinkTime::fixed ? "fixed" : "measured"},
+                  {"seconds", config_.think_time == ThinkTime::fixed ? json(config_.think_time_s)
+                                                                     : json(nullptr)}}},
+      {"optional_tools", config_.optional_tools}};
 }
 
 json EpisodeSetup::protocol_json() const {
   const auto& catalog =
       protocol::ToolCatalog::builtin(protocol::Embodiment::bimanual, config_.optional_tools);
-  return {{"system", context::load_system_prompt()},
+  return {{"system", episode_system_prompt(catalog, config_.optional_tools)},
           {"tools", catalog.to_json()},
           {"instruction", config_.instruction},
           {"context", config_.plain.context},

@@ -45,7 +45,8 @@ struct EpisodeConfig {
   std::string instruction;  //!< empty: the task's own
   std::string task = "arrange_t_shape";
   unsigned seed = 0;
-  //! Empty: the task's default (goal_image when the task has a goal image, else none).
+  //! Empty: the task's default (hri for an interactive task, goal_image when the task has a
+  //! goal image, else none).
   std::string context;
   std::string policy = "scripted";
   std::string model, base_url;

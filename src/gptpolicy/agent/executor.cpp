@@ -485,9 +485,9 @@ Execution Executor::return_home() {
   if (robot_.human_in_workspace()) {
     safety_->count_human_refusal();
     out.result = protocol::rejected(
-        "return_home", {protocol::Reason::human_in_workspace,
-                        "a person's hand is in the shared workspace; the arms stay where they are",
-                        ""});
+        "return_home",
+        {protocol::Reason::human_in_workspace,
+         "a person's hand is in the shared workspace; the arms stay where they are", ""});
     return out;
   }
   const auto& profile = robot_.profile();

@@ -135,8 +135,10 @@ void add_run_commands(CLI::App& app) {
   run->add_option("instruction", o->instruction, "Task instruction (default: the task's own)");
   run->add_option("--task", o->task, "Task id (gptpolicy tasks)")->capture_default_str();
   run->add_option("--seed", o->seed, "Seed of the initial state")->capture_default_str();
-  run->add_option("--context", o->context,
-                  "Context condition (default: goal_image for a task with a goal image, else none)")
+  run->add_option(
+         "--context", o->context,
+         "Context condition (default: hri for an interactive task, goal_image for a task with a "
+         "goal image, else none)")
       ->check(CLI::IsMember(agent::context_names()));
   run->add_option("--policy", o->policy, "Policy")
       ->check(CLI::IsMember(agent::policy_names()))

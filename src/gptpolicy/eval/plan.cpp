@@ -207,7 +207,9 @@ const std::vector<std::string>& plan_option_names() {
                                                  "demo",
                                                  "input",
                                                  "history-from",
-                                                 "operator-messages"};
+                                                 "operator-messages",
+                                                 "think-time",
+                                                 "tools"};
   return names;
 }
 

@@ -1,14 +1,13 @@
 // Typed tool requests and the normalization of a model reply into one of them.
 #pragma once
 
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <variant>
 #include <vector>
-
-#include <Eigen/Core>
-#include <nlohmann/json.hpp>
 
 #include "gptpolicy/expected.hpp"
 #include "gptpolicy/geometry/pose.hpp"
@@ -77,8 +76,7 @@ Expected<ToolCall, Rejection> normalize_reply(std::string_view text, const ToolC
                                               const ReplyLimits& limits = {});
 
 //! A native tool call: name plus arguments as an object or a JSON-encoded string.
-Expected<ToolCall, Rejection> normalize_call(std::string_view name,
-                                             const nlohmann::json& arguments,
+Expected<ToolCall, Rejection> normalize_call(std::string_view name, const nlohmann::json& arguments,
                                              const ToolCatalog& catalog,
                                              const ReplyLimits& limits = {});
 

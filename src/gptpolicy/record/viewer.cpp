@@ -81,6 +81,7 @@ RUN.steps.forEach(st=>{
   const badge=el('span',status,' ['+status+(st.result&&st.result.reason?': '+st.result.reason:'')+']');h.appendChild(badge);
   if(typeof st.sim_time_s==='number'){const b=el('button','seek','video at '+st.sim_time_s.toFixed(1)+' s');b.onclick=()=>seek(st.sim_time_s);h.appendChild(b);}
   sec.appendChild(h);
+  (st.messages||[]).forEach(m=>sec.appendChild(el('div','message',`operator message (${m.source}): ${m.text}`)));
   const imgs=el('div','images');Object.entries(st.images||{}).forEach(([cam,src])=>{const i=el('img');i.src=src;i.alt=cam;i.title=cam;imgs.appendChild(i);});sec.appendChild(imgs);
   sec.appendChild(el('div','', 'reply')); sec.appendChild(el('pre','',st.raw||''));
   if(st.request){sec.appendChild(el('div','','normalized request'));sec.appendChild(el('pre','',fmt(st.request)));}
@@ -91,7 +92,7 @@ RUN.steps.forEach(st=>{
       [arm,v.target_tcp_pose_xyzquat.slice(0,3).map(x=>x.toFixed(4)).join(', '),v.measured_tcp_pose_xyzquat.slice(0,3).map(x=>x.toFixed(4)).join(', '),(v.translation_error_m||0).toFixed(4),v.settle?String(v.settle.settled):'-'].forEach(x=>r.appendChild(el('td','',x)));t.appendChild(r);});
     sec.appendChild(t);}
   if(st.result){sec.appendChild(el('div','','result'));sec.appendChild(el('pre','',fmt(st.result)));}
-  if(st.timing){sec.appendChild(el('div','',`timing: host ${(st.timing.host_s*1000).toFixed(1)} ms, model ${(st.timing.model_s*1000).toFixed(1)} ms, motion ${(st.timing.motion_wall_s).toFixed(2)} s`));}
+  if(st.timing){sec.appendChild(el('div','',`timing: host ${(st.timing.host_s*1000).toFixed(1)} ms, model ${(st.timing.model_s*1000).toFixed(1)} ms, motion ${(st.timing.motion_wall_s).toFixed(2)} s`+(typeof st.think_s==='number'?`, think time ${st.think_s.toFixed(2)} s simulated`:'')));}
   root.appendChild(sec);
 });
 </script></body></html>
@@ -164,6 +165,11 @@ void write_viewer(const fs::path& run) {
         steps[step]["sim_time_s"] = e["sim_time_s"];
     } else if (type == "timing" && steps.count(step)) {
       steps[step]["timing"] = e;
+    } else if (type == "think_time" && e.contains("seconds") && e["seconds"].is_number()) {
+      steps[step]["think_s"] = e["seconds"];
+    } else if (type == "operator_message") {
+      steps[step]["step"] = step;
+      steps[step]["messages"].push_back({{"source", text(e, "source")}, {"text", text(e, "text")}});
     }
   }
   for (auto& [step, s] : steps) {

@@ -5,10 +5,9 @@
 // motion under way (a safety stop).
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace gptpolicy::sim {
 

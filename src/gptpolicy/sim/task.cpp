@@ -7,12 +7,12 @@
 
 #include "gptpolicy/data_paths.hpp"
 #include "gptpolicy/sim/block_task.hpp"
-#include "gptpolicy/sim/tasks/unscrew_bottle_cap.hpp"
-#include "gptpolicy/sim/tasks/remove_reinsert_plug.hpp"
 #include "gptpolicy/sim/tasks/arrange_fruit.hpp"
+#include "gptpolicy/sim/tasks/lemon_to_pink_plate.hpp"
 #include "gptpolicy/sim/tasks/pick_red_towel.hpp"
 #include "gptpolicy/sim/tasks/pick_up_notebook.hpp"
-#include "gptpolicy/sim/tasks/lemon_to_pink_plate.hpp"
+#include "gptpolicy/sim/tasks/remove_reinsert_plug.hpp"
+#include "gptpolicy/sim/tasks/unscrew_bottle_cap.hpp"
 
 namespace gptpolicy::sim {
 namespace {
@@ -45,7 +45,8 @@ TaskInfo parse_task_info(const json& spec) {
       throw std::runtime_error("is not a non-empty string");
     return value.get<std::string>();
   };
-  const auto member = [&](const json& obj, const std::string& name, const char* key) -> const json& {
+  const auto member = [&](const json& obj, const std::string& name,
+                          const char* key) -> const json& {
     field = name;
     const auto it = obj.find(key);
     if (it == obj.end()) throw std::runtime_error("is missing");
