@@ -30,7 +30,6 @@ constexpr const char* kSkin = "0.9 0.6 0.5 1";
 constexpr const char* kSkinShade = "0.84 0.55 0.46 1";
 // The weld is stiff (timeconst at MuJoCo's 2 x timestep floor) so a carried body barely sags.
 constexpr const char* kWeldSolref = "0.004 1";
-constexpr double kLeadIn_s = 0.5;  // still at rest before the first motion
 constexpr double kReturnSpeed_mps = 0.35;
 
 std::string num(double v) {
@@ -361,16 +360,20 @@ void HumanHandPlayer::arrive(const Segment& s) {
   events_.push_back(e);
 }
 
+void HumanHandPlayer::follow(double t_s) {
+  while (next_arrival_ < segments_.size() && segments_[next_arrival_].end_s <= t_s + 1e-9) {
+    if (segments_[next_arrival_].keyframe >= 0) arrive(segments_[next_arrival_]);
+    ++next_arrival_;
+  }
+  set_hand(t_s + robot_.timestep());  // where the hand is at the end of the next step
+}
+
 void HumanHandPlayer::advance_to(double t_s) {
   const double dt = robot_.timestep();
   for (;;) {
     const double t = time_s();
-    while (next_arrival_ < segments_.size() && segments_[next_arrival_].end_s <= t + 1e-9) {
-      if (segments_[next_arrival_].keyframe >= 0) arrive(segments_[next_arrival_]);
-      ++next_arrival_;
-    }
+    follow(t);
     if (t + 0.5 * dt > t_s) break;
-    set_hand(t + dt);  // where the hand is at the end of this step
     robot_.step(1);
   }
   set_hand(time_s());

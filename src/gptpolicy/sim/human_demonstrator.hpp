@@ -116,6 +116,7 @@ struct HandNote {
 //! arrivals, the way back to rest and the still end; physics only (render_human_demo films it).
 class HumanHandPlayer {
  public:
+  static constexpr double kLeadIn_s = 0.5;  //!< still at rest before the first motion
   //! Throws std::runtime_error naming the keyframe and field of a malformed script, or when the
   //! scene has no hand.
   HumanHandPlayer(SimRobot& robot, HumanScript script, double grasp_reach_m,
@@ -125,6 +126,9 @@ class HumanHandPlayer {
   double time_s() const;
   //! Steps the physics (hand on its path, grasps and releases when due) up to t_s.
   void advance_to(double t_s);
+  //! Without stepping: the grasps and releases due by t_s, then the hand where the path puts it
+  //! one physics step later (a scene actor calls it after every step the simulator takes).
+  void follow(double t_s);
   //! Where the path puts the hand at demonstration time t_s.
   HandKeyframe pose_at(double t_s) const;
   const std::vector<HandGraspEvent>& events() const { return events_; }

@@ -45,6 +45,12 @@ std::string single_arm_gripper_call(const std::vector<std::string>& arm_names, i
       .dump();
 }
 
+std::string wait_call(const std::string& note) {
+  return json{{"name", "locate_point"},
+              {"arguments", {{"camera", "top"}, {"pixel_xy", {320, 240}}, {"note", note}}}}
+      .dump();
+}
+
 std::string done_call(const std::string& summary, const std::string& hindsight) {
   return json{{"name", "done"}, {"arguments", {{"summary", summary}, {"hindsight", hindsight}}}}
       .dump();

@@ -26,6 +26,10 @@ std::string single_arm_move_call(const std::vector<std::string>& arm_names, int 
 std::string single_arm_gripper_call(const std::vector<std::string>& arm_names, int arm,
                                     double opening, const std::string& note);
 
+//! locate_point on the top camera's centre pixel: a decision that moves nothing, so an
+//! interactive episode's think time passes while the oracle waits (for its turn, for a cue).
+std::string wait_call(const std::string& note);
+
 //! done with its summary and hindsight, as a model ends an episode.
 std::string done_call(const std::string& summary, const std::string& hindsight);
 

@@ -13,6 +13,7 @@
 #include "gptpolicy/sim/tasks/pick_red_towel.hpp"
 #include "gptpolicy/sim/tasks/pick_up_notebook.hpp"
 #include "gptpolicy/sim/tasks/lemon_to_pink_plate.hpp"
+#include "gptpolicy/sim/tasks/tic_tac_toe.hpp"
 
 namespace gptpolicy::sim {
 namespace {
@@ -164,6 +165,7 @@ const std::map<std::string, TaskFactory>& task_kinds() {
       {"towel", &tasks::make_pick_red_towel},
       {"notebook", &tasks::make_pick_up_notebook},
       {"hidden_plate", &tasks::make_hidden_plate},
+      {"tic_tac_toe", &tasks::make_tic_tac_toe},
   };
   return kinds;
 }
