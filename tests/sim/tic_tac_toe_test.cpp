@@ -399,18 +399,23 @@ TEST(TicTacToe, TheOracleFinishesALegalGameWithoutTheHandTouchingTheRobot) {
   EXPECT_GE(h.size(), 5u);
 }
 
-// Same seed and think time: the same moves at the same times and the same final poses.
+// Same seed and think time: the same moves at the same times and the same final poses. Green's
+// first cube is put in the centre (the robot's own moves are the game test's), so the runs cover
+// Blue's reply and the oracle's waits and next pick.
 TEST(TicTacToe, SameSeedAndThinkTimeSameGame) {
   const auto play = [](std::uint32_t seed) {
     Scene s(seed);
+    s.put("green_3", 4);
     const auto oracle = s.task.make_oracle(s.robot);
-    run_replies(s, [&] { return oracle->next_reply(); }, 12);
-    return std::pair{s.task.move_history(s.robot), qpos(s.robot)};
+    run_replies(s, [&] { return oracle->next_reply(); }, 9);
+    return std::tuple{s.task.move_history(s.robot), qpos(s.robot), s.actor->record()};
   };
   const auto a = play(5), b = play(5);
-  EXPECT_EQ(a.first, b.first);
-  EXPECT_EQ(a.second, b.second);
-  EXPECT_GE(a.first.size(), 2u) << a.first.dump(1);
+  EXPECT_EQ(std::get<0>(a), std::get<0>(b));
+  EXPECT_EQ(std::get<1>(a), std::get<1>(b));
+  EXPECT_EQ(std::get<2>(a), std::get<2>(b));
+  ASSERT_GE(std::get<0>(a).size(), 2u) << std::get<0>(a).dump(1);
+  EXPECT_EQ(std::get<0>(a)[1]["who"], "blue");
 }
 
 }  // namespace
