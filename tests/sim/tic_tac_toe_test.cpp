@@ -307,17 +307,17 @@ struct NullObserver : agent::EpisodeObserver {
   void usage(const json&) override {}
 };
 
-// The oracle's replies through the episode runner; think time held before each reply executes.
+// The oracle's replies through the episode runner, with a fixed think time per decision (held
+// simulated time, the arms still, the partner acting), as `run --think-time` does.
 agent::EpisodeResult run_replies(Scene& s, const std::function<std::string()>& next,
                                  int max_decisions, double think_s = 1.5) {
-  providers::ScriptedProvider p([&] {
-    const std::string reply = next();
-    s.robot.hold(think_s);
-    return reply;
-  });
+  providers::ScriptedProvider p(next);
   NullObserver obs;
   return agent::EpisodeRunner(s.robot, p, obs,
-                              {.instruction = s.task.instruction(), .max_decisions = max_decisions})
+                              {.instruction = s.task.instruction(),
+                               .max_decisions = max_decisions,
+                               .think_time = agent::ThinkTime::fixed,
+                               .think_time_s = think_s})
       .run();
 }
 
@@ -374,7 +374,7 @@ std::vector<double> qpos(SimRobot& r) { return {r.data()->qpos, r.data()->qpos +
 
 // A scripted game to its end: legal, Green wins or draws, the hand never touches the robot.
 TEST(TicTacToe, TheOracleFinishesALegalGameWithoutTheHandTouchingTheRobot) {
-  Scene s(0);  // random partner
+  Scene s(3);  // random partner; Green wins with its third cube
   const auto oracle = s.task.make_oracle(s.robot);
   Watch w(s.robot);
   const WorldBox area = board_area(s.task);

@@ -135,6 +135,8 @@ HumanPartner::HumanPartner(SimRobot& robot, std::uint32_t seed, PartnerTiming ti
     if (b < 0) continue;
     for (int g = m->body_geomadr[b]; g >= 0 && g < m->body_geomadr[b] + m->body_geomnum[b]; ++g)
       if (m->geom_contype[g] != 0 || m->geom_conaffinity[g] != 0) arm_geoms_.push_back(g);
+    for (int j = m->body_jntadr[b]; j >= 0 && j < m->body_jntadr[b] + m->body_jntnum[b]; ++j)
+      arm_dofs_.push_back(m->jnt_dofadr[j]);
   }
   for (const auto& arm : robot.arm_names()) {
     const int s = mj_name2id(m, mjOBJ_SITE, (arm + "_tcp").c_str());
@@ -218,6 +220,12 @@ bool HumanPartner::arms_clear_of(SimRobot& robot, const WorldBox& box, double cl
   for (int s : tcp_sites_)
     if (box.distance(Eigen::Vector3d(d->site_xpos + 3 * s)) < clearance_m) return false;
   return true;
+}
+
+bool HumanPartner::arms_still(SimRobot& robot, double max_speed_radps) const {
+  const mjData* d = robot.data();
+  return std::all_of(arm_dofs_.begin(), arm_dofs_.end(),
+                     [&](int dof) { return std::abs(d->qvel[dof]) <= max_speed_radps; });
 }
 
 std::vector<std::string> HumanPartner::held() const {

@@ -101,6 +101,9 @@ class HumanPartner : public SceneActor {
   //! Whether every colliding geom of the arms (links and gripper) and every arm's TCP is at
   //! least clearance_m outside box.
   bool arms_clear_of(SimRobot& robot, const WorldBox& box, double clearance_m) const;
+  //! Whether every arm joint (gripper fingers too) turns slower than max_speed_radps (rad/s, m/s
+  //! for prismatic fingers): the robot has stopped, not only left.
+  bool arms_still(SimRobot& robot, double max_speed_radps) const;
   //! Bodies the hand holds now.
   std::vector<std::string> held() const;
 
@@ -113,7 +116,7 @@ class HumanPartner : public SceneActor {
   double next_idle_s_ = 0.0;
   std::mt19937 rng_;
   std::unique_ptr<HumanHandPlayer> player_;
-  std::vector<int> hand_geoms_, arm_geoms_, tcp_sites_;
+  std::vector<int> hand_geoms_, arm_geoms_, tcp_sites_, arm_dofs_;
   bool in_workspace_ = false;
   std::vector<PartnerAction> actions_;
   std::vector<ActorMessage> said_, pending_;

@@ -214,6 +214,7 @@ TicTacToeTask::TicTacToeTask(const json& spec, TaskInfo info) : Task(std::move(i
           {"rest_height_tolerance_m", &spec_.rest_height_tolerance_m},
           {"rest_speed_mps", &spec_.rest_speed_mps},
           {"arm_clearance_m", &spec_.arm_clearance_m},
+          {"arm_still_radps", &spec_.arm_still_radps},
           {"robot_moving_speed_mps", &spec_.robot_moving_speed_mps},
           {"stop_grace_s", &spec_.stop_grace_s},
           {"monitor_period_s", &spec_.monitor_period_s}})
@@ -551,11 +552,13 @@ void TicTacToePartner::idle(SimRobot& robot) {
     return;
   }
   const auto& spec = task_.spec();
-  // Its turn: Green's new piece lies released in its cell and both arms have withdrawn.
+  // Its turn: Green's new piece lies released in its cell and both arms have withdrawn and
+  // stopped (a person waits for the robot to be done before reaching in).
   const bool turn = to_move(reading.board) == Mark::blue && reading.settled &&
                     !reading.green_in_gripper &&
                     used_ < static_cast<int>(task_.blue_pieces().size()) &&
-                    arms_clear_of(robot, spec.workspace, spec.arm_clearance_m);
+                    arms_clear_of(robot, spec.workspace, spec.arm_clearance_m) &&
+                    arms_still(robot, spec.arm_still_radps);
   if (!turn) {
     cue_s_ = -1.0;
     return;

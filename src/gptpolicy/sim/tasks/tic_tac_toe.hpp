@@ -72,6 +72,7 @@ struct TicTacToeSpec {
   double rest_speed_mps = 0.02;
   WorldBox workspace;            //!< the board region the hand must have left
   double arm_clearance_m = 0.03;  //!< the partner enters when every arm part is this far out
+  double arm_still_radps = 0.05;  //!< ... and every arm joint slower than this
   double robot_moving_speed_mps = 0.02;  //!< a TCP faster than this is moving
   double stop_grace_s = 0.3;             //!< after the hand enters, the robot has this to stop
   double monitor_period_s = 0.1;
