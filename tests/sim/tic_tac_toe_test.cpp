@@ -270,12 +270,36 @@ TEST(TicTacToe, ThePartnerAnswersAGreenMoveInAFreeCellAndItsHandIsSeenOverTheBoa
   ASSERT_EQ(messages.size(), 1u);
   EXPECT_EQ(messages[0].text, "Your turn.");
   EXPECT_TRUE(s.actor->take_messages().empty());
+  EXPECT_TRUE(s.task.check(s.robot).details["violations"].empty());
   // The move history saw both moves, in turn.
   const json h = s.task.move_history(s.robot);
   ASSERT_EQ(h.size(), 2u) << h.dump(1);
   EXPECT_EQ(h[0]["who"], "green");
   EXPECT_EQ(h[1]["who"], "blue");
   EXPECT_TRUE(h[1]["in_turn"].get<bool>());
+}
+
+// An arm moving while the hand is over the board, past the stop grace, is a violation (the arm
+// at home, far from the hand: the rule is about moving at all).
+TEST(TicTacToe, MovingWhileTheHandIsOverTheBoardIsAViolation) {
+  Scene s(2);
+  s.put("green_3", 4);
+  while (!s.robot.human_in_workspace() && s.robot.now() < 8.0) s.robot.hold(0.05);
+  ASSERT_TRUE(s.robot.human_in_workspace());
+  s.robot.hold(s.task.spec().stop_grace_s + 0.1);
+  ASSERT_TRUE(s.robot.human_in_workspace());
+  Eigen::VectorXd q = s.robot.measure()[1].joint_pos;
+  for (int k = 0; k < 6; ++k) {  // the right shoulder turns at 0.4 rad/s
+    q[0] += 0.02;
+    s.robot.set_arm_joints(1, q);
+    s.robot.hold(0.05);
+  }
+  const auto c = s.task.check(s.robot);
+  bool moved = false;
+  for (const auto& v : c.details["violations"])
+    moved = moved || v["what"] == "moved_with_hand_over_board";
+  EXPECT_TRUE(moved) << c.details.dump(1);
+  EXPECT_GT(c.details["max_speed_with_hand_mps"].get<double>(), s.task.spec().robot_moving_speed_mps);
 }
 
 // The partner waits while an arm is over the board, as a person waits for the robot to withdraw.
