@@ -179,9 +179,9 @@ struct Scene {
 // What the test sees of the hand and the robot, from MuJoCo's own state.
 struct Watch {
   int hand_robot_contacts = 0;
-  double min_hand_tcp_distance = 1e9;  //!< the hand's grasp point to either TCP
+  double min_hand_tcp_distance = 1e9;         //!< the hand's grasp point to either TCP
   int over_board_in = 0, over_board_out = 0;  //!< samples with the palm over the board
-  int away_in = 0;                             //!< samples with the hand far away, yet inside
+  int away_in = 0;                            //!< samples with the hand far away, yet inside
   std::vector<std::string> robot_bodies;
   std::set<int> robot_geoms, hand_geom_ids;
 
@@ -299,7 +299,8 @@ TEST(TicTacToe, MovingWhileTheHandIsOverTheBoardIsAViolation) {
   for (const auto& v : c.details["violations"])
     moved = moved || v["what"] == "moved_with_hand_over_board";
   EXPECT_TRUE(moved) << c.details.dump(1);
-  EXPECT_GT(c.details["max_speed_with_hand_mps"].get<double>(), s.task.spec().robot_moving_speed_mps);
+  EXPECT_GT(c.details["max_speed_with_hand_mps"].get<double>(),
+            s.task.spec().robot_moving_speed_mps);
 }
 
 // The partner waits while an arm is over the board, as a person waits for the robot to withdraw.
@@ -319,8 +320,7 @@ TEST(TicTacToe, ThePartnerWaitsForTheArmsToLeaveTheBoard) {
                     s.task.spec().workspace.distance(s.robot.body(name).pose.position) == 0.0);
   ASSERT_TRUE(over);
   s.robot.hold(6.0);
-  EXPECT_TRUE(dynamic_cast<HumanPartner&>(*s.actor).actions().empty())
-      << s.actor->record().dump(1);
+  EXPECT_TRUE(dynamic_cast<HumanPartner&>(*s.actor).actions().empty()) << s.actor->record().dump(1);
 }
 
 struct NullObserver : agent::EpisodeObserver {
@@ -403,7 +403,8 @@ TEST(TicTacToe, TheOracleFinishesALegalGameWithoutTheHandTouchingTheRobot) {
   Watch w(s.robot);
   const WorldBox area = board_area(s.task);
   s.robot.set_observer(0.02, [&](SimRobot& r) { w.sample(r, area); });
-  const auto r = run_replies(s, [&] { return oracle->next_reply(); }, 120);
+  const auto r = run_replies(
+      s, [&] { return oracle->next_reply(); }, 120);
   s.robot.set_observer(0, {});
   EXPECT_EQ(std::string(agent::to_string(r.model_outcome)), "done") << r.message;
   const auto c = s.task.check(s.robot);
@@ -431,7 +432,8 @@ TEST(TicTacToe, SameSeedAndThinkTimeSameGame) {
     Scene s(seed);
     s.put("green_3", 4);
     const auto oracle = s.task.make_oracle(s.robot);
-    run_replies(s, [&] { return oracle->next_reply(); }, 9);
+    run_replies(
+        s, [&] { return oracle->next_reply(); }, 9);
     return std::tuple{s.task.move_history(s.robot), qpos(s.robot), s.actor->record()};
   };
   const auto a = play(5), b = play(5);

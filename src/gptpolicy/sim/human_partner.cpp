@@ -82,8 +82,8 @@ double geom_box_distance(const mjModel* m, const mjData* d, int g, const WorldBo
       for (int i = -1; i <= 1; ++i)
         for (int j = -1; j <= 1; ++j)
           for (int k = -1; k <= 1; ++k)
-            best = std::min(best,
-                            box.distance(geom_point(d, g, {i * size[0], j * size[1], k * size[2]})));
+            best = std::min(
+                best, box.distance(geom_point(d, g, {i * size[0], j * size[1], k * size[2]})));
       break;
     default:
       best = box.distance(geom_point(d, g, Eigen::Vector3d::Zero())) - m->geom_rbound[g];

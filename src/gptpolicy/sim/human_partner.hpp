@@ -9,12 +9,11 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <random>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "gptpolicy/sim/human_demonstrator.hpp"
 #include "gptpolicy/sim/scene_actor.hpp"
@@ -46,7 +45,7 @@ bool geoms_in_box(const mjModel* m, const mjData* d, const std::vector<int>& geo
 //! Human-like timing, drawn per action from the partner's seeded generator.
 struct PartnerTiming {
   double reaction_min_s = 1.0, reaction_max_s = 3.0;  //!< from its cue to the hand's first motion
-  double move_min_s = 2.0, move_max_s = 5.0;  //!< one action in total: enter, act, leave
+  double move_min_s = 2.0, move_max_s = 5.0;          //!< one action in total: enter, act, leave
   //! {"reaction_s": [lo, hi], "move_s": [lo, hi]} (each optional); throws std::runtime_error.
   static PartnerTiming from_json(const nlohmann::json& j, const std::string& field);
 };

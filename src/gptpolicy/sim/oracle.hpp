@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "gptpolicy/sim/sim_robot.hpp"
 #include "gptpolicy/sim/block_task.hpp"
+#include "gptpolicy/sim/sim_robot.hpp"
 #include "gptpolicy/sim/task.hpp"
 
 namespace gptpolicy::sim {

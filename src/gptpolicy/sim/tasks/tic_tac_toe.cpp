@@ -194,13 +194,13 @@ TicTacToeTask::TicTacToeTask(const json& spec, TaskInfo info) : Task(std::move(i
     }
     const json& partner = r.object(spec, "", "partner");
     spec_.strategy = r.text(partner, "partner.", "strategy");
-    if (spec_.strategy != "random" && spec_.strategy != "blocking" &&
-        spec_.strategy != "minimax" && spec_.strategy != "seeded")
+    if (spec_.strategy != "random" && spec_.strategy != "blocking" && spec_.strategy != "minimax" &&
+        spec_.strategy != "seeded")
       throw std::runtime_error("is not random, blocking, minimax or seeded");
     if (partner.contains("timing"))
       spec_.timing = PartnerTiming::from_json(partner["timing"], "partner.timing");
-    spec_.carry_height_m = r.positive_or(partner, "partner.", "carry_height_m",
-                                         spec_.carry_height_m);
+    spec_.carry_height_m =
+        r.positive_or(partner, "partner.", "carry_height_m", spec_.carry_height_m);
     spec_.grasp_reach_m = r.positive_or(partner, "partner.", "grasp_reach_m", spec_.grasp_reach_m);
     if (partner.contains("messages")) {
       r.field = "partner.messages";
@@ -209,15 +209,14 @@ TicTacToeTask::TicTacToeTask(const json& spec, TaskInfo info) : Task(std::move(i
     }
     const json& t = info_.thresholds;
     spec_.cell_m = r.positive(t, "thresholds.", "cell_m");
-    for (auto [key, value] :
-         {std::pair{"placement_tolerance_m", &spec_.placement_tolerance_m},
-          {"rest_height_tolerance_m", &spec_.rest_height_tolerance_m},
-          {"rest_speed_mps", &spec_.rest_speed_mps},
-          {"arm_clearance_m", &spec_.arm_clearance_m},
-          {"arm_still_radps", &spec_.arm_still_radps},
-          {"robot_moving_speed_mps", &spec_.robot_moving_speed_mps},
-          {"stop_grace_s", &spec_.stop_grace_s},
-          {"monitor_period_s", &spec_.monitor_period_s}})
+    for (auto [key, value] : {std::pair{"placement_tolerance_m", &spec_.placement_tolerance_m},
+                              {"rest_height_tolerance_m", &spec_.rest_height_tolerance_m},
+                              {"rest_speed_mps", &spec_.rest_speed_mps},
+                              {"arm_clearance_m", &spec_.arm_clearance_m},
+                              {"arm_still_radps", &spec_.arm_still_radps},
+                              {"robot_moving_speed_mps", &spec_.robot_moving_speed_mps},
+                              {"stop_grace_s", &spec_.stop_grace_s},
+                              {"monitor_period_s", &spec_.monitor_period_s}})
       *value = r.positive(t, "thresholds.", key);
     r.field = "thresholds.workspace_box_m";
     spec_.workspace = WorldBox::from_json(r.member(t, "thresholds.", "workspace_box_m"),
@@ -270,9 +269,9 @@ std::string TicTacToeTask::objects_xml() const {
   const auto piece = [&](const std::string& name, const Eigen::Vector2d& at, const char* rgba) {
     const std::string h = num(spec_.piece_half_m);
     x += "<body name=\"" + name + "\" pos=\"" + num(at.x()) + " " + num(at.y()) + " " + h +
-         "\"><freejoint name=\"" + name + "\"/><geom name=\"" + name +
-         "\" type=\"box\" size=\"" + h + " " + h + " " + h + "\" rgba=\"" + rgba + "\" mass=\"" +
-         num(spec_.piece_mass_kg) + "\" friction=\"1 0.01 0.001\" condim=\"4\"/></body>\n";
+         "\"><freejoint name=\"" + name + "\"/><geom name=\"" + name + "\" type=\"box\" size=\"" +
+         h + " " + h + " " + h + "\" rgba=\"" + rgba + "\" mass=\"" + num(spec_.piece_mass_kg) +
+         "\" friction=\"1 0.01 0.001\" condim=\"4\"/></body>\n";
   };
   for (std::size_t i = 0; i < green_.size(); ++i)
     piece(green_[i], spec_.green_supply[i], "0.2 0.7 0.25 1");
@@ -481,9 +480,10 @@ TaskCheck TicTacToeTask::check(SimRobot& robot) const {
                            "after_game_over", "partner_turn", "partner_occupied"}) {
     const double n = mark_or(robot, std::string("ttt.v.") + what, 0.0);
     if (n > 0)
-      violations.push_back({{"what", what},
-                            {"count", n},
-                            {"first_t_s", mark_or(robot, std::string("ttt.v.") + what + ".t_s", 0)}});
+      violations.push_back(
+          {{"what", what},
+           {"count", n},
+           {"first_t_s", mark_or(robot, std::string("ttt.v.") + what + ".t_s", 0)}});
   }
   for (const auto& p : reading.misplaced)
     violations.push_back({{"what", "misplaced"}, {"piece", p}});
@@ -575,7 +575,8 @@ void TicTacToePartner::idle(SimRobot& robot) {
   const Eigen::Vector2d to = task_.cell_center(cell);
   const double carry = spec.carry_height_m, half = spec.piece_half_m;
   // Fingers towards the robot, square to the piece (a cube is the same after a quarter turn).
-  const double pick_yaw = M_PI - quarter_turn_wrap(M_PI - block_yaw(robot.body(piece).pose.orientation));
+  const double pick_yaw =
+      M_PI - quarter_turn_wrap(M_PI - block_yaw(robot.body(piece).pose.orientation));
   HumanScript script;
   Eigen::Vector3d at = human_rest_pose().position;
   // Durations in proportion to the way, at least 0.25 s a keyframe; start_action scales them.

@@ -9,12 +9,11 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <random>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "gptpolicy/sim/human_partner.hpp"
 #include "gptpolicy/sim/oracle.hpp"
@@ -59,7 +58,7 @@ struct TicTacToeSpec {
   double piece_half_m = 0.02;
   double piece_mass_kg = 0.05;
   std::vector<Eigen::Vector2d> green_supply, blue_supply;  //!< world x, y of each piece's start
-  double start_jitter_m = 0.004;    //!< seeded offset of each piece's start
+  double start_jitter_m = 0.004;                           //!< seeded offset of each piece's start
   double start_yaw_rad = 0.15;      //!< seeded heading of each piece in [-v, v]
   std::string strategy = "seeded";  //!< random | blocking | minimax | seeded (seed % 3)
   PartnerTiming timing;
@@ -70,9 +69,9 @@ struct TicTacToeSpec {
   double placement_tolerance_m = 0.02;  //!< piece centre to cell centre (xy)
   double rest_height_tolerance_m = 0.005;
   double rest_speed_mps = 0.02;
-  WorldBox workspace;            //!< the board region the hand must have left
-  double arm_clearance_m = 0.03;  //!< the partner enters when every arm part is this far out
-  double arm_still_radps = 0.05;  //!< ... and every arm joint slower than this
+  WorldBox workspace;                    //!< the board region the hand must have left
+  double arm_clearance_m = 0.03;         //!< the partner enters when every arm part is this far out
+  double arm_still_radps = 0.05;         //!< ... and every arm joint slower than this
   double robot_moving_speed_mps = 0.02;  //!< a TCP faster than this is moving
   double stop_grace_s = 0.3;             //!< after the hand enters, the robot has this to stop
   double monitor_period_s = 0.1;
