@@ -13,6 +13,7 @@
 #include "gptpolicy/sim/tasks/pick_up_notebook.hpp"
 #include "gptpolicy/sim/tasks/pointed_fruit_pickup.hpp"
 #include "gptpolicy/sim/tasks/remove_reinsert_plug.hpp"
+#include "gptpolicy/sim/tasks/tic_tac_toe.hpp"
 #include "gptpolicy/sim/tasks/unscrew_bottle_cap.hpp"
 
 namespace gptpolicy::sim {
@@ -167,6 +168,7 @@ const std::map<std::string, TaskFactory>& task_kinds() {
       {"notebook", &tasks::make_pick_up_notebook},
       {"hidden_plate", &tasks::make_hidden_plate},
       {"pointed_fruit", &tasks::make_pointed_fruit_pickup},
+      {"tic_tac_toe", &tasks::make_tic_tac_toe},
   };
   return kinds;
 }
