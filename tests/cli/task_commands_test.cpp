@@ -86,8 +86,13 @@ TEST(TasksCommand, TextShowsOneBlockPerTaskWithEverything) {
       EXPECT_NE(b.find("  progress: " + t["progress"].get<std::string>() + "\n"), std::string::npos)
           << id;
     }
-    for (const auto& [name, value] : t["thresholds"].items())
+    for (const auto& [name, value] : t["thresholds"].items()) {
+      if (name.rfind('$', 0) == 0) {  // a comment of the file, not a threshold
+        EXPECT_EQ(b.find(" " + name + "="), std::string::npos) << id << " " << name;
+        continue;
+      }
       EXPECT_NE(b.find(" " + name + "=" + value.dump()), std::string::npos) << id << " " << name;
+    }
     EXPECT_NE(b.find(std::string("  oracle: ") + (t["oracle"].get<bool>() ? "yes" : "no") + "\n"),
               std::string::npos)
         << id;

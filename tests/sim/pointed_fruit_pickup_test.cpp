@@ -333,7 +333,8 @@ TEST(PointedFruitPickup, TheOkSignIsDistinguishableFromPointingInTheImages) {
   for (double o = -0.06 * px_per_m; o <= 0.06 * px_per_m; o += 1.0) {
     const Eigen::Vector2d q = probe + o * across;
     const int x = static_cast<int>(std::lround(q.x())), y = static_cast<int>(std::lround(q.y()));
-    if (x >= 0 && x < 640 && y >= 0 && y < 480) width += point_top[static_cast<std::size_t>(y * 640 + x)];
+    if (x >= 0 && x < 640 && y >= 0 && y < 480)
+      width += point_top[static_cast<std::size_t>(y * 640 + x)];
   }
   EXPECT_GT(width, 0);
   EXPECT_LT(width, 0.025 * px_per_m);
@@ -378,12 +379,11 @@ OracleRun run_oracle(std::uint32_t seed, int max_decisions) {
     return oracle->next_reply();
   });
   NullObserver obs;
-  run.result = agent::EpisodeRunner(
-                   s.robot, p, obs,
-                   {.instruction = s.task->instruction(),
-                    .max_decisions = max_decisions,
-                    .think_time = agent::ThinkTime::fixed,
-                    .think_time_s = s.task->info().offline_think_time_s})
+  run.result = agent::EpisodeRunner(s.robot, p, obs,
+                                    {.instruction = s.task->instruction(),
+                                     .max_decisions = max_decisions,
+                                     .think_time = agent::ThinkTime::fixed,
+                                     .think_time_s = s.task->info().offline_think_time_s})
                    .run();
   run.check = s.task->check(s.robot);
   run.partner = actor->record();
@@ -406,7 +406,8 @@ TEST(PointedFruitPickup, TheOracleSucceedsAndTheSameSeedAndThinkTimeGiveTheSameE
   // states at every decision.
   const OracleRun part = run_oracle(5, 10);
   ASSERT_EQ(part.states.size(), 10u);
-  for (std::size_t k = 0; k < part.states.size(); ++k) EXPECT_EQ(part.states[k], full.states[k]) << k;
+  for (std::size_t k = 0; k < part.states.size(); ++k)
+    EXPECT_EQ(part.states[k], full.states[k]) << k;
   EXPECT_EQ(part.partner["points"][0], full.partner["points"][0]);
 }
 

@@ -9,6 +9,7 @@
 
 #include "gptpolicy/geometry/so3.hpp"
 #include "gptpolicy/interrupt.hpp"
+#include "gptpolicy/sim/human_demonstrator.hpp"
 
 namespace gptpolicy::sim {
 namespace {
@@ -512,6 +513,27 @@ TEST_P(SimRobotTest, APlanFromJointsPushedJustPastALimitExecutesAndOneMovingFart
 }
 
 INSTANTIATE_TEST_SUITE_P(Robots, SimRobotTest, ::testing::Values("yam", "arx_x5"));
+
+TEST(SimRobotReset, RestoresTheCompiledWeldAndContactSwitchesOfTheModel) {
+  SimRobot robot(robot::load_robot_profile("yam"),
+                 "<body name=\"cube\" pos=\"0.3 0 0.05\"><freejoint/><geom type=\"box\" "
+                 "size=\"0.02 0.02 0.02\" mass=\"0.05\"/></body>\n" +
+                     human_hand_xml({"cube"}),
+                 {.cameras = false});
+  mjModel* m = const_cast<mjModel*>(robot.model());
+  const int weld = mj_name2id(m, mjOBJ_EQUALITY, human_weld_name("cube").c_str());
+  const int palm = mj_name2id(m, mjOBJ_GEOM, "human_palm");
+  ASSERT_GE(weld, 0);
+  ASSERT_GE(palm, 0);
+  const int contype = m->geom_contype[palm], group = m->geom_group[palm];
+  m->eq_active[weld] = 1;  // what a grasp or a gesture switch leaves behind
+  m->geom_contype[palm] = 0;
+  m->geom_group[palm] = 3;
+  robot.reset();
+  EXPECT_EQ(m->eq_active[weld], 0);
+  EXPECT_EQ(m->geom_contype[palm], contype);
+  EXPECT_EQ(m->geom_group[palm], group);
+}
 
 }  // namespace
 }  // namespace gptpolicy::sim

@@ -288,6 +288,19 @@ TEST(TicTacToe, MovingWhileTheHandIsOverTheBoardIsAViolation) {
   ASSERT_TRUE(s.robot.human_in_workspace());
   s.robot.hold(s.task.spec().stop_grace_s + 0.1);
   ASSERT_TRUE(s.robot.human_in_workspace());
+  // A move requested now is refused before anything moves.
+  {
+    agent::Executor executor(s.robot);
+    const auto before = s.robot.measure()[1].joint_pos;
+    const auto call = protocol::normalize_reply(
+        single_arm_move_call(s.robot.arm_names(), 1, {{0.3, 0.0, 0.15, 0.0}}, "place"),
+        protocol::ToolCatalog::builtin(protocol::Embodiment::bimanual));
+    ASSERT_TRUE(call.has_value());
+    const auto ex = executor.execute(*call, 0);
+    EXPECT_EQ(protocol::build_feedback(ex.result)["reason"], "human_in_workspace");
+    s.robot.hold(0.1);
+    EXPECT_LT((s.robot.measure()[1].joint_pos - before).cwiseAbs().maxCoeff(), 1e-3);
+  }
   Eigen::VectorXd q = s.robot.measure()[1].joint_pos;
   for (int k = 0; k < 6; ++k) {  // the right shoulder turns at 0.4 rad/s
     q[0] += 0.02;

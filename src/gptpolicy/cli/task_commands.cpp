@@ -40,7 +40,7 @@ void print_task(const sim::Task& t, std::ostream& out) {
   out << "  thresholds:";
   if (info.thresholds.empty()) out << " none";
   for (const auto& [name, value] : info.thresholds.items())
-    out << " " << name << "=" << shown(value);
+    if (name.rfind('$', 0) != 0) out << " " << name << "=" << shown(value);  // $comment: prose
   out << "\n";
   out << "  progress: " << (info.progress.empty() ? "(not described)" : info.progress) << "\n";
   out << "  references:";

@@ -65,7 +65,8 @@ std::vector<GestureGeom> ok_hand() {
   std::vector<GestureGeom> g;
   g.push_back({p + "palm", true, {-0.064, 0.042, -0.002}, {0.042, 0.036, 0.011}, 0.0, false});
   for (int k = 0; k < 8; ++k)
-    g.push_back(capsule(p + "ring" + std::to_string(k), on_ring(45.0 * k), on_ring(45.0 * (k + 1))));
+    g.push_back(
+        capsule(p + "ring" + std::to_string(k), on_ring(45.0 * k), on_ring(45.0 * (k + 1))));
   g.push_back(capsule(p + "index_base", {-0.024, 0.012, 0.0}, on_ring(120.0)));
   g.push_back(capsule(p + "thumb", {-0.092, 0.008, -0.004}, on_ring(225.0), 0.009));
   const double base_y[] = {0.024, 0.044, 0.064}, fan_deg[] = {8.0, 21.0, 34.0},

@@ -1,8 +1,7 @@
 #include "gptpolicy/sim/oracle_calls.hpp"
 
-#include <cmath>
-
 #include <Eigen/Geometry>
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "gptpolicy/sim/sim_robot.hpp"
@@ -47,7 +46,7 @@ std::string single_arm_gripper_call(const std::vector<std::string>& arm_names, i
 
 std::string wait_call(const std::string& note) {
   return json{{"name", "locate_point"},
-              {"arguments", {{"camera", "top"}, {"pixel_xy", {320, 240}}, {"note", note}}}}
+              {"arguments", {{"camera", "top"}, {"pixel_xy", {8, 8}}, {"note", note}}}}
       .dump();
 }
 
@@ -57,9 +56,9 @@ std::string done_call(const std::string& summary, const std::string& hindsight) 
 }
 
 std::string give_up_call(const std::string& reason, const std::string& hindsight) {
-  json arguments = {{"reason", reason}};
-  if (!hindsight.empty()) arguments["hindsight"] = hindsight;
-  return json{{"name", "give_up"}, {"arguments", arguments}}.dump();
+  // hindsight is a required field of give_up (it may be empty).
+  return json{{"name", "give_up"}, {"arguments", {{"reason", reason}, {"hindsight", hindsight}}}}
+      .dump();
 }
 
 double pad_reach_below_tcp(const SimRobot& robot, const std::string& arm) {

@@ -4,10 +4,9 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace gptpolicy::sim {
 
@@ -26,8 +25,9 @@ std::string single_arm_move_call(const std::vector<std::string>& arm_names, int 
 std::string single_arm_gripper_call(const std::vector<std::string>& arm_names, int arm,
                                     double opening, const std::string& note);
 
-//! locate_point on the top camera's centre pixel: a decision that moves nothing, so an
-//! interactive episode's think time passes while the oracle waits (for its turn, for a cue).
+//! locate_point on the top camera (pixel [8, 8], inside any image size): a decision that moves
+//! nothing, so an interactive episode's think time passes while the oracle waits (for its turn, for
+//! a cue).
 std::string wait_call(const std::string& note);
 
 //! done with its summary and hindsight, as a model ends an episode.

@@ -98,6 +98,10 @@ SimRobot::SimRobot(robot::RobotProfile profile, const std::string& objects_xml, 
   }
   if (options_.cameras)
     renderer_ = std::make_unique<Renderer>(m, options_.image_width, options_.image_height);
+  initial_eq_active_.assign(m->eq_active, m->eq_active + m->neq);
+  initial_contype_.assign(m->geom_contype, m->geom_contype + m->ngeom);
+  initial_conaffinity_.assign(m->geom_conaffinity, m->geom_conaffinity + m->ngeom);
+  initial_group_.assign(m->geom_group, m->geom_group + m->ngeom);
   reset();
 }
 
@@ -105,6 +109,13 @@ SimRobot::~SimRobot() = default;
 
 void SimRobot::reset() {
   const mjModel* m = model_->get();
+  // MuJoCo 2.2.2 keeps weld switches in the model, and the hand's gestures switch geoms there:
+  // an episode starts from the compiled ones, whatever the last one left.
+  mjModel* mm = const_cast<mjModel*>(m);
+  std::copy(initial_eq_active_.begin(), initial_eq_active_.end(), mm->eq_active);
+  std::copy(initial_contype_.begin(), initial_contype_.end(), mm->geom_contype);
+  std::copy(initial_conaffinity_.begin(), initial_conaffinity_.end(), mm->geom_conaffinity);
+  std::copy(initial_group_.begin(), initial_group_.end(), mm->geom_group);
   mj_resetData(m, data_.get());
   steps_ = 0;
   monitor_ = nullptr;

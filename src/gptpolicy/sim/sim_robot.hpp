@@ -15,8 +15,8 @@
 
 #include "gptpolicy/robot/robot.hpp"
 #include "gptpolicy/sim/renderer.hpp"
-#include "gptpolicy/sim/scene_actor.hpp"
 #include "gptpolicy/sim/scene.hpp"
+#include "gptpolicy/sim/scene_actor.hpp"
 #include "gptpolicy/sim/simulator_error.hpp"
 #include "gptpolicy/sim/stream_check.hpp"
 
@@ -72,7 +72,8 @@ class SimRobot : public robot::Robot {
   // Simulator-only access (tasks, scripted oracles, tests).
   const mjModel* model() const { return model_->get(); }
   mjData* data() { return data_.get(); }
-  //! Back to the initial state: arms at home, grippers open, time 0.
+  //! Back to the initial state: arms at home, grippers open, time 0, the model's weld and
+  //! contact switches as compiled.
   void reset();
   //! Places an arm at joints (and its reference there), for test set-up and task resets.
   void set_arm_joints(int arm, const Eigen::VectorXd& q);
@@ -124,6 +125,9 @@ class SimRobot : public robot::Robot {
   std::shared_ptr<SimModel> model_;
   std::unique_ptr<mjData, void (*)(mjData*)> data_{nullptr, mj_deleteData};
   std::vector<double> good_qpos_, good_act_;  //!< the state before the current physics step
+  //! The model's switches as compiled (welds, geom contacts and groups), restored by reset().
+  std::vector<mjtByte> initial_eq_active_;
+  std::vector<int> initial_contype_, initial_conaffinity_, initial_group_;
   double good_time_ = 0.0;
   std::vector<Arm> arms_;
   std::vector<std::string> names_;

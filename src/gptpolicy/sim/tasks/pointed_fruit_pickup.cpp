@@ -35,9 +35,9 @@ constexpr double kSlotStep = 0.01;       //!< the grid of places on the plate th
 //! hand's reach (arrange_fruit's park, reachable from home and from the table).
 const Eigen::Vector3d kWithdrawn(0.3, 0.0, 0.15);
 
-constexpr int kSenseEvery = 10;  //!< physics steps between the partner's looks at the arms
-constexpr int kRetryEvery = 50;  //!< ... and between its tries for a clear path when blocked
-constexpr double kPathStep_m = 0.02;  //!< the hand's path is checked at poses this far apart
+constexpr int kSenseEvery = 10;         //!< physics steps between the partner's looks at the arms
+constexpr int kRetryEvery = 50;         //!< ... and between its tries for a clear path when blocked
+constexpr double kPathStep_m = 0.02;    //!< the hand's path is checked at poses this far apart
 constexpr double kGiveUpPause_s = 3.0;  //!< a point paused this long turns back
 constexpr double kHandBeyondFruit_m = 0.12;  //!< how far past a fruit a viewer reads the finger
 constexpr double kRayClearance_m = 0.03;     //!< other fruits this far from that line or more
@@ -84,7 +84,8 @@ std::vector<int> tcp_sites(const SimRobot& robot) {
   std::vector<int> out;
   for (const auto& arm : robot.arm_names()) {
     const int s = mj_name2id(robot.model(), mjOBJ_SITE, (arm + "_tcp").c_str());
-    if (s < 0) throw std::runtime_error("pointed_fruit_pickup: the scene has no site " + arm + "_tcp");
+    if (s < 0)
+      throw std::runtime_error("pointed_fruit_pickup: the scene has no site " + arm + "_tcp");
     out.push_back(s);
   }
   return out;
@@ -122,7 +123,8 @@ Draw draw_scene(const PointedFruitSpec& s, std::uint32_t seed) {
       ok = placed;
     }
     if (!ok) continue;
-    const int count = std::uniform_int_distribution<int>(s.partner.count[0], s.partner.count[1])(rng);
+    const int count =
+        std::uniform_int_distribution<int>(s.partner.count[0], s.partner.count[1])(rng);
     std::vector<std::string> names;
     for (const auto& f : s.fruits) names.push_back(f.name);
     std::shuffle(names.begin(), names.end(), rng);
@@ -130,8 +132,9 @@ Draw draw_scene(const PointedFruitSpec& s, std::uint32_t seed) {
     d.order = names;
     return d;
   }
-  throw std::runtime_error("pointed_fruit_pickup: the regions cannot hold the plate and the fruits (seed " +
-                           std::to_string(seed) + ")");
+  throw std::runtime_error(
+      "pointed_fruit_pickup: the regions cannot hold the plate and the fruits (seed " +
+      std::to_string(seed) + ")");
 }
 
 std::array<double, 2> range_or(TaskSpecReader& r, const json& obj, const std::string& path,
@@ -184,7 +187,8 @@ PointedFruitTask::PointedFruitTask(const json& spec, TaskInfo info,
     a.move_s = range_or(r, p, "partner.", "move_s", a.move_s);
     a.point_hold_s = range_or(r, p, "partner.", "point_hold_s", a.point_hold_s);
     a.ok_hold_s = range_or(r, p, "partner.", "ok_hold_s", a.ok_hold_s);
-    a.fingertip_distance_m = range_or(r, p, "partner.", "fingertip_distance_m", a.fingertip_distance_m);
+    a.fingertip_distance_m =
+        range_or(r, p, "partner.", "fingertip_distance_m", a.fingertip_distance_m);
     a.elevation_rad = range_or(r, p, "partner.", "elevation_rad", a.elevation_rad);
     for (const auto* range : {&a.reaction_s, &a.move_s, &a.point_hold_s, &a.ok_hold_s})
       if ((*range)[0] < 0.2 || (*range)[1] > 30) {
@@ -299,8 +303,7 @@ void PointedFruitTask::reset(SimRobot& robot, std::uint32_t seed) const {
       marks[kMotionMark] = 0.0;
       for (std::size_t a = 0; a < sites.size(); ++a) {
         const Eigen::Vector3d p = tcp_world(r, sites[a]);
-        for (int k = 0; k < 3; ++k)
-          marks[kOkTcpMark + std::to_string(a) + "." + "xyz"[k]] = p[k];
+        for (int k = 0; k < 3; ++k) marks[kOkTcpMark + std::to_string(a) + "." + "xyz"[k]] = p[k];
       }
       return;
     }
@@ -352,8 +355,8 @@ TaskCheck PointedFruitTask::check(SimRobot& robot) const {
   const bool still = ok_shown && moved <= s.still_after_ok_m;
   const int count = static_cast<int>(order.size());
   c.success = ok_shown && still && placed == count && wrong == 0;
-  c.progress = c.success ? 1.0
-                         : std::clamp(static_cast<double>(placed - wrong) / count, 0.0, 1.0 - 1e-9);
+  c.progress =
+      c.success ? 1.0 : std::clamp(static_cast<double>(placed - wrong) / count, 0.0, 1.0 - 1e-9);
   c.details = {{"pointed", order},
                {"pointed_on_plate", placed},
                {"other_fruits_on_plate", wrong},
@@ -390,8 +393,7 @@ std::unique_ptr<Task> make_pointed_fruit_pickup(const json& spec, TaskInfo info)
 
 // ---- the simulated person ----
 
-PointingPartner::PointingPartner(const PointedFruitTask& task, SimRobot& robot,
-                                 std::uint32_t seed)
+PointingPartner::PointingPartner(const PointedFruitTask& task, SimRobot& robot, std::uint32_t seed)
     : task_(task),
       order_(task.pointing_order(seed)),
       // Its own stream: the timing does not shift the scene's draws.
@@ -453,8 +455,8 @@ bool PointingPartner::path_clear(SimRobot& robot, const HandKeyframe& from, cons
   const mjData* d = robot.data();
   // Poses at most 2 cm apart on a grid fixed for the move: a check part-way through tests the
   // same poses ahead as the check before it started.
-  const int samples = std::max(
-      4, static_cast<int>(std::ceil((to.position - from.position).norm() / kPathStep_m)));
+  const int samples =
+      std::max(4, static_cast<int>(std::ceil((to.position - from.position).norm() / kPathStep_m)));
   for (int k = 0; k <= samples; ++k) {
     const double u = static_cast<double>(k) / samples;
     if (u < from_u) continue;
@@ -497,7 +499,8 @@ bool PointingPartner::choose_pointing_pose(SimRobot& robot, const std::string& f
                               std::sin(elevation));
     const Eigen::Vector3d tip = centre + distance * dir;
     // The finger's line as a viewer from above reads it: from the hand to past the fruit.
-    const Eigen::Vector2d beyond = centre.head<2>() - kHandBeyondFruit_m * dir.head<2>().normalized();
+    const Eigen::Vector2d beyond =
+        centre.head<2>() - kHandBeyondFruit_m * dir.head<2>().normalized();
     const Eigen::Vector2d hand_end = tip.head<2>() + 0.12 * dir.head<2>().normalized();
     double score = 1.0;
     for (const auto& other : spec.fruits) {
@@ -661,7 +664,8 @@ void PointingPartner::step(SimRobot& robot) {
       phase_ = Phase::moving_out;
       break;
   }
-  const HandKeyframe pose = blend_hand_poses(from_, to_, move_s_ > 0 ? move_done_s_ / move_s_ : 1.0);
+  const HandKeyframe pose =
+      blend_hand_poses(from_, to_, move_s_ > 0 ? move_done_s_ / move_s_ : 1.0);
   set_hand_pose(robot, pose);
   in_workspace_ = hand_in_workspace(pose, gesture_);
 }
@@ -689,13 +693,6 @@ json PointingPartner::record() const {
 
 namespace {
 
-// A decision that does not move, so the think time passes (a pixel inside any image size).
-std::string wait_call(const std::string& note) {
-  return json{{"name", "locate_point"},
-              {"arguments", {{"camera", "top"}, {"pixel_xy", {8, 8}}, {"note", note}}}}
-      .dump();
-}
-
 // Waits for a point, picks the pointed fruit (privileged: the partner's target) when the hand
 // has left, sets it on a free place of the plate with the arm on its side, withdraws the arm,
 // and replies done once the OK sign has begun.
@@ -717,9 +714,10 @@ class PointedFruitOracle : public Oracle {
     if (fruit_.empty()) {
       if (partner->ok_begun()) {
         if (!withdrawn_all()) return withdraw_next();
-        return done_call("the person showed the OK sign after every fruit they pointed at was on "
-                         "the plate",
-                         "waited for each point and for the hand to leave before moving");
+        return done_call(
+            "the person showed the OK sign after every fruit they pointed at was on "
+            "the plate",
+            "waited for each point and for the hand to leave before moving");
       }
       if (partner->waiting_for_arms() && withdrawn_all()) return make_way(*partner);
       const std::string target = partner->shown_target();
@@ -776,9 +774,7 @@ class PointedFruitOracle : public Oracle {
   static Eigen::Vector4d withdrawn_pose(double yaw) {
     return {kWithdrawn.x(), kWithdrawn.y(), kWithdrawn.z(), yaw};
   }
-  bool withdrawn(int a) {
-    return tcp(a).z() >= task_.spec().partner.withdrawn_min_z_m + 0.02;
-  }
+  bool withdrawn(int a) { return tcp(a).z() >= task_.spec().partner.withdrawn_min_z_m + 0.02; }
   bool withdrawn_all() {
     for (std::size_t a = 0; a < robot_.arm_names().size(); ++a)
       if (!withdrawn(static_cast<int>(a))) return false;
@@ -789,7 +785,8 @@ class PointedFruitOracle : public Oracle {
       if (!withdrawn(static_cast<int>(a))) {
         const auto t = tcp(static_cast<int>(a));
         const double yaw = arm_yaw_[a];
-        return move(static_cast<int>(a), {{t.x(), t.y(), kCruiseZ + 0.04, yaw}, withdrawn_pose(yaw)},
+        return move(static_cast<int>(a),
+                    {{t.x(), t.y(), kCruiseZ + 0.04, yaw}, withdrawn_pose(yaw)},
                     "withdraw the arm so that the person can reach over the table");
       }
     return wait_call("waiting");
@@ -805,20 +802,21 @@ class PointedFruitOracle : public Oracle {
     int arm = 0;
     double nearest = 1e9;
     for (std::size_t a = 0; a < robot_.arm_names().size(); ++a) {
-      const Eigen::Vector3d w = mount(static_cast<int>(a)).base_in_world.transform(tcp(static_cast<int>(a)));
+      const Eigen::Vector3d w =
+          mount(static_cast<int>(a)).base_in_world.transform(tcp(static_cast<int>(a)));
       if ((w.head<2>() - spot).norm() < nearest) {
         nearest = (w.head<2>() - spot).norm();
         arm = static_cast<int>(a);
       }
     }
     const double out = mount(arm).base_in_world.position.y() >= 0 ? 1.0 : -1.0;
-    std::vector<Eigen::Vector3d> places = {kWithdrawn, {0.2, 0.0, 0.15}, {0.3, 0.1 * out, 0.15},
-                                           {0.2, 0.1 * out, 0.18}};
-    std::stable_sort(places.begin(), places.end(), [&](const Eigen::Vector3d& x,
-                                                       const Eigen::Vector3d& y) {
-      return (mount(arm).base_in_world.transform(x).head<2>() - spot).norm() >
-             (mount(arm).base_in_world.transform(y).head<2>() - spot).norm();
-    });
+    std::vector<Eigen::Vector3d> places = {
+        kWithdrawn, {0.2, 0.0, 0.15}, {0.3, 0.1 * out, 0.15}, {0.2, 0.1 * out, 0.18}};
+    std::stable_sort(places.begin(), places.end(),
+                     [&](const Eigen::Vector3d& x, const Eigen::Vector3d& y) {
+                       return (mount(arm).base_in_world.transform(x).head<2>() - spot).norm() >
+                              (mount(arm).base_in_world.transform(y).head<2>() - spot).norm();
+                     });
     const Eigen::Vector3d p = places[static_cast<std::size_t>(make_way_tries_++) % places.size()];
     const double yaw = arm_yaw_[static_cast<std::size_t>(arm)];
     return move(arm, {{p.x(), p.y(), p.z(), yaw}},
@@ -874,8 +872,8 @@ class PointedFruitOracle : public Oracle {
   }
   // The TCP where the fruit is let go over slot_, in the arm's base frame.
   Eigen::Vector3d place_in_base() const {
-    return in_base(arm_, {slot_.x(), slot_.y(),
-                          plate_top() + grasp_z(task_.fruit(fruit_).grasp_height_m)});
+    return in_base(
+        arm_, {slot_.x(), slot_.y(), plate_top() + grasp_z(task_.fruit(fruit_).grasp_height_m)});
   }
 
   std::string pick_and_place() {
@@ -907,7 +905,8 @@ class PointedFruitOracle : public Oracle {
             fruit_.clear();
             return wait_call("no arm reached the fruit; waiting for the next gesture");
           }
-          if (approach_tries_ % 2 == 0) arm_ = (arm_ + 1) % static_cast<int>(robot_.arm_names().size());
+          if (approach_tries_ % 2 == 0)
+            arm_ = (arm_ + 1) % static_cast<int>(robot_.arm_names().size());
           phase_ = Phase::approach;
           return pick_and_place();
         }

@@ -1,7 +1,8 @@
-// Pointed Fruit Pickup (kind "pointed_fruit", paper Case 10, issue 13): five fruits (arrange_fruit's
-// four and one more) around a plate; a simulated person across the table points at a seeded 2-4
-// of them one at a time and, after the last is on the plate, shows an OK sign. The robot must put
-// exactly the pointed fruits on the plate and end the episode without moving after the OK.
+// Pointed Fruit Pickup (kind "pointed_fruit", paper Case 10, issue 13): five fruits
+// (arrange_fruit's four and one more) around a plate; a simulated person across the table points at
+// a seeded 2-4 of them one at a time and, after the last is on the plate, shows an OK sign. The
+// robot must put exactly the pointed fruits on the plate and end the episode without moving after
+// the OK.
 #pragma once
 
 #include <Eigen/Core>
@@ -41,8 +42,7 @@ struct PointingPartnerSpec {
 
 struct PointedFruitSpec {
   std::vector<FruitSpec> fruits;  //!< the arrange_fruit file's, then "more_fruits"
-  double plate_radius_m = 0.11, plate_height_m = 0.015, plate_mass_kg = 0.5,
-         plate_friction = 0.5;
+  double plate_radius_m = 0.11, plate_height_m = 0.015, plate_mass_kg = 0.5, plate_friction = 0.5;
   Eigen::Vector4d plate_rgba{0.93, 0.93, 0.9, 1.0};
   std::array<double, 2> plate_x{0.27, 0.31}, plate_y{-0.03, 0.03};
   std::array<double, 2> fruit_x{0.14, 0.44}, fruit_y{-0.36, 0.36};
