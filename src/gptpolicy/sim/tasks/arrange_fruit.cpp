@@ -9,6 +9,7 @@
 
 #include "gptpolicy/sim/oracle_calls.hpp"
 #include "gptpolicy/sim/task_spec_reader.hpp"
+#include "gptpolicy/sim/task_support.hpp"
 
 namespace gptpolicy::sim::tasks {
 namespace {
@@ -27,13 +28,6 @@ constexpr double kInPlaceM = 0.01;       //!< the oracle leaves a fruit this clo
 constexpr double kPadClearance = 0.003;  //!< finger pads above the table at the grasp
 //! Tool-down pose in an arm's base frame, reachable from home, off the table's middle.
 const Eigen::Vector3d kPark(0.3, 0.0, 0.15);
-
-std::string numbers(const double* v, std::size_t n) {
-  std::ostringstream ss;
-  ss.precision(9);
-  for (std::size_t i = 0; i < n; ++i) ss << (i ? " " : "") << v[i];
-  return ss.str();
-}
 
 // n finite numbers (n = 0: any count >= 1).
 std::vector<double> finite_numbers(const json& j, std::size_t n) {
@@ -67,13 +61,6 @@ std::size_t size_count(const std::string& type) {
 
 // yaw in [-pi, pi).
 double wrap_pi(double a) { return a - 2 * M_PI * std::floor((a + M_PI) / (2 * M_PI)); }
-// yaw in [-pi/2, pi/2): a parallel gripper is the same after a half turn.
-double wrap_half(double a) { return a - M_PI * std::floor((a + M_PI / 2) / M_PI); }
-
-Eigen::Quaterniond yaw_quat(double yaw) {
-  return Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()));
-}
-
 }  // namespace
 
 LayoutMatch match_layout(const std::vector<Eigen::Vector2d>& current,
@@ -157,8 +144,7 @@ std::vector<FruitSpec> read_fruits(TaskSpecReader& r, const json& fruits, const 
       f.geoms.push_back(std::move(g));
     }
     r.field = where + "geoms";
-    if (std::none_of(f.geoms.begin(), f.geoms.end(),
-                     [](const FruitGeom& g) { return g.collide; }))
+    if (std::none_of(f.geoms.begin(), f.geoms.end(), [](const FruitGeom& g) { return g.collide; }))
       throw std::runtime_error("has no geom that collides");
     out.push_back(std::move(f));
   }

@@ -9,14 +9,12 @@
 
 #include "gptpolicy/sim/oracle_calls.hpp"
 #include "gptpolicy/sim/task_spec_reader.hpp"
+#include "gptpolicy/sim/task_support.hpp"
 
 namespace gptpolicy::sim::tasks {
 namespace {
 
 using nlohmann::json;
-
-// yaw in [-pi/2, pi/2): a parallel gripper is the same after a half turn.
-double wrap_half(double a) { return a - M_PI * std::floor((a + M_PI / 2) / M_PI); }
 
 int id_of(const mjModel* m, mjtObj type, const std::string& name) {
   const int id = mj_name2id(m, type, name.c_str());

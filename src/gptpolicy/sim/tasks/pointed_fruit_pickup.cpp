@@ -11,6 +11,7 @@
 #include "gptpolicy/sim/human_demonstrator.hpp"
 #include "gptpolicy/sim/oracle_calls.hpp"
 #include "gptpolicy/sim/task_spec_reader.hpp"
+#include "gptpolicy/sim/task_support.hpp"
 
 namespace gptpolicy::sim::tasks {
 namespace {
@@ -41,31 +42,6 @@ constexpr double kPathStep_m = 0.02;    //!< the hand's path is checked at poses
 constexpr double kGiveUpPause_s = 3.0;  //!< a point paused this long turns back
 constexpr double kHandBeyondFruit_m = 0.12;  //!< how far past a fruit a viewer reads the finger
 constexpr double kRayClearance_m = 0.03;     //!< other fruits this far from that line or more
-
-std::string numbers(const double* v, std::size_t n) {
-  std::ostringstream ss;
-  ss.precision(9);
-  for (std::size_t i = 0; i < n; ++i) ss << (i ? " " : "") << v[i];
-  return ss.str();
-}
-
-Eigen::Quaterniond yaw_quat(double yaw) {
-  return Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()));
-}
-
-// yaw in [-pi/2, pi/2): a parallel gripper is the same after a half turn.
-double wrap_half(double a) { return a - M_PI * std::floor((a + M_PI / 2) / M_PI); }
-
-double uniform(std::mt19937& rng, const std::array<double, 2>& r) {
-  return std::uniform_real_distribution<double>(r[0], r[1])(rng);
-}
-
-bool touched_by_arm(const SimRobot& robot, const std::string& body) {
-  for (const auto& other : robot.contacts_of(body))
-    for (const auto& arm : robot.arm_names())
-      if (other.rfind(arm + "_", 0) == 0) return true;
-  return false;
-}
 
 // Distance in the plane from p to the segment a-b.
 double segment_distance(const Eigen::Vector2d& p, const Eigen::Vector2d& a,

@@ -8,6 +8,7 @@
 
 #include "gptpolicy/sim/oracle_calls.hpp"
 #include "gptpolicy/sim/task_spec_reader.hpp"
+#include "gptpolicy/sim/task_support.hpp"
 
 namespace gptpolicy::sim::tasks {
 namespace {
@@ -47,10 +48,6 @@ Eigen::Vector3d box_inertia(double mass, const Eigen::Vector3d& h) {
 double half_turn_wrap(double a) { return a - M_PI * std::round(a / M_PI); }
 
 double wrap_pi(double a) { return std::atan2(std::sin(a), std::cos(a)); }
-
-Eigen::Quaterniond yaw_quat(double yaw) {
-  return Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()));
-}
 
 // The plug relative to the strip; socket < 0 picks the nearest.
 PlugState plug_state(const PlugGeometry& g, const geometry::Pose& strip, const geometry::Pose& plug,
