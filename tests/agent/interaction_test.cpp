@@ -175,6 +175,7 @@ class ListProvider : public providers::Provider {
       const context::Conversation& c) override {
     tools = c.tools;
     system = c.system;
+    conversations.push_back(c);
     if (next_ >= replies_.size())
       return unexpected(
           providers::ProviderError{providers::ProviderErrorCode::replay_exhausted, "end", false});
@@ -184,6 +185,7 @@ class ListProvider : public providers::Provider {
   }
   json tools;
   std::string system;
+  std::vector<context::Conversation> conversations;
 
  private:
   std::vector<std::string> replies_;
@@ -231,6 +233,30 @@ TEST(ThinkTime, WithoutThinkTimeSimulatedTimeStandsStillBetweenQueries) {
   ASSERT_EQ(t.size(), 3u);
   EXPECT_LT(t[2] - t[0], 0.05);
   EXPECT_TRUE(obs.of("think_time").empty());
+}
+
+TEST(ThinkTime, WhatTheSimulatedHumanSaysReachesTheNextObservationAsAnOperatorMessage) {
+  Fixture f;
+  f.hand_between(0.0, f.robot.now() + 2.0);  // leaves, and says so, during the second think time
+  const auto channel = actor_message_channel(*f.hand);
+  ListProvider p({kLook, kLook, kLook, kDone});
+  MemoryObserver obs;
+  EpisodeOptions o{.instruction = "wait"};
+  o.safety = &f.safety;
+  o.think_time = ThinkTime::fixed;
+  o.think_time_s = 1.5;
+  o.operator_channel = channel.get();
+  EpisodeRunner(f.robot, p, obs, o).run();
+  const auto messages = obs.of("operator_message");
+  ASSERT_EQ(messages.size(), 1u);
+  EXPECT_EQ(messages[0]["step"], 2);
+  EXPECT_EQ(messages[0]["source"], "simulated_human");
+  EXPECT_EQ(messages[0]["text"], "your turn");
+  ASSERT_GE(p.conversations.size(), 3u);
+  bool shown = false;
+  for (const auto& b : p.conversations[2].turns.back().blocks)
+    shown = shown || b.text == "Operator message (simulated_human): your turn";
+  EXPECT_TRUE(shown) << "the message is not in the observation of step 2";
 }
 
 TEST(WaitTool, OffByDefaultAndWhenEnabledHoldsForItsSecondsThenObservesAgain) {

@@ -20,21 +20,6 @@
 namespace gptpolicy::agent {
 namespace {
 
-// What the simulated human says reaches the model as its own operator messages (F5).
-class ActorMessages : public context::OperatorChannel {
- public:
-  explicit ActorMessages(sim::SceneActor& actor) : actor_(actor) {}
-  std::vector<context::OperatorMessage> poll() override {
-    std::vector<context::OperatorMessage> out;
-    for (auto& m : actor_.take_messages())
-      out.push_back({"simulated_human", std::move(m.text), m.t_s});
-    return out;
-  }
-
- private:
-  sim::SceneActor& actor_;
-};
-
 using nlohmann::json;
 
 std::string timestamp() {
@@ -386,6 +371,28 @@ void validate_references(const EpisodeConfig& c, ValidatedConfig& v,
 
 }  // namespace
 
+namespace {
+
+class ActorMessages : public context::OperatorChannel {
+ public:
+  explicit ActorMessages(sim::SceneActor& actor) : actor_(actor) {}
+  std::vector<context::OperatorMessage> poll() override {
+    std::vector<context::OperatorMessage> out;
+    for (auto& m : actor_.take_messages())
+      out.push_back({"simulated_human", std::move(m.text), m.t_s});
+    return out;
+  }
+
+ private:
+  sim::SceneActor& actor_;
+};
+
+}  // namespace
+
+std::unique_ptr<context::OperatorChannel> actor_message_channel(sim::SceneActor& actor) {
+  return std::make_unique<ActorMessages>(actor);
+}
+
 std::vector<std::string> parse_tools_option(const std::string& value) {
   std::vector<std::string> names;
   if (value.empty()) return names;
@@ -620,7 +627,7 @@ EpisodeSetup::EpisodeSetup(ValidatedConfig config, int operator_fd, std::ostream
     robot_->set_scene_actor(actor_.get());
     // What the human says is a live cue of the hri condition; in the others only images show it.
     if (c.context == "hri") {
-      actor_messages_ = std::make_unique<ActorMessages>(*actor_);
+      actor_messages_ = actor_message_channel(*actor_);
       messages_.add(actor_messages_.get());
     }
   }

@@ -165,6 +165,10 @@ struct ValidatedConfig {
   std::vector<std::string> optional_tools;  //!< from --tools
 };
 
+//! What a scene actor says as an operator channel (source "simulated_human"); the actor must
+//! outlive it.
+std::unique_ptr<context::OperatorChannel> actor_message_channel(sim::SceneActor& actor);
+
 //! The optional tool names of a --tools value ("+wait,+other"), checked against the catalog's
 //! optional list; throws ConfigError("--tools", ...).
 std::vector<std::string> parse_tools_option(const std::string& value);
