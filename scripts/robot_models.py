@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Writes assets/robots/{yam,arx_x5}/{*.urdf,arm.mjcf} from the figures in shared/robots/README.md.
+"""Writes assets/robots/{yam,arx_x5}/{*.urdf,arm.mjcf} from the figures in shared/robots/README.md,
+and assets/robots/kino/{kino.urdf,arm.mjcf,body.mjcf} from our own figures below.
 
 Body frames are given there as MuJoCo pos + quat (w x y z, unnormalized); URDF wants xyz + rpy
 (fixed-axis X-Y-Z). Capsules become a cylinder plus two end spheres (URDF has no capsule).
@@ -313,6 +314,225 @@ def write_mjcf(name, parts):
     print("wrote", path)
 
 
+
+# ---------------------------------------------------------------------------------------------
+# Morphi Kino (issue 14): our own model of the paper's mobile robot. The paper gives only its
+# structure (planar base, waist, head pan/tilt, two 7-joint arms, head/chest/wrist cameras); the
+# dimensions below are ours, chosen for a table at 0.75 m. One source for URDF and MJCF.
+
+KINO_ARM = [  # link, pos in parent, axis, range, mass, kp, damping
+    # Ranges are centred near a posture for reaching over a table (upper arm down and forward,
+    # forearm level, wrist down) so that IK's null-space pull towards mid-range keeps to it.
+    ("arm01_link", (0.0, 0.0, 0.0), (0, 1, 0), (-1.0, 2.6), 1.2, 300, 30),     # shoulder pitch
+    ("arm02_link", (0.06, 0.0, 0.0), (0, 0, 1), (-1.6, 1.6), 1.0, 250, 25),    # shoulder yaw
+    ("arm03_link", (0.06, 0.0, 0.0), (1, 0, 0), (-2.8, 2.8), 1.0, 150, 15),    # upper-arm roll
+    ("arm04_link", (0.30, 0.0, 0.0), (0, 1, 0), (-2.6, 0.05), 0.8, 150, 15),   # elbow
+    ("arm05_link", (0.15, 0.0, 0.0), (1, 0, 0), (-2.8, 2.8), 0.6, 60, 6),      # forearm roll
+    ("arm06_link", (0.15, 0.0, 0.0), (0, 1, 0), (-0.6, 2.6), 0.4, 60, 6),      # wrist pitch
+    ("arm07_link", (0.05, 0.0, 0.0), (1, 0, 0), (-2.8, 2.8), 0.4, 40, 4),      # wrist roll
+]
+KINO_TCP = 0.16           # arm08_link (the paper's TCP reference) along arm07 +X
+KINO_URDF_VELOCITY = 1.5  # rad/s per arm joint; planning caps it at 0.2 (configs/robots/kino.json)
+KINO_CAPS = {  # per link: radius, half length, centre (all along the link's X)
+    "arm01_link": (0.05, 0.03, (0.03, 0, 0)), "arm02_link": (0.045, 0.03, (0.03, 0, 0)),
+    "arm03_link": (0.04, 0.14, (0.16, 0, 0)), "arm04_link": (0.036, 0.065, (0.085, 0, 0)),
+    "arm05_link": (0.033, 0.065, (0.085, 0, 0)), "arm06_link": (0.03, 0.02, (0.025, 0, 0)),
+    "arm07_link": (0.035, 0.03, (0.05, 0, 0)),
+}
+KINO_BASE_HALF = (0.26, 0.23, 0.13)  # base shell box, centre 0.18 m above the floor
+KINO_WAIST_Z = 0.42                  # waist pitch axis above the floor
+KINO_SHOULDER = (0.03, 0.22, 0.68)   # arm mount in the torso frame (y mirrored for the right arm)
+KINO_NECK_Z = 0.90                   # head pan axis in the torso frame
+KINO_TILT_Z = 0.07                   # head tilt axis above the pan axis
+KINO_HEAD_CAM = (0.09, 0.0, 0.03)    # head camera in the head frame, looking along +X
+KINO_CHEST_CAM = (0.11, 0.0, 0.5)    # chest camera in the torso frame, 0.35 rad down
+KINO_CHEST_PITCH = 0.35
+KINO_WRIST_CAM = (0.06, 0.0, 0.06)   # wrist camera in arm07, 0.45 rad down towards the fingers
+KINO_WRIST_PITCH = 0.45
+KINO_FINGER = (0.125, 0.046)         # finger body origin (x, travel) in arm07; slide along Y
+
+
+def kino_urdf():
+    out = ['<?xml version="1.0"?>',
+           '<!-- Morphi Kino (our model), written by scripts/robot_models.py; docs/robots/kino.md. -->',
+           '<!-- Arm velocity limits are nominal; planning uses min(0.2, URDF) (configs/robots/kino.json). -->',
+           '<robot name="kino">']
+    out += link("world") + link("base_x_link") + link("base_y_link")
+    out += joint("base_x", "world", "base_x_link", (0, 0, 0), (1, 0, 0, 0), kind="prismatic",
+                 axis=(1, 0, 0), lo=-20, hi=20, effort=500, velocity=0.3)
+    out += joint("base_y", "base_x_link", "base_y_link", (0, 0, 0), (1, 0, 0, 0), kind="prismatic",
+                 axis=(0, 1, 0), lo=-20, hi=20, effort=500, velocity=0.3)
+    hx, hy, hz = KINO_BASE_HALF
+    out += ['  <link name="base_link">',
+            '    <collision><origin xyz="0 0 0.18"/><geometry><box size="%g %g %g"/></geometry></collision>'
+            % (2 * hx, 2 * hy, 2 * hz), '  </link>']
+    out += joint("base_yaw", "base_y_link", "base_link", (0, 0, 0), (1, 0, 0, 0), kind="continuous",
+                 axis=(0, 0, 1), lo=-math.pi, hi=math.pi, effort=500, velocity=1.0)
+    out += ['  <link name="torso_link">',
+            '    <collision><origin xyz="0 0 0.38"/><geometry><box size="0.2 0.3 0.64"/></geometry></collision>',
+            '  </link>']
+    out += joint("waist", "base_link", "torso_link", (0, 0, KINO_WAIST_Z), (1, 0, 0, 0), axis=(0, 1, 0),
+                 lo=-0.1, hi=0.6, effort=300, velocity=0.5)
+    out += link("head_pan_link") + link("head_link")
+    out += joint("head_pan", "torso_link", "head_pan_link", (0, 0, KINO_NECK_Z), (1, 0, 0, 0),
+                 axis=(0, 0, 1), lo=-1.2, hi=1.2, effort=20, velocity=1.0)
+    out += joint("head_tilt", "head_pan_link", "head_link", (0, 0, KINO_TILT_Z), (1, 0, 0, 0),
+                 axis=(0, 1, 0), lo=-0.35, hi=1.0, effort=20, velocity=1.0)
+    # Camera links in REP 103 optical convention would differ; these carry MuJoCo's camera frame
+    # (looking along -Z, Y up) so that tests compare them to the MJCF cameras directly.
+    out += link("head_camera_link")
+    out += joint("head_camera_joint", "head_link", "head_camera_link", KINO_HEAD_CAM,
+                 cam_quat(0.0), kind="fixed")
+    out += link("chest_camera_link")
+    out += joint("chest_camera_joint", "torso_link", "chest_camera_link", KINO_CHEST_CAM,
+                 cam_quat(KINO_CHEST_PITCH), kind="fixed")
+    for side, prefix, sign in (("left", "L", 1), ("right", "R", -1)):
+        sx, sy, sz = KINO_SHOULDER
+        out += link(prefix + "arm00_link")
+        out += joint(prefix + "arm_mount", "torso_link", prefix + "arm00_link", (sx, sign * sy, sz),
+                     (1, 0, 0, 0), kind="fixed")
+        parent = prefix + "arm00_link"
+        for i, (name, pos, axis, rng, mass, kp, damp) in enumerate(KINO_ARM):
+            r, h, c = KINO_CAPS[name]
+            out += link(prefix + name, mass, (c[0], 0, 0), (0.2 * mass * r * r, 0.1 * mass * 0.04, 0.1 * mass * 0.04),
+                        [(r, h, c, True)])
+            out += joint("%sjoint%d" % (prefix, i + 1), parent, prefix + name, pos, (1, 0, 0, 0),
+                         axis=axis, lo=rng[0], hi=rng[1], effort=60, velocity=KINO_URDF_VELOCITY)
+            parent = prefix + name
+        # Tool frame: +Z along arm07 +X (approach), +Y the jaw axis; as the ARX X5's.
+        q = math.cos(math.pi / 4)
+        out += link(prefix + "arm08_link")
+        out += joint(prefix + "tcp_joint", parent, prefix + "arm08_link", (KINO_TCP, 0, 0), (q, 0, q, 0),
+                     kind="fixed")
+        out += link(prefix + "wrist_camera_link")
+        out += joint(prefix + "wrist_camera_joint", parent, prefix + "wrist_camera_link", KINO_WRIST_CAM,
+                     cam_quat(KINO_WRIST_PITCH), kind="fixed")
+    out.append('</robot>')
+    return out
+
+
+def quat_mul(a, b):
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw)
+
+
+def cam_quat(pitch_down):
+    """MuJoCo camera frame (looks along -Z, Y up) for a view along parent +X, pitched down."""
+    # Camera axes in the parent: X = -Y_parent, Y = Z_parent, Z = -X_parent (view along +X).
+    base = (0.5, 0.5, -0.5, -0.5)
+    pitch = (math.cos(pitch_down / 2), 0.0, math.sin(pitch_down / 2), 0.0)
+    return quat_mul(pitch, base)
+
+
+def mjcf_kino_arm():
+    wb = ['<body name="{arm}_base" pos="{pos}" quat="{quat}">']
+    act, excl = [], []
+    parent = "{arm}_base"
+    colours = ["0.9 0.9 0.92 1", "0.25 0.27 0.3 1"]
+    for i, (name, pos, axis, rng, mass, kp, damp) in enumerate(KINO_ARM):
+        body = "{arm}_" + name
+        r, h, c = KINO_CAPS[name]
+        wb.append('<body name="%s" pos="%s">' % (body, mj(pos)))
+        wb.append('<inertial pos="%s" mass="%g" diaginertia="%s"/>'
+                  % (mj((c[0], 0, 0)), mass, mj((0.2 * mass * r * r, 0.1 * mass * 0.04, 0.1 * mass * 0.04))))
+        wb.append('<joint name="{arm}_joint%d" axis="%s" range="%.9g %.9g" damping="%g" '
+                  'armature="0.02" frictionloss="0.2"/>' % (i + 1, mj(axis), rng[0], rng[1], damp))
+        wb.append(mj_capsule(r, h, c, True, colours[i % 2]))
+        act.append('<position name="{arm}_joint%d" joint="{arm}_joint%d" kp="%g" ctrlrange="%.9g %.9g" '
+                   'forcerange="-80 80"/>' % (i + 1, i + 1, kp, rng[0], rng[1]))
+        excl.append('<exclude body1="%s" body2="%s"/>' % (parent, body))
+        parent = body
+    q = math.cos(math.pi / 4)
+    wb.append('<site name="{arm}_tcp" pos="%g 0 0" quat="%.12g 0 %.12g 0" size="0.004" group="4" '
+              'rgba="1 0 0 0.5"/>' % (KINO_TCP, q, q))
+    wb.append('<site name="{arm}_flange" pos="0 0 0" size="0.004" group="4" rgba="0 0 1 0.5"/>')
+    wb.append('<geom type="box" size="0.025 0.05 0.02" pos="0.1 0 0" rgba="0.25 0.27 0.3 1"/>')
+    wb.append('<camera name="{arm}_wrist" pos="%s" quat="%s" fovy="62"/>'
+              % (mj(KINO_WRIST_CAM), mj(cam_quat(KINO_WRIST_PITCH))))
+    fx, travel = KINO_FINGER
+    for f, sign in (("a", 1), ("b", -1)):
+        wb.append('<body name="{arm}_finger_%s" pos="%g 0 0">' % (f, fx))
+        wb.append('<joint name="{arm}_finger_%s" type="slide" axis="0 %d 0" range="0 %g" '
+                  'damping="5" armature="0.01"/>' % (f, sign, travel))
+        wb.append('<inertial pos="0.03 0 0" mass="0.06" diaginertia="1e-5 1e-5 1e-5"/>')
+        wb.append('<geom name="{arm}_pad_%s" type="box" size="0.022 0.004 0.012" pos="0.035 %g 0" '
+                  'rgba="0.95 0.5 0.1 1" friction="1.5 0.02 0.002" condim="4"/>' % (f, 0.006 * sign))
+        wb.append('<geom type="box" size="0.008 0.004 0.015" pos="0.0 %g 0" rgba="0.3 0.3 0.32 1"/>'
+                  % (0.006 * sign))
+        wb.append('</body>')
+        excl.append('<exclude body1="{arm}_arm07_link" body2="{arm}_finger_%s"/>' % f)
+    excl.append('<exclude body1="{arm}_finger_a" body2="{arm}_finger_b"/>')
+    chain = ["{arm}_base"] + ["{arm}_" + b[0] for b in KINO_ARM]
+    excl += ['<exclude body1="%s" body2="%s"/>' % (chain[i], chain[i + 2]) for i in range(len(chain) - 2)]
+    excl.append('<exclude body1="kino_torso" body2="{arm}_arm01_link"/>')
+    excl.append('<exclude body1="kino_torso" body2="{arm}_arm02_link"/>')
+    wb.append('</body>' * len(KINO_ARM))
+    wb.append('</body>')
+    # Stiff enough that the contact margin (1 cm) squeezes a held bottle with 3 N per finger.
+    act.append('<position name="{arm}_gripper" joint="{arm}_finger_a" kp="300" ctrlrange="0 %g" '
+               'forcerange="-20 20"/>' % travel)
+    eq = ['<joint joint1="{arm}_finger_b" joint2="{arm}_finger_a" polycoef="0 1 0 0 0"/>']
+    return wb, act, eq, excl
+
+
+def mjcf_kino_body():
+    """The mobile body: planar base (two slides and a hinge), waist, head; arms go at the marker."""
+    hx, hy, hz = KINO_BASE_HALF
+    wb = ['<body name="kino_base" pos="0 0 0">',
+          '<joint name="base_x" type="slide" axis="1 0 0" damping="200" armature="5"/>',
+          '<joint name="base_y" type="slide" axis="0 1 0" damping="200" armature="5"/>',
+          '<joint name="base_yaw" type="hinge" axis="0 0 1" damping="100" armature="2"/>',
+          '<inertial pos="0 0 0.15" mass="40" diaginertia="2 2 2"/>',
+          '<geom name="kino_base_shell" type="box" size="%g %g %g" pos="0 0 0.18" rgba="0.2 0.21 0.24 1"/>'
+          % (hx, hy, hz)]
+    for x in (-0.17, 0.17):
+        for y in (-0.2, 0.2):
+            wb.append('<geom type="cylinder" size="0.05 0.02" pos="%g %g 0.05" zaxis="0 1 0" '
+                      'rgba="0.05 0.05 0.05 1" contype="0" conaffinity="0"/>' % (x, y))
+    wb += ['<body name="kino_torso" pos="0 0 %g">' % KINO_WAIST_Z,
+           '<joint name="waist" type="hinge" axis="0 1 0" range="-0.1 0.6" damping="50" armature="1"/>',
+           '<inertial pos="0 0 0.3" mass="15" diaginertia="0.6 0.6 0.3"/>',
+           '<geom name="kino_torso_shell" type="box" size="0.1 0.15 0.32" pos="0 0 0.38" rgba="0.9 0.9 0.92 1"/>',
+           '<camera name="chest" pos="%s" quat="%s" fovy="58"/>' % (mj(KINO_CHEST_CAM), mj(cam_quat(KINO_CHEST_PITCH))),
+           '<geom type="cylinder" size="0.035 %g" pos="0 0 %g" rgba="0.25 0.27 0.3 1" contype="0" conaffinity="0"/>'
+           % ((KINO_NECK_Z - 0.7) / 2, (KINO_NECK_Z + 0.7) / 2),
+           '<body name="kino_head_pan" pos="0 0 %g">' % KINO_NECK_Z,
+           '<joint name="head_pan" type="hinge" axis="0 0 1" range="-1.2 1.2" damping="2" armature="0.05"/>',
+           '<inertial pos="0 0 0.02" mass="0.5" diaginertia="0.002 0.002 0.002"/>',
+           '<geom type="cylinder" size="0.03 0.035" pos="0 0 0.0" rgba="0.25 0.27 0.3 1" contype="0" conaffinity="0"/>',
+           '<body name="kino_head" pos="0 0 %g">' % KINO_TILT_Z,
+           '<joint name="head_tilt" type="hinge" axis="0 1 0" range="-0.35 1.0" damping="2" armature="0.05"/>',
+           '<inertial pos="0.02 0 0.03" mass="1.2" diaginertia="0.005 0.005 0.005"/>',
+           '<geom name="kino_head_shell" type="box" size="0.08 0.1 0.07" pos="0.0 0 0.03" rgba="0.9 0.9 0.92 1"/>',
+           '<camera name="head" pos="%s" quat="%s" fovy="55"/>' % (mj(KINO_HEAD_CAM), mj(cam_quat(0.0))),
+           '</body>', '</body>',
+           '<!-- gptpolicy:arms -->',
+           '</body>', '</body>']
+    act = ['<position name="base_x" joint="base_x" kp="4000" forcerange="-2000 2000"/>',
+           '<position name="base_y" joint="base_y" kp="4000" forcerange="-2000 2000"/>',
+           '<position name="base_yaw" joint="base_yaw" kp="2000" forcerange="-1000 1000"/>',
+           '<position name="waist" joint="waist" kp="3000" ctrlrange="-0.1 0.6" forcerange="-600 600"/>',
+           '<position name="head_pan" joint="head_pan" kp="40" ctrlrange="-1.2 1.2" forcerange="-20 20"/>',
+           '<position name="head_tilt" joint="head_tilt" kp="40" ctrlrange="-0.35 1.0" forcerange="-20 20"/>']
+    excl = ['<exclude body1="kino_base" body2="kino_torso"/>',
+            '<exclude body1="kino_torso" body2="kino_head"/>']
+    return wb, act, [], excl
+
+
+def write_sections(path, title, parts):
+    wb, act, eq, excl = parts
+    with open(path, "w") as fh:
+        fh.write("<!-- %s, written by scripts/robot_models.py. -->\n" % title)
+        for section, lines in (("worldbody", wb), ("actuator", act), ("equality", eq),
+                               ("contact", excl)):
+            if lines:
+                fh.write("<!-- gptpolicy:%s -->\n" % section)
+                fh.write("\n".join(lines) + "\n")
+    print("wrote", path)
+
+
 if __name__ == "__main__":
     for name, lines in (("yam", yam()), ("arx_x5", arx())):
         path = os.path.join("assets", "robots", name, name + ".urdf")
@@ -321,3 +541,9 @@ if __name__ == "__main__":
         print("wrote", path)
     write_mjcf("yam", mjcf_yam())
     write_mjcf("arx_x5", mjcf_arx())
+    os.makedirs(os.path.join("assets", "robots", "kino"), exist_ok=True)
+    with open(os.path.join("assets", "robots", "kino", "kino.urdf"), "w") as fh:
+        fh.write("\n".join(kino_urdf()) + "\n")
+    print("wrote assets/robots/kino/kino.urdf")
+    write_sections(os.path.join("assets", "robots", "kino", "arm.mjcf"), "kino arm for the MuJoCo scene builder", mjcf_kino_arm())
+    write_sections(os.path.join("assets", "robots", "kino", "body.mjcf"), "kino mobile body (base, waist, head) for the scene builder", mjcf_kino_body())

@@ -38,7 +38,13 @@ protocol::ArmState to_state(const robot::ArmMeasurement& m) {
 }
 
 // F1 orders the wrist views before the top view.
-int camera_rank(const std::string& c) { return c == "left_wrist" ? 0 : c == "right_wrist" ? 1 : 2; }
+int camera_rank(const std::string& c) {
+  for (int i = 0; const char* name : {"left_wrist", "right_wrist", "top", "head", "chest"}) {
+    if (c == name) return i;
+    ++i;
+  }
+  return 5;
+}
 
 const char* const kInterrupted = "the operator interrupted the episode";
 
@@ -51,6 +57,14 @@ json result_pointer(const json& feedback) {
   return pointer;
 }
 
+// The embodiment's own tools (a mobile body's) are offered whatever the caller listed.
+EpisodeOptions with_embodiment_tools(EpisodeOptions o, const robot::Robot& robot) {
+  for (const auto& t : robot.profile().tools)
+    if (std::find(o.optional_tools.begin(), o.optional_tools.end(), t) == o.optional_tools.end())
+      o.optional_tools.push_back(t);
+  return o;
+}
+
 }  // namespace
 
 EpisodeRunner::EpisodeRunner(robot::Robot& robot, providers::Provider& provider,
@@ -58,7 +72,7 @@ EpisodeRunner::EpisodeRunner(robot::Robot& robot, providers::Provider& provider,
     : robot_(robot),
       provider_(provider),
       observer_(observer),
-      options_(std::move(options)),
+      options_(with_embodiment_tools(std::move(options), robot)),
       executor_(robot, options_.safety),
       catalog_(protocol::ToolCatalog::builtin(options_.embodiment, options_.optional_tools)) {}
 
@@ -115,6 +129,14 @@ void EpisodeRunner::observe(int step, const std::optional<json>& previous_result
   obs.env_step = step;
   obs.previous_result = previous_result;
   for (const auto& s : state) obs.arms.emplace_back(s.arm, to_state(s));
+  // A mobile body's joints (issue 14): where the base stands, the waist's lean, the head.
+  if (const auto body = robot_.measure_body(); body && robot_.profile().body) {
+    json b = json::object();
+    const auto& joints = robot_.profile().body->joints;
+    for (size_t i = 0; i < joints.size(); ++i)
+      b[joints[i].name] = body->position[static_cast<Eigen::Index>(i)];
+    obs.body = b;
+  }
   context::Turn turn;
   std::vector<context::Block> images;
   for (const auto& f : frames) {
@@ -141,8 +163,9 @@ void EpisodeRunner::observe(int step, const std::optional<json>& previous_result
   // The calibration of every image as captured (wrist cameras move): intrinsics, distortion and
   // the camera's pose in each arm's base frame, for locate_point and for offline geometry.
   std::vector<std::pair<std::string, geometry::Pose>> bases;
-  for (const auto& mount : robot_.profile().arms)
-    bases.emplace_back(mount.name, mount.base_in_world);
+  const auto mounts = robot_.arm_mounts();
+  for (size_t i = 0; i < mounts.size(); ++i)
+    bases.emplace_back(robot_.profile().arms[i].name, mounts[i]);
   json cameras = json::object();
   for (const auto& f : frames) cameras[f.camera] = f.model.to_json(bases);
   observer_.event({{"type", source == FrameSource::review ? "review_observation" : "observation"},

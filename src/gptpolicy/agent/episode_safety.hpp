@@ -27,6 +27,10 @@ class EpisodeSafety {
   explicit EpisodeSafety(const robot::RobotProfile& profile);
 
   const safety::CollisionModel& model() const { return *model_; }
+  //! The arms' bases moved with a mobile body (issue 14): checks and the monitor use these.
+  void update_mounts(const std::vector<geometry::Pose>& mounts) { model_->set_mounts(mounts); }
+  //! Separation queries at other mounts (a body motion's samples); restore with update_mounts.
+  safety::CollisionModel& mutable_model() { return *model_; }
   safety::RuntimeMonitor& monitor() { return *monitor_; }
   const safety::RuntimeMonitor& monitor() const { return *monitor_; }
 

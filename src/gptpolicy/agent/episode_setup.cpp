@@ -534,6 +534,15 @@ ValidatedConfig validate(const EpisodeConfig& given) {
   } catch (const std::exception& e) {
     throw ConfigError("--robot", e.what());
   }
+  // A task is built in one scene (the tabletop, the room); the robot must be made for it.
+  if (v.task->info().scene != v.profile.scene)
+    throw ConfigError("--robot", "task " + v.task->id() + " is set in the " +
+                                     v.task->info().scene + " scene and robot " + v.profile.name +
+                                     " in the " + v.profile.scene + " scene (" +
+                                     (v.task->info().scene == "room"
+                                          ? std::string("use --robot kino")
+                                          : std::string("use --robot yam or arx_x5")) +
+                                     ")");
   v.instruction = c.instruction.empty() ? v.task->instruction_for(c.context) : c.instruction;
   if (c.think_time_s >= 0.0 || !std::isfinite(c.think_time_s)) {
     if (!std::isfinite(c.think_time_s) || c.think_time_s > 60.0)
@@ -547,6 +556,15 @@ ValidatedConfig validate(const EpisodeConfig& given) {
     v.think_time_s = instant ? v.task->info().offline_think_time_s : 0.0;
   }
   v.optional_tools = parse_tools_option(c.tools);
+  // The embodiment's own tools (the mobile body's) come after the optional ones.
+  for (const auto& t : v.profile.tools)
+    if (std::find(v.optional_tools.begin(), v.optional_tools.end(), t) == v.optional_tools.end())
+      v.optional_tools.push_back(t);
+  try {
+    protocol::ToolCatalog::builtin(protocol::Embodiment::bimanual, v.optional_tools);
+  } catch (const std::exception& e) {
+    throw ConfigError("--robot", std::string("tools: ") + e.what());
+  }
   std::vector<PendingPreparation> pending;
   validate_references(c, v, pending);
   if (v.instruction.find_first_not_of(" \t\r\n") == std::string::npos)

@@ -4,8 +4,10 @@
 #include <chrono>
 #include <cmath>
 
+#include "gptpolicy/motion/body_plan.hpp"
 #include "gptpolicy/motion/profile.hpp"
 #include "gptpolicy/perception/triangulation.hpp"
+#include "gptpolicy/safety/base_check.hpp"
 
 namespace gptpolicy::agent {
 namespace {
@@ -79,6 +81,7 @@ json plan_summary(const motion::Plan& plan, const robot::RobotProfile& profile) 
 std::optional<safety::SafetyVerdict> Executor::check(const motion::Plan& plan,
                                                      const std::vector<Eigen::VectorXd>& q) {
   if (!safety_->plan_checks()) return std::nullopt;
+  sync_mounts();
   safety::SafetyVerdict v = safety::check_plan(safety_->model(), plan, q, check_scratch_);
   safety_->count_plan(v);
   if (!v.accepted && v.rejection) safety_->count_rejection(v.rejection->reason);
@@ -381,20 +384,23 @@ Execution Executor::locate(const protocol::LocatePoint& l, int step) {
   out.result.tool = "locate_point";
   out.result.status = protocol::ResultStatus::answered;
   // Everything is reported in each arm's base frame (the frame targets are given in).
+  // Each arm's base frame now (a mobile body moves them; earlier views were put in the world).
   const auto& arms = robot_.profile().arms;
+  const auto mounts = robot_.arm_mounts();
   const auto per_arm = [&](const Eigen::Vector3d& world) {
     json pts = json::object();
-    for (const auto& mount : arms) {
-      const Eigen::Vector3d p = mount.base_in_world.inverse().transform(world);
-      pts[mount.name] = {p.x(), p.y(), p.z()};
+    for (size_t i = 0; i < arms.size(); ++i) {
+      const Eigen::Vector3d p = mounts[i].inverse().transform(world);
+      pts[arms[i].name] = {p.x(), p.y(), p.z()};
     }
     return pts;
   };
   json rays = json::object();
-  for (const auto& mount : arms) {
-    const auto inv = mount.base_in_world.inverse();
+  for (size_t i = 0; i < arms.size(); ++i) {
+    const auto inv = mounts[i].inverse();
     const Eigen::Vector3d o = inv.transform(ray->origin), d = inv.orientation * ray->direction;
-    rays[mount.name] = {{"origin", {o.x(), o.y(), o.z()}}, {"direction", {d.x(), d.y(), d.z()}}};
+    rays[arms[i].name] = {{"origin", {o.x(), o.y(), o.z()}},
+                          {"direction", {d.x(), d.y(), d.z()}}};
   }
   json answer = {{"camera", l.camera},
                  {"pixel_xy", {l.pixel_xy.x(), l.pixel_xy.y()}},
@@ -454,7 +460,8 @@ Execution Executor::execute(const protocol::ToolCall& call, int step) {
   // A person's hand in the shared workspace: nothing that moves is planned or sent.
   const bool moves = std::holds_alternative<protocol::MoveTo>(call.request) ||
                      std::holds_alternative<protocol::MoveEefChunk>(call.request) ||
-                     std::holds_alternative<protocol::SetGripper>(call.request);
+                     std::holds_alternative<protocol::SetGripper>(call.request) ||
+                     std::holds_alternative<protocol::MoveBody>(call.request);
   if (moves && robot_.human_in_workspace()) {
     safety_->count_human_refusal();
     Execution out;
@@ -465,6 +472,33 @@ Execution Executor::execute(const protocol::ToolCall& call, int step) {
                     ""});
     return out;
   }
+  if (robot_.profile().one_arm_per_call) {
+    // Morphi Kino: one arm per call (paper's table); a request for both is refused whole.
+    std::vector<bool> named(robot_.arm_names().size(), false);
+    const auto mark = [&](const protocol::ArmTargets& t) {
+      for (size_t a = 0; a < t.size() && a < named.size(); ++a)
+        if (t[a]) named[a] = true;
+    };
+    if (const auto* m = std::get_if<protocol::MoveTo>(&call.request)) mark(m->target);
+    if (const auto* c = std::get_if<protocol::MoveEefChunk>(&call.request))
+      for (const auto& w : c->poses) mark(w);
+    if (const auto* p = std::get_if<protocol::CheckPath>(&call.request))
+      for (const auto& w : p->poses) mark(w);
+    if (const auto* g = std::get_if<protocol::SetGripper>(&call.request))
+      for (size_t a = 0; a < g->openings.size() && a < named.size(); ++a)
+        named[a] = named[a] || g->openings[a].has_value();
+    if (std::count(named.begin(), named.end(), true) > 1) {
+      Execution out;
+      out.result = protocol::rejected(
+          call.name, {protocol::Reason::one_arm_per_call,
+                      "this robot moves one arm per call: give null for the other arm and send "
+                      "its motion as a separate call; nothing moved",
+                      "arguments"});
+      return out;
+    }
+  }
+  if (const auto* b = std::get_if<protocol::MoveBody>(&call.request))
+    return body_motion(*b, call.name);
   if (const auto* w = std::get_if<protocol::Wait>(&call.request)) {
     Execution out;
     out.result.tool = call.name;
@@ -517,6 +551,9 @@ motion::Plan joint_space_plan(const robot::RobotProfile& profile,
   plan.accepted = true;
   plan.start_delay_s = profile.motion.start_delay_s;
   plan.final_hold_s = profile.motion.final_hold_s;
+  // No acceleration or jerk limit (Kino): the progress profile's own rise and jerk times.
+  if (!std::isfinite(sa)) sa = sv / profile.motion.progress_rise_time_s;
+  if (!std::isfinite(sj)) sj = sa / profile.motion.progress_jerk_time_s;
   std::optional<motion::ProgressProfile> prof;
   if (std::isfinite(sv))
     if (auto p = motion::ProgressProfile::rest_to_rest(1.0, {sv, sa, sj})) prof = *p;
@@ -538,6 +575,167 @@ motion::Plan joint_space_plan(const robot::RobotProfile& profile,
     plan.arms.push_back(std::move(p));
   }
   return plan;
+}
+
+void Executor::sync_mounts() {
+  if (robot_.profile().body) safety_->update_mounts(robot_.arm_mounts());
+}
+
+Execution Executor::body_motion(const protocol::MoveBody& b, const std::string& tool) {
+  Execution out;
+  out.result.tool = tool;
+  const auto refuse = [&](protocol::Reason reason, std::string message, std::string field) {
+    out.result = protocol::rejected(tool, {reason, std::move(message), std::move(field)});
+    return out;
+  };
+  const auto& profile = robot_.profile();
+  const auto measured = robot_.measure_body();
+  if (!profile.body || !measured)
+    return refuse(protocol::Reason::unknown_tool, "this robot has no mobile body", "name");
+  const auto& body = *profile.body;
+  Eigen::VectorXd target = measured->position;
+  const auto joint = [&](const char* name) { return body.index(name); };
+  const auto set = [&](const char* name, double value) -> bool {
+    const int i = joint(name);
+    if (i < 0) return false;
+    const auto& bj = body.joints[static_cast<size_t>(i)];
+    if (!bj.continuous && (value < bj.lower || value > bj.upper)) return false;
+    target[i] = value;
+    return true;
+  };
+  const auto range = [&](const char* name) {
+    const int i = joint(name);
+    if (i < 0) return std::string(name) + " does not exist on this robot";
+    const auto& bj = body.joints[static_cast<size_t>(i)];
+    return std::string(name) + " must lie within [" + std::to_string(bj.lower) + ", " +
+           std::to_string(bj.upper) + "] rad";
+  };
+  using Part = protocol::MoveBody::Part;
+  if (b.part == Part::base) {
+    const double d = std::hypot(b.forward_m, b.left_m);
+    if (d > body.max_base_translation_m)
+      return refuse(protocol::Reason::out_of_range,
+                    "the base moves at most " + std::to_string(body.max_base_translation_m) +
+                        " m per call (asked " + std::to_string(d) + " m); split the move",
+                    "arguments.forward_m");
+    if (std::abs(b.turn_rad) > body.max_base_rotation_rad)
+      return refuse(protocol::Reason::out_of_range,
+                    "the base turns at most " + std::to_string(body.max_base_rotation_rad) +
+                        " rad per call; split the turn",
+                    "arguments.turn_rad");
+    const int ix = joint("base_x"), iy = joint("base_y"), iyaw = joint("base_yaw");
+    const double yaw = measured->position[iyaw];
+    const double x = target[ix] + std::cos(yaw) * b.forward_m - std::sin(yaw) * b.left_m;
+    const double y = target[iy] + std::sin(yaw) * b.forward_m + std::cos(yaw) * b.left_m;
+    if (!set("base_x", x) || !set("base_y", y))
+      return refuse(protocol::Reason::out_of_range, "the base would leave its travel range",
+                    "arguments.forward_m");
+    target[iyaw] = yaw + b.turn_rad;
+  } else if (b.part == Part::head) {
+    if (!set("head_pan", b.pan_rad))
+      return refuse(protocol::Reason::out_of_range, range("head_pan"), "arguments.pan_rad");
+    if (!set("head_tilt", b.tilt_rad))
+      return refuse(protocol::Reason::out_of_range, range("head_tilt"), "arguments.tilt_rad");
+  } else {
+    if (!set("waist", b.pitch_rad))
+      return refuse(protocol::Reason::out_of_range, range("waist"), "arguments.pitch_rad");
+  }
+  Eigen::VectorXd speeds(target.size());
+  for (size_t i = 0; i < body.joints.size(); ++i)
+    speeds[static_cast<Eigen::Index>(i)] = body.joints[i].speed;
+  const motion::BodyPlan plan =
+      motion::plan_body_motion(measured->position, target, speeds, body.rate_hz);
+  json summary = {{"planned_duration_s", plan.duration_s},
+                  {"samples", plan.samples.size()},
+                  {"limiting_joint", plan.limiting_joint >= 0
+                                         ? json(body.joints[static_cast<size_t>(plan.limiting_joint)].name)
+                                         : json(nullptr)}};
+  if (plan.samples.size() < 2) {
+    out.result.status = protocol::ResultStatus::answered;
+    out.result.result = summary;
+    out.result.result["message"] = "already there; nothing moved";
+    return out;
+  }
+  if (safety_->plan_checks()) {
+    const auto& settings = safety_->model().settings();
+    // The base footprint in the floor plane, then the arms riding along at the moved mounts.
+    std::vector<Eigen::Vector3d> poses;
+    const int ix = joint("base_x"), iy = joint("base_y"), iyaw = joint("base_yaw");
+    for (const auto& s : plan.samples) poses.emplace_back(s[ix], s[iy], s[iyaw]);
+    const safety::BaseFootprint fp{body.base_half_extents, body.base_height_m};
+    const auto contact =
+        safety::check_base_path(fp, poses, settings.obstacles, settings.min_separation_m);
+    std::optional<std::pair<safety::SafetyRejectionReason, json>> hit;
+    if (contact) {
+      hit = {contact->distance_m <= 0.0 ? safety::SafetyRejectionReason::collision
+                                        : safety::SafetyRejectionReason::clearance,
+             {{"body_a", "base"},
+              {"body_b", "scene/" + contact->obstacle},
+              {"distance_m", contact->distance_m},
+              {"time_s", contact->sample / body.rate_hz},
+              {"limit", settings.min_separation_m}}};
+    }
+    if (!hit) {
+      auto& model = safety_->mutable_model();
+      std::vector<Eigen::VectorXd> q;
+      for (const auto& s : robot_.measure()) q.push_back(s.joint_pos);
+      std::vector<geometry::Pose> mounts(profile.arms.size());
+      safety::CollisionScratch scratch;
+      for (size_t k = 0; k < plan.samples.size() && !hit; ++k) {
+        for (size_t a = 0; a < mounts.size(); ++a) mounts[a] = body.mount(a, plan.samples[k]);
+        model.set_mounts(mounts);
+        const auto sep = model.separation(q, settings.near_miss_m, scratch);
+        const bool zone = sep.fingertip_zone.valid && sep.fingertip_zone.distance_m < 0.0;
+        if ((sep.arm_scene.valid && sep.arm_scene.distance_m < settings.min_separation_m) ||
+            zone) {
+          const auto& s = zone ? sep.fingertip_zone : sep.arm_scene;
+          hit = {s.distance_m <= 0.0 ? safety::SafetyRejectionReason::collision
+                                     : safety::SafetyRejectionReason::clearance,
+                 {{"body_a", s.a.name},
+                  {"body_b", s.b.name},
+                  {"distance_m", s.distance_m},
+                  {"time_s", k / body.rate_hz},
+                  {"limit", settings.min_separation_m}}};
+        }
+      }
+      sync_mounts();
+    }
+    if (hit) {
+      safety_->count_rejection(hit->first);
+      const std::string what = std::string(safety::to_string(hit->first));
+      out.result = protocol::rejected(
+          tool, {protocol::Reason::motion_not_executed,
+                 "safety check (" + what + "): " + hit->second["body_a"].get<std::string>() +
+                     " would come within " + std::to_string(hit->second["distance_m"].get<double>()) +
+                     " m of " + hit->second["body_b"].get<std::string>() + " at t = " +
+                     std::to_string(hit->second["time_s"].get<double>()) +
+                     " s; choose a smaller or different move (the arms may need to be raised or "
+                     "tucked first); nothing was sent",
+                 "arguments"});
+      out.result.result = hit->second;
+      out.result.result["requested_motion"] = tool;
+      out.result.result["safety_reason"] = what;
+      return out;
+    }
+  }
+  auto report = run_on_robot(out, [&] { return robot_.move_body(plan.samples, plan.rate_hz); });
+  sync_mounts();
+  if (report) {
+    out.result.result = summary;
+    out.result.execution_feedback = report->to_json();
+    return out;
+  }
+  if (report.error().code == "invalid_command" || report.error().code == "invalid_trajectory") {
+    const robot::Fault refused = *out.fault;
+    out.fault.reset();
+    out.result = protocol::rejected(
+        tool, {protocol::Reason::motion_not_executed,
+               "the robot refused the body motion (" + refused.code + ": " + refused.message +
+                   "); nothing was sent",
+               "arguments"});
+    out.result.execution_feedback = {{"fault", refused.to_json()}};
+  }
+  return out;
 }
 
 Execution Executor::return_home() {

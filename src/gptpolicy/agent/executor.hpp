@@ -57,6 +57,11 @@ class Executor {
   std::optional<safety::SafetyVerdict> check(const motion::Plan& plan,
                                              const std::vector<Eigen::VectorXd>& q);
   Execution gripper(const protocol::SetGripper& g);
+  //! move_base, turn_head, move_waist (issue 14): planned, checked (base footprint and the arms
+  //! at the moved mounts against the scene), then streamed.
+  Execution body_motion(const protocol::MoveBody& b, const std::string& tool);
+  //! The model's arm bases now (a mobile body moves them); a no-op for fixed arms.
+  void sync_mounts();
   Execution locate(const protocol::LocatePoint& l, int step);
 };
 

@@ -71,6 +71,7 @@ IkResult solve_ik(const ArmModel& model, const geometry::Pose& target, const Eig
   };
   residuals(tip);
   Eigen::VectorXd q_try(n);
+  const Eigen::VectorXd mid = 0.5 * (lim.lower + lim.upper);
   for (res.iterations = 0; res.iterations < opt.max_iterations; ++res.iterations) {
     if (res.error_m <= opt.numerical_tolerance_m && res.error_rad <= opt.numerical_tolerance_rad) {
       res.converged = true;
@@ -83,7 +84,33 @@ IkResult solve_ik(const ArmModel& model, const geometry::Pose& target, const Eig
     while (lambda < 1e6) {
       Eigen::Matrix<double, 6, 6> a = jjt;
       a.diagonal().array() += lambda;
-      Eigen::VectorXd dq = jac.transpose() * a.ldlt().solve(e);
+      auto ldlt = a.ldlt();
+      Eigen::VectorXd dq = jac.transpose() * ldlt.solve(e);
+      if (n > 6) {
+        // A redundant arm: a joint resting on a bound that the step would push further out is
+        // taken out of the Jacobian, so the others take over its share (clamped, it would stall
+        // the descent with the arm folded against that bound).
+        Jacobian& jl = scratch.limited;
+        jl = jac;
+        Eigen::VectorXd z = opt.null_space_gain * (mid - res.q);
+        for (int pass = 0; pass < n; ++pass) {
+          bool blocked = false;
+          for (int i = 0; i < n; ++i) {
+            if (jl.col(i).isZero(0.0)) continue;
+            const bool low = res.q[i] <= lim.lower[i] + 1e-9 && dq[i] < 0.0;
+            const bool high = res.q[i] >= lim.upper[i] - 1e-9 && dq[i] > 0.0;
+            if (low || high) jl.col(i).setZero(), z[i] = 0.0, blocked = true;
+          }
+          if (pass > 0 && !blocked) break;
+          a = jl * jl.transpose();
+          a.diagonal().array() += lambda;
+          ldlt = a.ldlt();
+          dq = jl.transpose() * ldlt.solve(e);
+          // z projected on the null space: z - J^T (J J^T + lambda)^-1 J z (DLS pseudo-inverse).
+          if (opt.null_space_gain > 0.0) dq += z - jl.transpose() * ldlt.solve(jl * z);
+          if (!blocked && pass > 0) break;
+        }
+      }
       const double step = dq.cwiseAbs().maxCoeff();
       if (step > opt.max_step_rad) dq *= opt.max_step_rad / step;
       q_try = res.q + dq;

@@ -18,6 +18,10 @@ struct IkOptions {
   int max_iterations = 100;
   double max_step_rad = 0.5;       //!< per-iteration joint step bound, for stability
   double rotation_weight_m = 0.2;  //!< metres per radian when weighing rotation against position
+  //! Redundant arms (more than 6 joints): each step also moves this fraction of the way towards
+  //! the middle of the joint ranges within the Jacobian's null space, so the elbow keeps away
+  //! from its limits without disturbing the TCP. 0: minimum-norm steps only.
+  double null_space_gain = 0.0;
 };
 
 //! Why IK produced no acceptable solution.
@@ -46,6 +50,7 @@ struct IkResult {
 struct IkScratch {
   Jacobian jacobian;  //!< at the current iterate
   Jacobian trial;     //!< at a trial step
+  Jacobian limited;   //!< redundant arms: the Jacobian without joints resting on a bound
 };
 
 //! q = IK(target; seed): from seed, damped least squares (Levenberg-Marquardt damping), updates

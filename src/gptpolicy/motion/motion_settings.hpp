@@ -23,6 +23,13 @@ struct MotionSettings {
   //! clamped into range; farther out, the executor offers a joint-space move back inside.
   double seed_limit_tolerance_rad = 0.05;
   std::string submission;              //!< "interpolated_streaming" or "timestamped_trajectory"
+  //! Largest joint change between successive IK samples (rad; 0: unbounded). Morphi Kino
+  //! checks 0.15 rad before motion; the planner first bisects a segment where it is exceeded.
+  double max_joint_step_rad = 0.0;
+  //! Longest reference a plan may have (s; 0: unbounded). Morphi Kino caps it at 30 s.
+  double max_reference_duration_s = 0.0;
+  //! Longest playback of a reference on the robot, hold and settling included (s; 0: none).
+  double max_playback_s = 0.0;
 };
 
 }  // namespace gptpolicy::motion

@@ -9,10 +9,31 @@ namespace {
 // ceil that forgives rounding just above an integer (0.08 / 0.08 * 100 is 100, not 101).
 int ceil_count(double x) { return static_cast<int>(std::ceil(x - 1e-9)); }
 
+// The per-axis / rot6d count: the largest axis change over its step, the largest component
+// change over its step.
+int per_axis_count(const geometry::Pose& from, const geometry::Pose& to, const SamplingLimits& l) {
+  const double dp = (to.position - from.position).cwiseAbs().maxCoeff();
+  const double dr = (rot6d(to.orientation) - rot6d(from.orientation)).cwiseAbs().maxCoeff();
+  return std::max(ceil_count(dp / l.translation_step_m), ceil_count(dr / l.rotation_step_rot6d));
+}
+
 }  // namespace
+
+Eigen::Matrix<double, 6, 1> rot6d(const Eigen::Quaterniond& q) {
+  const Eigen::Matrix3d r = q.normalized().toRotationMatrix();
+  Eigen::Matrix<double, 6, 1> out;
+  out << r.col(0), r.col(1);
+  return out;
+}
 
 int segment_sample_count(const geometry::Pose& from, const geometry::Pose& to,
                          const SamplingLimits& l) {
+  if (l.per_axis_rot6d) {
+    if (geometry::translation_distance(from, to) <= 1e-12 &&
+        geometry::rotation_distance(from, to) <= 1e-12)
+      return 0;
+    return std::max(1, per_axis_count(from, to, l));
+  }
   const double d = geometry::translation_distance(from, to);
   const double th = geometry::rotation_distance(from, to);
   if (d <= 1e-12 && th <= 1e-12) return 0;
@@ -25,6 +46,8 @@ int segment_sample_count(const geometry::Pose& from, const geometry::Pose& to,
 
 double segment_min_duration(const geometry::Pose& from, const geometry::Pose& to,
                             const SamplingLimits& l) {
+  // One sample per tick: at 10 Hz, 0.003 m per axis is 0.03 m/s per coordinate.
+  if (l.per_axis_rot6d) return std::max(1, per_axis_count(from, to, l)) / l.rate_hz;
   return std::max(geometry::translation_distance(from, to) / l.linear_speed_mps,
                   geometry::rotation_distance(from, to) / l.angular_speed_radps);
 }

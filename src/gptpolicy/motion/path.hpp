@@ -13,7 +13,15 @@ struct SamplingLimits {
   double linear_speed_mps = 0.08;
   double angular_speed_radps = 0.5;
   double rate_hz = 100.0;
+  //! Morphi Kino's metric (paper, Robot Configurations): translation_step_m per axis and
+  //! rotation_step_rot6d per rot6d component (the first two columns of R), one sample per
+  //! reference tick; the TCP speeds are then implied (step x rate per axis) and unused.
+  bool per_axis_rot6d = false;
+  double rotation_step_rot6d = 0.02;
 };
+
+//! The six rot6d components of an orientation: R's first two columns.
+Eigen::Matrix<double, 6, 1> rot6d(const Eigen::Quaterniond& q);
 
 //! Samples for one segment: max of the geometric count (steps) and the temporal count (speed at
 //! the trajectory rate). 0 when the poses coincide.

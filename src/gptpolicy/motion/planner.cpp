@@ -64,6 +64,10 @@ std::string_view to_string(PlanRejectionReason r) {
       return "invalid_request";
     case PlanRejectionReason::profile:
       return "profile";
+    case PlanRejectionReason::joint_step:
+      return "joint_step";
+    case PlanRejectionReason::duration_limit:
+      return "duration_limit";
   }
   return "invalid_plan_rejection_reason";
 }
@@ -174,8 +178,55 @@ Plan Planner::plan(const std::vector<Waypoint>& waypoints,
         const double acc = v / ms.progress_rise_time_s;
         auto prof = ProgressProfile::rest_to_rest(n, {v, acc, acc / ms.progress_jerk_time_s});
         if (!prof) return fail(reject(PlanRejectionReason::profile, prof.error(), p.arm));
+        const double bound = ms.max_joint_step_rad;
+        const auto jump = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+          return bound > 0.0 && (b - a).cwiseAbs().maxCoeff() >= bound;
+        };
         for (int k = 1; k <= n; ++k) {
-          const auto ik = kinematics::solve_ik(model, poses[k - 1], seed, ms.ik, scratch.ik);
+          auto ik = kinematics::solve_ik(model, poses[k - 1], seed, ms.ik, scratch.ik);
+          if (ik.accepted && jump(seed, ik.q)) {
+            // Bisect the step (2, 4, 8 sub-samples on the same path) before refusing; the
+            // sub-samples are kept, timed between their neighbours.
+            const geometry::Pose from = k == 1 ? prev : poses[k - 2];
+            const double t_from = k == 1 ? 0.0 : prof->time_at(k - 1);
+            bool bridged = false;
+            for (int m = 2; m <= 8 && !bridged; m *= 2) {
+              std::vector<Eigen::VectorXd> sub;
+              Eigen::VectorXd s_seed = seed;
+              bool ok = true;
+              for (int j = 1; j <= m && ok; ++j) {
+                const auto sik = kinematics::solve_ik(
+                    model, j == m ? poses[k - 1] : geometry::interpolate(from, poses[k - 1],
+                                                                        double(j) / m),
+                    s_seed, ms.ik, scratch.ik);
+                ok = sik.accepted && !jump(s_seed, sik.q);
+                if (ok) sub.push_back(sik.q), s_seed = sik.q;
+              }
+              if (!ok) continue;
+              for (int j = 1; j < m; ++j) {
+                d.seg_samples.back().push_back(static_cast<int>(p.joints.size()));
+                p.joints.push_back(sub[static_cast<size_t>(j - 1)]);
+                p.times.push_back(t + t_from + (prof->time_at(k) - t_from) * j / m);
+              }
+              ik.q = sub.back();
+              std::tie(ik.error_m, ik.error_rad) =
+                  kinematics::pose_residual(model, ik.q, poses[k - 1]);
+              bridged = true;
+            }
+            if (!bridged) {
+              PlanRejection r = reject(
+                  PlanRejectionReason::joint_step,
+                  p.arm + ": the joints would jump " +
+                      std::to_string((ik.q - seed).cwiseAbs().maxCoeff()) +
+                      " rad between samples (bound " + std::to_string(bound) + " rad) at segment " +
+                      std::to_string(s) + ", sample " + std::to_string(k) + " of " +
+                      std::to_string(n) + ", even with the step bisected",
+                  p.arm);
+              r.segment = static_cast<int>(s);
+              r.sample = k;
+              return fail(std::move(r));
+            }
+          }
           if (!ik.accepted) {
             PlanRejection r =
                 reject(reason_of(ik.failure),
@@ -274,6 +325,11 @@ Plan Planner::plan(const std::vector<Waypoint>& waypoints,
     if (d.plan.moves) d.plan.ratios = checked_ratios(d.plan, ms.joint_limits, ms.sampling.rate_hz);
     result.arms.push_back(std::move(d.plan));
   }
+  if (ms.max_reference_duration_s > 0.0 && result.duration_s > ms.max_reference_duration_s)
+    return fail(reject(PlanRejectionReason::duration_limit,
+                       "the reference would last " + std::to_string(result.duration_s) +
+                           " s, over the " + std::to_string(ms.max_reference_duration_s) +
+                           " s cap; split the motion into shorter requests"));
   result.accepted = true;
   return result;
 }

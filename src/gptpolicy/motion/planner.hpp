@@ -28,6 +28,8 @@ enum class PlanRejectionReason {
   ik_non_finite,
   invalid_request,  //!< waypoints and measured joints do not fit together
   profile,          //!< no progress profile for a segment
+  joint_step,       //!< successive samples more than max_joint_step_rad apart, even bisected
+  duration_limit,   //!< the reference would be longer than max_reference_duration_s
 };
 
 //! The wire name ("ik_residual", ...).

@@ -10,12 +10,14 @@ std::string_view to_string(SettleMethod m) {
       return "span";
     case SettleMethod::speed:
       return "speed";
+    case SettleMethod::final_hold:
+      return "final_hold";
   }
   return "invalid_settle_method";
 }
 
 std::optional<SettleMethod> settle_method_from_string(std::string_view name) {
-  for (auto m : {SettleMethod::span, SettleMethod::speed})
+  for (auto m : {SettleMethod::span, SettleMethod::speed, SettleMethod::final_hold})
     if (to_string(m) == name) return m;
   return std::nullopt;
 }
@@ -29,7 +31,8 @@ nlohmann::json SettleReport::to_json() const {
           {"span_rad", span_rad},
           {"samples", samples},
           {"window_s", window_s},
-          {"elapsed_s", elapsed_s}};
+          {"elapsed_s", elapsed_s},
+          {"target_incomplete", target_incomplete}};
 }
 
 SettleDetector::SettleDetector(const SettleRules& rules, const Eigen::VectorXd& target)
@@ -64,6 +67,20 @@ bool SettleDetector::add(double t, const Eigen::VectorXd& q, const Eigen::Vector
   }
   if (!window_.empty() && t <= window_.back().t) return false;  // only distinct samples count
   const double speed = qd.size() ? qd.cwiseAbs().maxCoeff() : 0.0;
+  if (rules_.method == SettleMethod::final_hold) {
+    window_.push_back({t, q, speed});
+    while (static_cast<int>(window_.size()) > rules_.min_samples) window_.pop_front();
+    if (static_cast<int>(window_.size()) < rules_.min_samples && t - t_first_ < rules_.timeout_s)
+      return false;
+    summarize(t);
+    const double final_error = (window_.back().q - target_).cwiseAbs().maxCoeff();
+    report_.max_joint_residual_rad = final_error;  // the final sample decides
+    report_.settled = final_error < rules_.position_tolerance_rad;
+    report_.target_incomplete = !report_.settled && report_.span_rad < rules_.max_span_rad;
+    report_.timed_out = static_cast<int>(window_.size()) < rules_.min_samples;
+    decided_ = true;
+    return true;
+  }
   const bool within = (q - target_).cwiseAbs().maxCoeff() <= rules_.position_tolerance_rad;
   const bool slow = rules_.method != SettleMethod::speed || speed <= rules_.max_speed_radps;
   // A sample outside the tolerance (or too fast) restarts the window.

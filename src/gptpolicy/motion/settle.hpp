@@ -14,6 +14,9 @@ namespace gptpolicy::motion {
 enum class SettleMethod {
   span,   //!< YAM
   speed,  //!< ARX
+  //! Morphi Kino: the last min_samples reads of the final hold; arrived when the final error is
+  //! within the tolerance; a stable miss (span under max_span_rad) is target_incomplete.
+  final_hold,
 };
 
 //! "span" or "speed".
@@ -43,6 +46,9 @@ struct SettleReport {
   int samples = 0;        //!< samples in the deciding window
   double window_s = 0.0;
   double elapsed_s = 0.0;  //!< from the first sample to the decision
+  //! final_hold: a stable miss (off target by more than the tolerance, but still): the
+  //! paper's target_incomplete, returned to the policy to assess.
+  bool target_incomplete = false;
 
   nlohmann::json to_json() const;
 };
@@ -51,6 +57,8 @@ struct SettleReport {
 //! span (YAM): window >= min_window_s and >= min_samples distinct samples, every joint within the
 //! position tolerance, encoder span <= max_span_rad and span / window <= max_span_rate_radps.
 //! speed (ARX): min_samples consecutive samples within tolerance and below max_speed_radps.
+//! final_hold (Kino): decided at min_samples distinct samples (or the timeout): settled when the
+//! last one is within tolerance, else target_incomplete when their span is under max_span_rad.
 class SettleDetector {
  public:
   SettleDetector(const SettleRules& rules, const Eigen::VectorXd& target);

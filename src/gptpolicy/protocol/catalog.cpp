@@ -67,6 +67,13 @@ std::vector<std::string> ToolCatalog::builtin_optional() {
   return index_names(read_json_file(index_path), "optional", index_path);
 }
 
+std::vector<std::string> ToolCatalog::builtin_embodiment_tools() {
+  const auto index_path = asset_dir() / "tools" / "catalog.json";
+  const json index = read_json_file(index_path);
+  return index.contains("embodiment") ? index_names(index, "embodiment", index_path)
+                                      : std::vector<std::string>{};
+}
+
 ToolCatalog ToolCatalog::load(const std::filesystem::path& dir, Embodiment embodiment,
                               const std::vector<std::string>& optional) {
   const auto index_path = dir / "catalog.json";
@@ -94,12 +101,14 @@ ToolCatalog ToolCatalog::load(const std::filesystem::path& dir, Embodiment embod
   catalog.embodiment_ = embodiment;
   const std::string key(to_string(embodiment));
   std::vector<std::string> names = index_names(index, "tools", index_path);
-  const std::vector<std::string> allowed = index_names(index, "optional", index_path);
+  std::vector<std::string> allowed = index_names(index, "optional", index_path);
+  if (index.contains("embodiment"))
+    for (auto& n : index_names(index, "embodiment", index_path)) allowed.push_back(std::move(n));
   for (const auto& name : optional) {
     if (std::find(allowed.begin(), allowed.end(), name) == allowed.end()) {
       std::string list;
       for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      throw std::runtime_error("tool catalog: \"" + name + "\" is not an optional tool (" +
+      throw std::runtime_error("tool catalog: \"" + name + "\" is not an optional or embodiment tool (" +
                                (list.empty() ? "there are none" : "optional: " + list) + ")");
     }
     if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);

@@ -36,6 +36,9 @@ class ToolCatalog {
                                     const std::vector<std::string>& optional = {});
   //! The "optional" names of asset_dir() / "tools" / catalog.json (what --tools may add).
   static std::vector<std::string> builtin_optional();
+  //! The "embodiment" names of the same file: tools only a profile's "tools" list adds
+  //! (move_base, turn_head, move_waist); load() accepts them among the optional names.
+  static std::vector<std::string> builtin_embodiment_tools();
 
   Embodiment embodiment() const { return embodiment_; }
   const std::vector<ToolSpec>& tools() const { return tools_; }

@@ -38,6 +38,7 @@ json build_envelope(const Observation& obs) {
   for (const auto& [name, arm] : obs.arms) state[name] = arm_state_json(arm);
   json extra = {{"env_step", obs.env_step}, {"interface", obs.interface}};
   if (obs.interfaces) extra["interfaces"] = *obs.interfaces;
+  if (obs.body) extra["body"] = *obs.body;
   json j = {{"instruction", obs.instruction}, {"images", images}, {"state", state}, {"extra", extra}};
   if (obs.previous_result) j["previous_result"] = *obs.previous_result;
   round_floats(j);

@@ -43,6 +43,8 @@ struct Observation {
   std::string interface = "cartesian_tcp";
   std::optional<nlohmann::json> interfaces;       //!< per-arm interfaces, when available
   std::optional<nlohmann::json> previous_result;  //!< omitted at the first step
+  //! A mobile body's measured joints {name: value} (m, rad), as extra.body; omitted otherwise.
+  std::optional<nlohmann::json> body;
 };
 
 //! F1 fields of one arm, floats rounded to 1e-6.

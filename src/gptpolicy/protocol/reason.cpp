@@ -43,6 +43,8 @@ constexpr std::array kReasons = {
                "a person's hand is in the shared workspace; nothing moved, wait until it left"},
     ReasonInfo{Reason::no_such_observation, "no_such_observation",
                "locate_point named a step or camera with no recorded image"},
+    ReasonInfo{Reason::one_arm_per_call, "one_arm_per_call",
+               "the embodiment moves one arm per call and the request named both; nothing moved"},
 };
 
 constexpr bool in_declaration_order() {
@@ -50,7 +52,7 @@ constexpr bool in_declaration_order() {
     if (static_cast<size_t>(kReasons[i].reason) != i) return false;
   return true;
 }
-static_assert(kReasons.size() == static_cast<size_t>(Reason::no_such_observation) + 1 &&
+static_assert(kReasons.size() == static_cast<size_t>(Reason::one_arm_per_call) + 1 &&
                   in_declaration_order(),
               "one entry per Reason enumerator, in declaration order");
 

@@ -32,6 +32,7 @@ enum class Reason {
   completion_rejected,  //!< a separate completion review did not confirm done
   human_in_workspace,   //!< a person's hand is in the shared workspace: nothing moved
   no_such_observation,  //!< locate_point named a step or camera that has no recorded image
+  one_arm_per_call,     //!< a one-arm-per-call embodiment (Kino) got a request for both arms
 };
 
 //! The wire name of a reason ("too_large", ...); "invalid_reason" for a value outside the enum.

@@ -208,6 +208,28 @@ Expected<Request, Rejection> build_request(const std::string& name, json& args, 
     return Request{std::move(l)};
   }
   if (name == "wait") return Request{Wait{args["seconds"].get<double>(), note}};
+  if (name == "move_base" || name == "turn_head" || name == "move_waist") {
+    MoveBody b;
+    b.note = note;
+    if (name == "move_base") {
+      b.part = MoveBody::Part::base;
+      b.forward_m = args["forward_m"].get<double>();
+      b.left_m = args["left_m"].get<double>();
+      b.turn_rad = args["turn_rad"].get<double>();
+      if (b.forward_m == 0.0 && b.left_m == 0.0 && b.turn_rad == 0.0)
+        return reject(Reason::empty_motion,
+                      "arguments: forward_m, left_m and turn_rad are all 0; the base would not move",
+                      "arguments");
+    } else if (name == "turn_head") {
+      b.part = MoveBody::Part::head;
+      b.pan_rad = args["pan_rad"].get<double>();
+      b.tilt_rad = args["tilt_rad"].get<double>();
+    } else {
+      b.part = MoveBody::Part::waist;
+      b.pitch_rad = args["pitch_rad"].get<double>();
+    }
+    return Request{std::move(b)};
+  }
   if (name == "done")
     return Request{Done{args["summary"].get<std::string>(), args["hindsight"].get<std::string>()}};
   if (name == "give_up")

@@ -49,6 +49,16 @@ struct Wait {
   double seconds = 0.0;  //!< [0.5, 10], from the schema
   std::string note;
 };
+//! A mobile body's tools (issue 14): move_base (relative to the base's pose now), turn_head and
+//! move_waist (absolute angles); limits are the profile's, checked by the executor.
+struct MoveBody {
+  enum class Part { base, head, waist };
+  Part part = Part::base;
+  double forward_m = 0.0, left_m = 0.0, turn_rad = 0.0;  //!< move_base
+  double pan_rad = 0.0, tilt_rad = 0.0;                  //!< turn_head
+  double pitch_rad = 0.0;                                //!< move_waist
+  std::string note;
+};
 struct Done {
   std::string summary;
   std::string hindsight;
@@ -58,8 +68,8 @@ struct GiveUp {
   std::string hindsight;
 };
 
-using Request =
-    std::variant<MoveTo, MoveEefChunk, CheckPath, SetGripper, LocatePoint, Wait, Done, GiveUp>;
+using Request = std::variant<MoveTo, MoveEefChunk, CheckPath, SetGripper, LocatePoint, Wait,
+                             MoveBody, Done, GiveUp>;
 
 //! A normalized, validated tool call: name, arguments as JSON (pose_xyzrpy converted,
 //! quaternions normalized) and the typed request.

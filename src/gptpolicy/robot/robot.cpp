@@ -52,4 +52,28 @@ nlohmann::json GripperReport::to_json() const {
   return j;
 }
 
+nlohmann::json BodyExecution::to_json() const {
+  nlohmann::json req = nlohmann::json::object(), meas = nlohmann::json::object();
+  for (size_t i = 0; i < joints.size(); ++i) {
+    req[joints[i]] = requested[static_cast<Eigen::Index>(i)];
+    meas[joints[i]] = measured[static_cast<Eigen::Index>(i)];
+  }
+  return {{"requested", req},
+          {"measured", meas},
+          {"max_tracking_error", max_tracking_error},
+          {"settled", settled},
+          {"started_s", started_s},
+          {"finished_s", finished_s}};
+}
+
+std::vector<geometry::Pose> Robot::arm_mounts() const {
+  std::vector<geometry::Pose> out;
+  for (const auto& m : profile().arms) out.push_back(m.base_in_world);
+  return out;
+}
+
+Expected<BodyExecution, Fault> Robot::move_body(const std::vector<Eigen::VectorXd>&, double) {
+  return unexpected(Fault{"invalid_command", "this robot has no mobile body", ""});
+}
+
 }  // namespace gptpolicy::robot

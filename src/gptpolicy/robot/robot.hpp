@@ -97,6 +97,22 @@ struct GripperReport {
   nlohmann::json to_json() const;
 };
 
+//! Measured joints of a mobile body (issue 14), in RobotProfile::body joint order.
+struct BodyMeasurement {
+  Eigen::VectorXd position, velocity;  //!< m and rad; m/s and rad/s
+  double stamp_s = 0.0;
+};
+
+//! Requested vs measured endpoint of a body motion.
+struct BodyExecution {
+  std::vector<std::string> joints;
+  Eigen::VectorXd requested, measured;
+  double max_tracking_error = 0.0;  //!< largest |reference - measured| (m or rad)
+  bool settled = false;             //!< every joint within tolerance before the timeout
+  double started_s = 0.0, finished_s = 0.0;
+  nlohmann::json to_json() const;
+};
+
 class Robot {
  public:
   virtual ~Robot() = default;
@@ -131,6 +147,17 @@ class Robot {
   virtual bool supports_simulator_depth() const { return false; }
   //! Turns depth capture on or off; false (and nothing changes) where it is not supported.
   virtual bool set_simulator_depth(bool on) { return !on; }
+  //! World pose of each arm's base now, by arm slot. Fixed arms: the profile's mounts; on a
+  //! mobile body they move with the base and the waist.
+  virtual std::vector<geometry::Pose> arm_mounts() const;
+  //! The mobile body's joints (profile().body); nullopt for a robot without one.
+  virtual std::optional<BodyMeasurement> measure_body() { return std::nullopt; }
+  //! Streams a planned body motion (motion::plan_body_motion: references per tick at its
+  //! rate) and waits until the body settles (1 s at most). Refused (nothing moves) by a robot
+  //! without a mobile body and for references outside the joint ranges or faster than the
+  //! profile's speeds; an interrupt stops it like an arm motion.
+  virtual Expected<BodyExecution, Fault> move_body(const std::vector<Eigen::VectorXd>& references,
+                                                   double rate_hz);
 };
 
 }  // namespace gptpolicy::robot

@@ -9,6 +9,7 @@
 #include <limits>
 #include <set>
 #include <sstream>
+#include <optional>
 #include <stdexcept>
 
 namespace gptpolicy::safety {
@@ -82,6 +83,7 @@ struct ObstacleBody {
   Shape shape;  //!< local = world pose
   Eigen::Isometry3d world_to_local = Eigen::Isometry3d::Identity();
   bool contact_zone = false;
+  std::optional<Eigen::Isometry3d> attached;  //!< pose relative to arm slot 0's base
 };
 
 // Lower bound of the distance from a point to an obstacle's surface (0 inside): cheap pruning
@@ -200,6 +202,20 @@ CollisionModel::~CollisionModel() = default;
 CollisionModel::CollisionModel(CollisionModel&&) noexcept = default;
 CollisionModel& CollisionModel::operator=(CollisionModel&&) noexcept = default;
 
+void CollisionModel::set_mounts(const std::vector<geometry::Pose>& mounts) {
+  if (mounts.size() != mounts_.size())
+    throw std::invalid_argument("collision model: need one mount per arm (got " +
+                                std::to_string(mounts.size()) + ")");
+  mounts_ = mounts;
+  for (size_t i = 0; i < mounts.size(); ++i) geometry_->mounts[i] = mounts[i].isometry();
+  // The robot's own body moves with the arms' bases.
+  for (auto& o : geometry_->obstacles)
+    if (o.attached) {
+      o.shape.local = geometry_->mounts.front() * *o.attached;
+      o.world_to_local = o.shape.local.inverse();
+    }
+}
+
 CollisionModel CollisionModel::build(const kinematics::ArmModel& model,
                                      const std::filesystem::path& urdf_path,
                                      const std::vector<std::string>& arm_names,
@@ -311,8 +327,11 @@ CollisionModel CollisionModel::build(const kinematics::ArmModel& model,
     const ShapeKind kind = o.shape == Obstacle::Shape::box      ? ShapeKind::box
                            : o.shape == Obstacle::Shape::sphere ? ShapeKind::sphere
                                                                 : ShapeKind::cylinder;
-    b.shape = make_shape(kind, o.pose.isometry(), o.radius_m, o.length_m, o.half_extents);
+    const Eigen::Isometry3d pose =
+        o.attached ? mounts.front().isometry() * o.attached->isometry() : o.pose.isometry();
+    b.shape = make_shape(kind, pose, o.radius_m, o.length_m, o.half_extents);
     b.world_to_local = b.shape.local.inverse();
+    if (o.attached) b.attached = o.attached->isometry();
     g.obstacles.push_back(std::move(b));
   }
   return out;

@@ -103,6 +103,10 @@ class CollisionModel {
 
   //! World pose of each arm's base, by arm slot.
   const std::vector<geometry::Pose>& mounts() const { return mounts_; }
+  //! A mobile body moved the arms' bases (issue 14): later queries use these mounts. Not
+  //! thread-safe: the episode that owns the model calls it between queries. Throws
+  //! std::invalid_argument for a count other than one per arm.
+  void set_mounts(const std::vector<geometry::Pose>& mounts);
 
   //! Bodies and their world poses at a configuration, for tests and the viewer: one entry per
   //! collision shape (arm, link, shape kind, world pose, dimensions).

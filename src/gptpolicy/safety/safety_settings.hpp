@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,9 @@ struct Obstacle {
   double radius_m = 0.0, length_m = 0.0;                  //!< sphere; cylinder (along local z)
   //! The fingertip links may touch it (down to fingertip_contact_depth_m): a table, a tray.
   bool contact_zone = false;
+  //! Part of a mobile robot's own body (its torso, its head; issue 14): pose is then relative
+  //! to arm slot 0's base and moves with it (CollisionModel::set_mounts). Unset: fixed scene.
+  std::optional<geometry::Pose> attached;
 };
 
 //! Where an arm's TCP may go, a box in that arm's base frame.

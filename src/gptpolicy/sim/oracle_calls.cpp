@@ -35,6 +35,23 @@ std::string single_arm_move_call(const std::vector<std::string>& arm_names, int 
   return json{{"name", "move_eef_chunk"}, {"arguments", {{"poses", seq}, {"note", note}}}}.dump();
 }
 
+std::string single_arm_pose_call(const std::vector<std::string>& arm_names, int arm,
+                                 const std::vector<geometry::Pose>& poses,
+                                 const std::string& note) {
+  json seq = json::array();
+  for (const auto& p : poses) {
+    json entry = json::object();
+    for (std::size_t a = 0; a < arm_names.size(); ++a)
+      entry[arm_names[a]] = static_cast<int>(a) == arm
+                                ? json{{"pose_xyzquat", geometry::to_xyzquat(p)}}
+                                : json(nullptr);
+    seq.push_back(entry);
+  }
+  if (seq.size() == 1)
+    return json{{"name", "move_to"}, {"arguments", {{"target", seq[0]}, {"note", note}}}}.dump();
+  return json{{"name", "move_eef_chunk"}, {"arguments", {{"poses", seq}, {"note", note}}}}.dump();
+}
+
 std::string single_arm_gripper_call(const std::vector<std::string>& arm_names, int arm,
                                     double opening, const std::string& note) {
   json positions = json::object();

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "gptpolicy/geometry/pose.hpp"
+
 namespace gptpolicy::sim {
 
 class SimRobot;
@@ -19,6 +21,12 @@ std::array<double, 4> tool_down_quat(double yaw);
 //! frame and the yaw of a tool-down orientation (w); arms other than `arm` are null.
 std::string single_arm_move_call(const std::vector<std::string>& arm_names, int arm,
                                  const std::vector<Eigen::Vector4d>& poses,
+                                 const std::string& note);
+
+//! The same with whole poses (position and orientation in the arm's base frame): for arms whose
+//! base frame is not level (a leaning waist), where a tool-down yaw does not say it.
+std::string single_arm_pose_call(const std::vector<std::string>& arm_names, int arm,
+                                 const std::vector<geometry::Pose>& poses,
                                  const std::string& note);
 
 //! set_gripper for one arm (opening normalized, 1 open); the others null.

@@ -59,8 +59,10 @@ std::string build_scene_xml(const robot::RobotProfile& profile, const std::strin
   const auto arm = sections(read_text(profile.mjcf), profile.mjcf.string());
   std::string bodies;
   std::map<std::string, std::string> blocks;
-  for (const auto& mount : profile.arms) {
-    const auto& p = mount.base_in_world;
+  for (size_t i = 0; i < profile.arms.size(); ++i) {
+    const auto& mount = profile.arms[i];
+    // On a mobile body the arms hang from its attach body, placed where the URDF says.
+    const auto& p = profile.body ? profile.body->mount_in_attach[i] : mount.base_in_world;
     const std::string pos =
         fmt(p.position.x()) + " " + fmt(p.position.y()) + " " + fmt(p.position.z());
     const auto& q = p.orientation;
@@ -75,6 +77,17 @@ std::string build_scene_xml(const robot::RobotProfile& profile, const std::strin
       else
         blocks[name] += t;
     }
+  }
+  if (profile.body) {
+    // The body template holds the arms at its own marker; the body goes where arms would.
+    // Its "gptpolicy:arms" marker splits its worldbody: what comes before, the arms, the rest.
+    const auto body = sections(read_text(profile.body->mjcf), profile.body->mjcf.string());
+    if (!body.count("worldbody") || !body.count("arms"))
+      throw std::runtime_error("scene: body template " + profile.body->mjcf.string() +
+                               " needs a worldbody section with a gptpolicy:arms marker");
+    for (const auto& [name, text] : body)
+      if (name != "worldbody" && name != "arms") blocks[name] = text + blocks[name];
+    bodies = body.at("worldbody") + bodies + body.at("arms");
   }
   std::string extra;
   for (const auto& [name, text] : blocks) extra += "<" + name + ">\n" + text + "</" + name + ">\n";

@@ -62,7 +62,7 @@ std::optional<std::string> limit_violation(const kinematics::ArmModel& model,
 SimRobot::SimRobot(robot::RobotProfile profile, const std::string& objects_xml, SimOptions options)
     : profile_(std::move(profile)), options_(options) {
   install_mujoco_handlers();
-  model_ = SimModel::from_xml(build_scene_xml(profile_, objects_xml));
+  model_ = SimModel::from_xml(build_scene_xml(profile_, objects_xml, profile_.scene));
   const mjModel* m = model_->get();
   data_.reset(mj_makeData(m));
   good_qpos_.resize(static_cast<size_t>(m->nq));
@@ -70,7 +70,6 @@ SimRobot::SimRobot(robot::RobotProfile profile, const std::string& objects_xml, 
   for (const auto& mount : profile_.arms) {
     Arm a;
     a.name = mount.name;
-    a.base_in_world = mount.base_in_world;
     for (int j = 1; j <= profile_.model.dof(); ++j) {
       const std::string jn = mount.name + "_joint" + std::to_string(j);
       const int jid = require_id(m, mjOBJ_JOINT, jn);
@@ -84,20 +83,33 @@ SimRobot::SimRobot(robot::RobotProfile profile, const std::string& objects_xml, 
     a.gripper_actuator = require_id(m, mjOBJ_ACTUATOR, mount.name + "_gripper");
     a.tcp_site = require_id(m, mjOBJ_SITE, mount.name + "_tcp");
     a.target = profile_.home_joints;
-    // The arm template is instantiated under "<arm>_base", a child of the world: every body of
-    // the arm has it as its root.
-    const int base = require_id(m, mjOBJ_BODY, mount.name + "_base");
-    arm_of_root_.resize(static_cast<size_t>(m->nbody), -1);
-    arm_of_root_[static_cast<size_t>(base)] = static_cast<int>(arms_.size());
+    // The arm template is instantiated under "<arm>_base" (a child of the world, or of a mobile
+    // body): every body of the arm lies in its subtree.
+    a.base_body = require_id(m, mjOBJ_BODY, mount.name + "_base");
     names_.push_back(a.name);
     arms_.push_back(std::move(a));
   }
-  for (const std::string cam : {"top", "left_wrist", "right_wrist"}) {
+  arm_of_body_.assign(static_cast<size_t>(m->nbody), -1);
+  for (int b = 1; b < m->nbody; ++b)
+    for (int up = b; up > 0; up = m->body_parentid[up])
+      for (size_t i = 0; i < arms_.size(); ++i)
+        if (arms_[i].base_body == up) arm_of_body_[static_cast<size_t>(b)] = static_cast<int>(i);
+  if (profile_.body) {
+    for (const auto& j : profile_.body->joints) {
+      const int jid = require_id(m, mjOBJ_JOINT, j.name);
+      body_.qpos.push_back(m->jnt_qposadr[jid]);
+      body_.dof.push_back(m->jnt_dofadr[jid]);
+      body_.actuator.push_back(require_id(m, mjOBJ_ACTUATOR, j.name));
+    }
+    body_.target = profile_.body->home();
+  }
+  for (const auto& cam : profile_.cameras) {
     const int id = mj_name2id(m, mjOBJ_CAMERA, cam.c_str());
     if (id >= 0) cameras_.emplace_back(cam, id);
   }
-  if (options_.cameras)
-    renderer_ = std::make_unique<Renderer>(m, options_.image_width, options_.image_height);
+  width_ = options_.image_width > 0 ? options_.image_width : profile_.image_width;
+  height_ = options_.image_height > 0 ? options_.image_height : profile_.image_height;
+  if (options_.cameras) renderer_ = std::make_unique<Renderer>(m, width_, height_);
   initial_eq_active_.assign(m->eq_active, m->eq_active + m->neq);
   initial_contype_.assign(m->geom_contype, m->geom_contype + m->ngeom);
   initial_conaffinity_.assign(m->geom_conaffinity, m->geom_conaffinity + m->ngeom);
@@ -121,12 +133,50 @@ void SimRobot::reset() {
   monitor_ = nullptr;
   actor_ = nullptr;
   marks_.clear();
+  if (profile_.body) set_body_joints(profile_.body->home());
   for (size_t i = 0; i < arms_.size(); ++i) {
     arms_[i].gripper_command = arms_[i].gripper_reference = 1.0;
     arms_[i].gripper_contact = false;
     set_arm_joints(static_cast<int>(i), profile_.home_joints);
   }
   mj_forward(m, data_.get());
+}
+
+void SimRobot::set_body_joints(const Eigen::VectorXd& b) {
+  if (!profile_.body || b.size() != static_cast<Eigen::Index>(body_.qpos.size()))
+    throw std::invalid_argument("simulator: body joints need one value per body joint");
+  for (size_t k = 0; k < body_.qpos.size(); ++k) {
+    data_->qpos[body_.qpos[k]] = b[static_cast<Eigen::Index>(k)];
+    data_->qvel[body_.dof[k]] = 0.0;
+  }
+  body_.target = b;
+  apply_references();
+  mj_forward(model_->get(), data_.get());
+  for (int d : body_.dof) data_->qfrc_applied[d] = data_->qfrc_bias[d];
+}
+
+Eigen::VectorXd SimRobot::body_joints() const {
+  Eigen::VectorXd b(static_cast<Eigen::Index>(body_.qpos.size()));
+  for (size_t k = 0; k < body_.qpos.size(); ++k)
+    b[static_cast<Eigen::Index>(k)] = data_->qpos[body_.qpos[k]];
+  return b;
+}
+
+std::optional<robot::BodyMeasurement> SimRobot::measure_body() {
+  if (!profile_.body) return std::nullopt;
+  robot::BodyMeasurement out;
+  out.position = body_joints();
+  out.velocity.resize(static_cast<Eigen::Index>(body_.dof.size()));
+  for (size_t k = 0; k < body_.dof.size(); ++k)
+    out.velocity[static_cast<Eigen::Index>(k)] = data_->qvel[body_.dof[k]];
+  out.stamp_s = data_->time;
+  return out;
+}
+
+std::vector<geometry::Pose> SimRobot::arm_mounts() const {
+  std::vector<geometry::Pose> out;
+  for (const auto& a : arms_) out.push_back(base_pose(a));
+  return out;
 }
 
 void SimRobot::set_arm_joints(int index, const Eigen::VectorXd& q) {
@@ -143,6 +193,7 @@ void SimRobot::set_arm_joints(int index, const Eigen::VectorXd& q) {
   mj_forward(model_->get(), data_.get());
   for (const auto& arm : arms_)
     for (int d : arm.dof) data_->qfrc_applied[d] = data_->qfrc_bias[d];
+  for (int d : body_.dof) data_->qfrc_applied[d] = data_->qfrc_bias[d];
 }
 
 void SimRobot::set_body_pose(const std::string& body, const geometry::Pose& pose) {
@@ -190,6 +241,8 @@ std::vector<std::string> SimRobot::contacts_of(const std::string& name) const {
 }
 
 void SimRobot::apply_references() {
+  for (size_t k = 0; k < body_.actuator.size(); ++k)
+    data_->ctrl[body_.actuator[k]] = body_.target[static_cast<Eigen::Index>(k)];
   for (const auto& a : arms_) {
     for (size_t k = 0; k < a.actuator.size(); ++k)
       data_->ctrl[a.actuator[k]] = a.target[static_cast<Eigen::Index>(k)];
@@ -219,6 +272,7 @@ void SimRobot::physics_step() {
   // forces of this state are applied at the next step.
   for (const auto& a : arms_)
     for (int d : a.dof) data_->qfrc_applied[d] = data_->qfrc_bias[d];
+  for (int d : body_.dof) data_->qfrc_applied[d] = data_->qfrc_bias[d];
   if (actor_) actor_->step(*this);
   if (monitor_) monitor_(*this);
   if (safety_monitor_ && steps_ % static_cast<std::uint64_t>(steps_per_tick()) == 0) safety_tick();
@@ -245,6 +299,7 @@ void SimRobot::recover() {
   stop();
   for (const auto& a : arms_)
     for (int k : a.dof) d->qfrc_applied[k] = d->qfrc_bias[k];
+  for (int k : body_.dof) d->qfrc_applied[k] = d->qfrc_bias[k];
 }
 
 int SimRobot::arm_arm_contacts() const {
@@ -253,8 +308,8 @@ int SimRobot::arm_arm_contacts() const {
   for (int i = 0; i < data_->ncon; ++i) {
     const mjContact& c = data_->contact[i];
     if (c.dist > 0.0) continue;  // within a margin, not touching
-    const int a = arm_of_root_[static_cast<size_t>(m->body_rootid[m->geom_bodyid[c.geom1]])];
-    const int b = arm_of_root_[static_cast<size_t>(m->body_rootid[m->geom_bodyid[c.geom2]])];
+    const int a = arm_of_body_[static_cast<size_t>(m->geom_bodyid[c.geom1])];
+    const int b = arm_of_body_[static_cast<size_t>(m->geom_bodyid[c.geom2])];
     n += a >= 0 && b >= 0 && a != b;
   }
   return n;
@@ -287,6 +342,7 @@ void SimRobot::step(int steps) {
 void SimRobot::hold(double seconds) { step(static_cast<int>(std::lround(seconds / timestep()))); }
 
 void SimRobot::stop() {
+  if (!body_.qpos.empty()) body_.target = body_joints();
   for (auto& a : arms_) {
     a.target = joints(a);
     a.gripper_reference = finger(a) / profile_.gripper_travel_m;
@@ -309,8 +365,18 @@ Eigen::VectorXd SimRobot::velocities(const Arm& a) const {
 
 double SimRobot::finger(const Arm& a) const { return data_->qpos[a.finger_qpos]; }
 
+geometry::Pose SimRobot::base_pose(const Arm& a) const {
+  const int b = a.base_body;
+  geometry::Pose p;
+  p.position = Eigen::Vector3d(data_->xpos + 3 * b);
+  p.orientation = Eigen::Quaterniond(data_->xquat[4 * b], data_->xquat[4 * b + 1],
+                                     data_->xquat[4 * b + 2], data_->xquat[4 * b + 3])
+                      .normalized();
+  return p;
+}
+
 geometry::Pose SimRobot::tcp_in_base(const Arm& a) const {
-  return a.base_in_world.inverse() * site_pose(model_->get(), data_.get(), a.tcp_site);
+  return base_pose(a).inverse() * site_pose(model_->get(), data_.get(), a.tcp_site);
 }
 
 Eigen::VectorXd SimRobot::joint_target(int arm) const {
@@ -375,6 +441,12 @@ std::optional<robot::Fault> SimRobot::check_plan(
       !std::isfinite(plan.final_hold_s) || plan.final_hold_s < 0.0 ||
       !std::isfinite(plan.start_delay_s) || plan.start_delay_s < 0.0)
     return fault("invalid_trajectory", "durations must be finite and not negative");
+  if (profile_.motion.max_playback_s > 0.0 &&
+      plan.start_delay_s + plan.duration_s > profile_.motion.max_playback_s)
+    return fault("invalid_trajectory",
+                 "the reference would play for " +
+                     std::to_string(plan.start_delay_s + plan.duration_s) + " s, over the " +
+                     std::to_string(profile_.motion.max_playback_s) + " s playback cap");
   const auto& model = profile_.model;
   const double tick = 1.0 / profile_.motion.sampling.rate_hz;
   streams.assign(arms_.size(), {});
@@ -503,6 +575,14 @@ Expected<robot::ExecutionReport, robot::Fault> SimRobot::run_plan(
     if (safety_stop_) return safety_hold(plan, std::move(report), max_error);
   }
   const int n = static_cast<int>(std::ceil((plan.duration_s + plan.final_hold_s) / dt - 1e-9));
+  // Arrival is judged on the reads of the final hold itself for final_hold (Kino); the other
+  // rules read after the reference ends.
+  std::vector<std::unique_ptr<motion::SettleDetector>> settle;
+  for (size_t i = 0; i < arms_.size(); ++i)
+    settle.push_back(plan.arms[i].moves ? std::make_unique<motion::SettleDetector>(
+                                              profile_.settling, plan.arms[i].joints.back())
+                                        : nullptr);
+  const bool in_hold_rule = profile_.settling.method == motion::SettleMethod::final_hold;
   for (int k = 1; k <= n; ++k) {
     if ((k - 1) % per_tick == 0 && interrupt::requested()) return unexpected(halt_on_interrupt());
     const double t = k * dt;
@@ -523,6 +603,9 @@ Expected<robot::ExecutionReport, robot::Fault> SimRobot::run_plan(
     }
     physics_step();
     if (safety_stop_) return safety_hold(plan, std::move(report), max_error);
+    if (in_hold_rule && k % per_tick == 0 && t > plan.duration_s + 1e-9)
+      for (size_t i = 0; i < arms_.size(); ++i)
+        if (settle[i]) settle[i]->add(data_->time, joints(arms_[i]), velocities(arms_[i]));
     for (size_t i = 0; i < arms_.size(); ++i) {
       if (!plan.arms[i].moves) continue;
       const double err = (arms_[i].target - joints(arms_[i])).cwiseAbs().maxCoeff();
@@ -536,18 +619,17 @@ Expected<robot::ExecutionReport, robot::Fault> SimRobot::run_plan(
       }
     }
   }
-  // Settling over measured samples at the trajectory rate, per the profile's rules.
-  std::vector<std::unique_ptr<motion::SettleDetector>> settle;
-  for (size_t i = 0; i < arms_.size(); ++i)
-    settle.push_back(plan.arms[i].moves ? std::make_unique<motion::SettleDetector>(
-                                              profile_.settling, plan.arms[i].joints.back())
-                                        : nullptr);
+  // Settling over measured samples at the trajectory rate, per the profile's rules, within
+  // the playback cap (Kino: 30 s from the start of the command).
+  const double cap = ms.max_playback_s;
   bool pending = true;
   while (pending) {
     pending = false;
+    const bool last = cap > 0.0 && data_->time - report.started_s + tick > cap;
     for (size_t i = 0; i < arms_.size(); ++i)
       if (settle[i] && !settle[i]->decided())
-        pending |= !settle[i]->add(data_->time, joints(arms_[i]), velocities(arms_[i]));
+        pending |= !settle[i]->add(last ? data_->time + 1e9 : data_->time, joints(arms_[i]),
+                                   velocities(arms_[i]));
     if (pending && interrupt::requested()) return unexpected(halt_on_interrupt());
     if (pending) step(per_tick);
     if (safety_stop_) return safety_hold(plan, std::move(report), max_error);
@@ -559,6 +641,75 @@ Expected<robot::ExecutionReport, robot::Fault> SimRobot::run_plan(
   }
   report.finished_s = data_->time;
   return report;
+}
+
+Expected<robot::BodyExecution, robot::Fault> SimRobot::move_body(
+    const std::vector<Eigen::VectorXd>& refs, double rate_hz) {
+  if (!profile_.body) return unexpected(fault("invalid_command", "this robot has no mobile body"));
+  const auto& joints = profile_.body->joints;
+  const auto n = static_cast<Eigen::Index>(joints.size());
+  if (refs.empty() || !std::isfinite(rate_hz) || rate_hz <= 0.0 || rate_hz > 1000.0)
+    return unexpected(fault("invalid_trajectory", "a body motion needs references at a rate"));
+  // Defence in depth, as for arm plans: ranges, speeds and the start are checked again here.
+  const Eigen::VectorXd now = body_joints();
+  for (size_t k = 0; k < refs.size(); ++k) {
+    const auto& r = refs[k];
+    if (r.size() != n || !r.allFinite())
+      return unexpected(fault("invalid_trajectory", "body reference " + std::to_string(k) +
+                                                        " is not one finite value per joint"));
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const auto& bj = joints[static_cast<size_t>(j)];
+      if (!bj.continuous && (r[j] < bj.lower - 1e-9 || r[j] > bj.upper + 1e-9))
+        return unexpected(fault("invalid_trajectory", "body reference " + std::to_string(k) +
+                                                          " puts " + bj.name + " outside its range"));
+      const Eigen::VectorXd& before = k == 0 ? now : refs[k - 1];
+      const double tol = k == 0 ? 0.05 : bj.speed / rate_hz * (1.0 + 1e-6) + 1e-9;
+      if (std::abs(r[j] - before[j]) > tol)
+        return unexpected(fault("invalid_trajectory",
+                                k == 0 ? "the body motion does not start where the body is (" +
+                                             bj.name + ")"
+                                       : "the body motion moves " + bj.name +
+                                             " faster than its speed limit"));
+    }
+  }
+  try {
+    return run_body(refs, rate_hz);
+  } catch (const SimulatorError& e) {
+    return unexpected(fault(e.code(), e.what()));
+  }
+}
+
+Expected<robot::BodyExecution, robot::Fault> SimRobot::run_body(
+    const std::vector<Eigen::VectorXd>& refs, double rate_hz) {
+  robot::BodyExecution e;
+  for (const auto& j : profile_.body->joints) e.joints.push_back(j.name);
+  e.started_s = data_->time;
+  e.requested = refs.back();
+  const int per_tick = std::max(1, static_cast<int>(std::lround(1.0 / rate_hz / timestep())));
+  const auto track = [&] {
+    e.max_tracking_error =
+        std::max(e.max_tracking_error, (body_.target - body_joints()).cwiseAbs().maxCoeff());
+  };
+  for (const auto& r : refs) {
+    if (interrupt::requested()) return unexpected(halt_on_interrupt());
+    body_.target = r;
+    step(per_tick);
+    track();
+  }
+  // Settle: every joint within 1 cm or 0.01 rad of the target and nearly still, 1 s at most.
+  for (double waited = 0.0; waited < 1.0; waited += per_tick * timestep()) {
+    const auto m = measure_body();
+    if ((m->position - e.requested).cwiseAbs().maxCoeff() < 0.01 &&
+        m->velocity.cwiseAbs().maxCoeff() < 0.02) {
+      e.settled = true;
+      break;
+    }
+    if (interrupt::requested()) return unexpected(halt_on_interrupt());
+    step(per_tick);
+  }
+  e.measured = body_joints();
+  e.finished_s = data_->time;
+  return e;
 }
 
 Expected<robot::GripperReport, robot::Fault> SimRobot::set_gripper(

@@ -1,5 +1,6 @@
-// The MuJoCo backend of robot::Robot: two arms of an embodiment on the tabletop, servoed like the
-// real rigs (100 Hz streaming for YAM, timestamped trajectories for ARX), with gravity
+// The MuJoCo backend of robot::Robot: two arms of an embodiment on the tabletop (or on a mobile
+// body in a room, issue 14), servoed like the real rigs (100 Hz streaming for YAM, timestamped
+// trajectories for ARX, 10 Hz streaming with a final-hold arrival test for Kino), with gravity
 // compensation, settling detection, gripper contact handling and headless cameras. A MuJoCo error
 // or physics warning and an operator interrupt end a command as a robot::Fault.
 #pragma once
@@ -23,8 +24,8 @@
 namespace gptpolicy::sim {
 
 struct SimOptions {
-  int image_width = 640;
-  int image_height = 480;
+  int image_width = 0;   //!< 0: the profile's camera size
+  int image_height = 0;
   bool cameras = true;  //!< false: no renderer (physics-only tests and benchmarks)
 };
 
@@ -62,6 +63,15 @@ class SimRobot : public robot::Robot {
   void set_safety_interventions(bool on) { safety_interventions_ = on; }
   //! The scene actor's hand is inside the shared workspace (false without an actor).
   bool human_in_workspace() const override { return actor_ && actor_->in_workspace(); }
+  std::vector<geometry::Pose> arm_mounts() const override;
+  std::optional<robot::BodyMeasurement> measure_body() override;
+  Expected<robot::BodyExecution, robot::Fault> move_body(
+      const std::vector<Eigen::VectorXd>& references, double rate_hz) override;
+  //! Places the mobile body at joints (and its references there), for set-up and task resets.
+  void set_body_joints(const Eigen::VectorXd& b);
+  //! The image size the cameras render at.
+  int image_width() const { return width_; }
+  int image_height() const { return height_; }
   bool supports_simulator_depth() const override { return renderer_ != nullptr; }
   bool set_simulator_depth(bool on) override {
     if (on && !renderer_) return false;
@@ -113,7 +123,7 @@ class SimRobot : public robot::Robot {
   bool depth_ = false;      //!< capture() also reads the depth buffer
   bool executing_ = false;  //!< inside execute(): the monitor checks, else it observes
   std::optional<safety::Intervention> safety_stop_;  //!< set by a tick during execute()
-  std::vector<int> arm_of_root_;  //!< per body: the arm slot its subtree belongs to, or -1
+  std::vector<int> arm_of_body_;  //!< per body: the arm slot whose subtree holds it, or -1
   //! The references of every arm at each control tick of the current execution, for the
   //! retreat after a safety stop (back along the way the arms came, which was apart).
   std::vector<std::vector<Eigen::VectorXd>> sent_;
@@ -121,12 +131,18 @@ class SimRobot : public robot::Robot {
     std::string name;
     std::vector<int> qpos, dof, actuator;
     int finger_qpos = -1, finger_dof = -1, gripper_actuator = -1, tcp_site = -1;
-    geometry::Pose base_in_world;
+    int base_body = -1;            //!< "<arm>_base": its world pose is the arm's base frame
     Eigen::VectorXd target;        //!< last submitted joint reference (held when idle)
     double gripper_command = 1.0;  //!< normalized
     double gripper_reference = 1.0;
     bool gripper_contact = false;
   };
+  //! The mobile body's joints (profile body order) and their references; empty without one.
+  struct Body {
+    std::vector<int> qpos, dof, actuator;
+    Eigen::VectorXd target;
+  } body_;
+  int width_ = 0, height_ = 0;
   robot::RobotProfile profile_;
   SimOptions options_;
   std::shared_ptr<SimModel> model_;
@@ -169,6 +185,10 @@ class SimRobot : public robot::Robot {
   Eigen::VectorXd joints(const Arm& a) const;
   Eigen::VectorXd velocities(const Arm& a) const;
   geometry::Pose tcp_in_base(const Arm& a) const;
+  geometry::Pose base_pose(const Arm& a) const;
+  Eigen::VectorXd body_joints() const;
+  Expected<robot::BodyExecution, robot::Fault> run_body(
+      const std::vector<Eigen::VectorXd>& references, double rate_hz);
   double finger(const Arm& a) const;
 };
 

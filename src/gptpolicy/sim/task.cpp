@@ -9,6 +9,7 @@
 #include "gptpolicy/sim/block_task.hpp"
 #include "gptpolicy/sim/tasks/arrange_fruit.hpp"
 #include "gptpolicy/sim/tasks/lemon_to_pink_plate.hpp"
+#include "gptpolicy/sim/tasks/movable_exploration.hpp"
 #include "gptpolicy/sim/tasks/pick_red_towel.hpp"
 #include "gptpolicy/sim/tasks/pick_up_notebook.hpp"
 #include "gptpolicy/sim/tasks/pointed_fruit_pickup.hpp"
@@ -59,6 +60,7 @@ TaskInfo parse_task_info(const json& spec) {
     info.id = text(member(spec, "id", "id"), "id");
     info.title = spec.contains("title") ? text(spec["title"], "title") : info.id;
     if (spec.contains("kind")) info.kind = text(spec["kind"], "kind");
+    if (spec.contains("scene")) info.scene = text(spec["scene"], "scene");
     const json& instructions = member(spec, "instructions", "instructions");
     if (!instructions.is_object()) throw std::runtime_error("is not an object");
     for (const auto& [condition, value] : instructions.items()) {
@@ -148,7 +150,8 @@ nlohmann::json Task::describe() const {
             {"thresholds", info_.thresholds},
             {"references", info_.references},
             {"oracle", has_oracle_},
-            {"interactive", info_.interactive}};
+            {"interactive", info_.interactive},
+            {"scene", info_.scene}};
   if (info_.interactive) d["offline_think_time_s"] = info_.offline_think_time_s;
   return d;
 }
@@ -167,6 +170,7 @@ const std::map<std::string, TaskFactory>& task_kinds() {
       {"towel", &tasks::make_pick_red_towel},
       {"notebook", &tasks::make_pick_up_notebook},
       {"hidden_plate", &tasks::make_hidden_plate},
+      {"movable_exploration", &tasks::make_movable_exploration},
       {"pointed_fruit", &tasks::make_pointed_fruit_pickup},
       {"tic_tac_toe", &tasks::make_tic_tac_toe},
   };

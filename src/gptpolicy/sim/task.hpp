@@ -59,6 +59,9 @@ struct TaskInfo {
   //! The think time of an offline policy (scripted, noop, replay), which has no latency of
   //! its own, in an interactive task (s; "interaction.offline_think_time_s").
   double offline_think_time_s = 0.0;
+  //! The scene the task is built in (assets/scenes/<scene>.xml; "scene" in the file): a robot
+  //! profile runs it only when its own "scene" is the same (tabletop rigs, the mobile room).
+  std::string scene = "tabletop";
 };
 
 //! The common fields of a task file; throws std::runtime_error naming the field ("task: field
