@@ -1,6 +1,7 @@
 // Simulator figures of issue 4: physics steps per second, render time per camera frame, and the
 // real-time factor of an episode with three cameras rendered at 10 Hz; issue 11: the real-time
-// factor of every task's scripted oracle, as `gptpolicy run` runs it.
+// factor of every task's scripted oracle, as `gptpolicy run` runs it; issue 14: Morphi Kino's four
+// cameras at 1280 x 720 and 640 x 360.
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
@@ -73,6 +74,19 @@ void BM_EpisodeRealTimeFactor(benchmark::State& state) {
 }
 BENCHMARK(BM_EpisodeRealTimeFactor)->Unit(benchmark::kMillisecond)->Iterations(2);
 
+// Issue 14: one observation of Morphi Kino's four cameras (head, chest, two wrists) at the
+// profile's live size (1280 x 720) and at the documented lower size (kino_lowres: 640 x 360).
+void BM_KinoCapture(benchmark::State& state) {
+  static const auto task = sim::make_task("movable_exploration");
+  const bool low = state.range(0) == 1;
+  sim::SimRobot robot(robot::load_robot_profile(low ? "kino_lowres" : "kino"), task->objects_xml());
+  task->reset(robot, 0);
+  state.SetLabel(std::to_string(robot.image_width()) + "x" + std::to_string(robot.image_height()));
+  for (auto _ : state) benchmark::DoNotOptimize(robot.capture());
+  state.counters["cameras"] = static_cast<double>(robot.profile().cameras.size());
+}
+BENCHMARK(BM_KinoCapture)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
 // Drops the runner's reports: the figure is the simulation and the cameras, not the disk.
 class NullObserver : public agent::EpisodeObserver {
  public:
@@ -95,6 +109,8 @@ void BM_TaskOracleRealTimeFactor(benchmark::State& state, const std::string& tas
     state.PauseTiming();
     agent::EpisodeConfig c;
     c.task = task;
+    // A task of the room scene runs on the mobile embodiment (issue 14).
+    c.robot = sim::make_task(task)->info().scene == "room" ? "kino" : "yam";
     c.context = "none";
     c.policy = "scripted";
     c.max_decisions = kOracleDecisions;

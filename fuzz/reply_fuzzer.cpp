@@ -11,9 +11,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static const ToolCatalog& single = ToolCatalog::builtin(Embodiment::single);
   // The optional wait tool enabled (--tools +wait).
   static const ToolCatalog& with_wait = ToolCatalog::builtin(Embodiment::bimanual, {"wait"});
+  // The mobile body's tools (a kino profile's "tools": move_base, turn_head, move_waist).
+  static const ToolCatalog& mobile =
+      ToolCatalog::builtin(Embodiment::bimanual, ToolCatalog::builtin_embodiment_tools());
   const std::string_view text(reinterpret_cast<const char*>(data), size);
-  const auto& catalog =
-      size > 0 && (data[0] & 1) ? single : (size > 0 && (data[0] & 2) ? with_wait : bimanual);
+  const auto& catalog = size > 0 && (data[0] & 1)   ? single
+                        : size > 0 && (data[0] & 4) ? mobile
+                        : size > 0 && (data[0] & 2) ? with_wait
+                                                    : bimanual;
   auto call = normalize_reply(text, catalog);
   // Every refusal carries a real reason code and a message.
   if (!call &&

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Scripted-oracle success per task (issue 11):
 #   scripts/oracle_success.sh [--robot R] [--seeds N] [TASK...]
-# For every task with an oracle (`gptpolicy tasks --json`; or the TASKs named), runs the scripted
+# For every task with an oracle in the robot's scene (`gptpolicy tasks --json`: the tabletop's,
+# or the room's for --robot kino; or the TASKs named), runs the scripted
 # policy on seeds 0..N-1 (default 20) one after another, then noop on the same seeds, and prints
 # per task: successes/N, rate, median decisions, median real-time factor (sim_time_s /
 # elapsed_s from status.json) and noop's successes. Exit 1 when a task is below 90 % or noop
@@ -15,7 +16,7 @@ while [ $# -gt 0 ]; do
   case "$1" in
     --robot) robot=${2:?--robot needs a value}; shift 2 ;;
     --seeds) seeds=${2:?--seeds needs a value}; shift 2 ;;
-    -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
     -*) echo "oracle_success.sh: unknown option $1" >&2; exit 2 ;;
     *) tasks+=("$1"); shift ;;
   esac
@@ -25,7 +26,10 @@ command -v jq >/dev/null || { echo "oracle_success.sh: needs jq (make deps)" >&2
 
 all=$("$bin" tasks --json)
 if [ ${#tasks[@]} -eq 0 ]; then
-  mapfile -t tasks < <(jq -r '.[] | select(.oracle == true) | .id' <<<"$all")
+  # The robot's scene decides the tasks: the mobile kino profiles run the room's, others the
+  # tabletop's.
+  case "$robot" in kino*) scene=room ;; *) scene=tabletop ;; esac
+  mapfile -t tasks < <(jq -r --arg s "$scene" '.[] | select(.oracle == true and (.scene // "tabletop") == $s) | .id' <<<"$all")
 else
   for t in "${tasks[@]}"; do
     jq -e --arg t "$t" 'any(.[]; .id == $t and .oracle == true)' <<<"$all" >/dev/null ||

@@ -481,9 +481,11 @@ def mjcf_kino_body():
     """The mobile body: planar base (two slides and a hinge), waist, head; arms go at the marker."""
     hx, hy, hz = KINO_BASE_HALF
     wb = ['<body name="kino_base" pos="0 0 0">',
-          '<joint name="base_x" type="slide" axis="1 0 0" damping="200" armature="5"/>',
-          '<joint name="base_y" type="slide" axis="0 1 0" damping="200" armature="5"/>',
-          '<joint name="base_yaw" type="hinge" axis="0 0 1" damping="100" armature="2"/>',
+          # Servo gains near critical damping for the body's mass (about 75 kg) and inertias, so a
+          # move settles within the 1 s the backend waits.
+          '<joint name="base_x" type="slide" axis="1 0 0" damping="2400" armature="5"/>',
+          '<joint name="base_y" type="slide" axis="0 1 0" damping="2400" armature="5"/>',
+          '<joint name="base_yaw" type="hinge" axis="0 0 1" damping="300" armature="2"/>',
           '<inertial pos="0 0 0.15" mass="40" diaginertia="2 2 2"/>',
           '<geom name="kino_base_shell" type="box" size="%g %g %g" pos="0 0 0.18" rgba="0.2 0.21 0.24 1"/>'
           % (hx, hy, hz)]
@@ -492,7 +494,7 @@ def mjcf_kino_body():
             wb.append('<geom type="cylinder" size="0.05 0.02" pos="%g %g 0.05" zaxis="0 1 0" '
                       'rgba="0.05 0.05 0.05 1" contype="0" conaffinity="0"/>' % (x, y))
     wb += ['<body name="kino_torso" pos="0 0 %g">' % KINO_WAIST_Z,
-           '<joint name="waist" type="hinge" axis="0 1 0" range="-0.1 0.6" damping="50" armature="1"/>',
+           '<joint name="waist" type="hinge" axis="0 1 0" range="-0.1 0.6" damping="400" armature="1"/>',
            '<inertial pos="0 0 0.3" mass="15" diaginertia="0.6 0.6 0.3"/>',
            '<geom name="kino_torso_shell" type="box" size="0.1 0.15 0.32" pos="0 0 0.38" rgba="0.9 0.9 0.92 1"/>',
            '<camera name="chest" pos="%s" quat="%s" fovy="58"/>' % (mj(KINO_CHEST_CAM), mj(cam_quat(KINO_CHEST_PITCH))),
@@ -510,10 +512,10 @@ def mjcf_kino_body():
            '</body>', '</body>',
            '<!-- gptpolicy:arms -->',
            '</body>', '</body>']
-    act = ['<position name="base_x" joint="base_x" kp="4000" forcerange="-2000 2000"/>',
-           '<position name="base_y" joint="base_y" kp="4000" forcerange="-2000 2000"/>',
-           '<position name="base_yaw" joint="base_yaw" kp="2000" forcerange="-1000 1000"/>',
-           '<position name="waist" joint="waist" kp="3000" ctrlrange="-0.1 0.6" forcerange="-600 600"/>',
+    act = ['<position name="base_x" joint="base_x" kp="20000" forcerange="-5000 5000"/>',
+           '<position name="base_y" joint="base_y" kp="20000" forcerange="-5000 5000"/>',
+           '<position name="base_yaw" joint="base_yaw" kp="5000" forcerange="-2000 2000"/>',
+           '<position name="waist" joint="waist" kp="6000" ctrlrange="-0.1 0.6" forcerange="-1200 1200"/>',
            '<position name="head_pan" joint="head_pan" kp="40" ctrlrange="-1.2 1.2" forcerange="-20 20"/>',
            '<position name="head_tilt" joint="head_tilt" kp="40" ctrlrange="-0.35 1.0" forcerange="-20 20"/>']
     excl = ['<exclude body1="kino_base" body2="kino_torso"/>',

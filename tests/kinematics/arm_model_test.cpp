@@ -14,6 +14,10 @@ namespace gptpolicy::kinematics {
 namespace {
 
 ArmModel load(const std::string& robot) {
+  // Morphi Kino's URDF is the whole robot: the left arm's chain (the right one is the same).
+  if (robot == "kino")
+    return ArmModel::from_urdf_file(asset_dir() / "robots" / "kino" / "kino.urdf", "Larm00_link",
+                                    "Larm08_link");
   return ArmModel::from_urdf_file(asset_dir() / "robots" / robot / (robot + ".urdf"),
                                   robot == "yam" ? "base" : "base_link", "tcp");
 }
@@ -27,11 +31,12 @@ Eigen::VectorXd random_q(const ArmModel& m, std::mt19937& rng) {
 
 class ArmModelTest : public ::testing::TestWithParam<std::string> {};
 
-TEST_P(ArmModelTest, LoadsSixJointsWithTheirLimits) {
+TEST_P(ArmModelTest, LoadsItsJointsWithTheirLimits) {
   const ArmModel m = load(GetParam());
-  ASSERT_EQ(m.dof(), 6);
-  EXPECT_EQ(m.joint_names().front(), "joint1");
-  for (int i = 0; i < 6; ++i) EXPECT_LT(m.limits().lower[i], m.limits().upper[i]);
+  const bool kino = GetParam() == std::string("kino");
+  ASSERT_EQ(m.dof(), kino ? 7 : 6);
+  EXPECT_EQ(m.joint_names().front(), kino ? "Ljoint1" : "joint1");
+  for (int i = 0; i < m.dof(); ++i) EXPECT_LT(m.limits().lower[i], m.limits().upper[i]);
   EXPECT_GT(m.reach(), 0.5);
   EXPECT_LT(m.reach(), 1.0);
 }
@@ -43,11 +48,11 @@ TEST_P(ArmModelTest, FkAndJacobianMatchKdl) {
   std::mt19937 rng(21);
   for (int trial = 0; trial < 2000; ++trial) {
     const Eigen::VectorXd q = random_q(m, rng);
-    KDL::JntArray kq(6);
+    KDL::JntArray kq(m.dof());
     kq.data = q;
     KDL::Frame f;
     ASSERT_GE(fk.JntToCart(kq, f), 0);
-    KDL::Jacobian kj(6);
+    KDL::Jacobian kj(m.dof());
     ASSERT_GE(jac.JntToJac(kq, kj), 0);
     geometry::Pose tip;
     Jacobian j;
@@ -83,7 +88,24 @@ TEST_P(ArmModelTest, JacobianMatchesFiniteDifferences) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Robots, ArmModelTest, ::testing::Values("yam", "arx_x5"));
+INSTANTIATE_TEST_SUITE_P(Robots, ArmModelTest, ::testing::Values("yam", "arx_x5", "kino"));
+
+// Both of Kino's arms are the same chain from their own base (one model serves both slots).
+TEST(ArmModel, KinoArmsAreTheSameChain) {
+  const auto urdf = asset_dir() / "robots" / "kino" / "kino.urdf";
+  const auto left = ArmModel::from_urdf_file(urdf, "Larm00_link", "Larm08_link");
+  const auto right = ArmModel::from_urdf_file(urdf, "Rarm00_link", "Rarm08_link");
+  ASSERT_EQ(right.dof(), 7);
+  EXPECT_EQ(left.limits().lower, right.limits().lower);
+  EXPECT_EQ(left.limits().upper, right.limits().upper);
+  std::mt19937 rng(3);
+  for (int trial = 0; trial < 200; ++trial) {
+    const Eigen::VectorXd q = random_q(left, rng);
+    const auto a = left.fk(q), b = right.fk(q);
+    ASSERT_LT((a.position - b.position).norm(), 1e-12);
+    ASSERT_LT(geometry::angle_between(a.orientation, b.orientation), 1e-12);
+  }
+}
 
 TEST(ArmModel, YamTcpIsTheCalibratedGraspSite) {
   // grasp_site: 0.1347 m along link_6 z, so the TCP sits 0.1347 m beyond the flange.

@@ -11,6 +11,10 @@ namespace gptpolicy::kinematics {
 namespace {
 
 ArmModel load(const std::string& robot) {
+  // Morphi Kino's URDF is the whole robot: the left arm's chain (the right one is the same).
+  if (robot == "kino")
+    return ArmModel::from_urdf_file(asset_dir() / "robots" / "kino" / "kino.urdf", "Larm00_link",
+                                    "Larm08_link");
   return ArmModel::from_urdf_file(asset_dir() / "robots" / robot / (robot + ".urdf"),
                                   robot == "yam" ? "base" : "base_link", "tcp");
 }
@@ -102,6 +106,8 @@ TEST_P(IkTest, FailuresCarryReasonAndBestResidual) {
 }
 
 TEST_P(IkTest, TargetsNeedingAJointBeyondItsBoundReportJointLimit) {
+  // A redundant arm may reach such a target with its other joints: only the 6-joint arms.
+  if (GetParam() == std::string("kino")) GTEST_SKIP() << "7 joints: the others may take over";
   const ArmModel m = load(GetParam());
   IkScratch scratch;
   IkOptions opt;
@@ -119,7 +125,54 @@ TEST_P(IkTest, TargetsNeedingAJointBeyondItsBoundReportJointLimit) {
   EXPECT_GT(r.error_m, opt.execution_tolerance_m);
 }
 
-INSTANTIATE_TEST_SUITE_P(Robots, IkTest, ::testing::Values("yam", "arx_x5"));
+INSTANTIATE_TEST_SUITE_P(Robots, IkTest, ::testing::Values("yam", "arx_x5", "kino"));
+
+// The redundant arm with the profile's null-space pull: a target reached from a seed far in the
+// null space stays reachable, and the pull moves the solution towards the middle of the ranges
+// without changing the pose.
+TEST(Ik, RedundantArmNullSpacePullKeepsThePose) {
+  const ArmModel m = load("kino");
+  IkScratch scratch;
+  IkOptions plain, pulled;
+  pulled.null_space_gain = 0.05;
+  std::mt19937 rng(8);
+  double plain_dist = 0.0, pulled_dist = 0.0;
+  int both = 0;
+  const Eigen::VectorXd mid = 0.5 * (m.limits().lower + m.limits().upper);
+  for (int i = 0; i < 300; ++i) {
+    const Eigen::VectorXd q = random_q(m, rng, 0.2);
+    Eigen::VectorXd seed = q;
+    seed[0] += 0.02;
+    const IkResult a = solve_ik(m, m.fk(q), seed, plain, scratch);
+    const IkResult b = solve_ik(m, m.fk(q), seed, pulled, scratch);
+    if (!a.accepted || !b.accepted) continue;
+    ++both;
+    const auto [em, er] = pose_residual(m, b.q, m.fk(q));
+    ASSERT_LE(em, pulled.execution_tolerance_m);
+    ASSERT_LE(er, pulled.execution_tolerance_rad);
+    plain_dist += (a.q - mid).norm();
+    pulled_dist += (b.q - mid).norm();
+  }
+  EXPECT_GE(both, 290);
+  EXPECT_LE(pulled_dist, plain_dist);
+}
+
+// A joint resting on its bound no longer stalls a redundant arm: the others take over. Kino's
+// elbow folded against its bound, the wrist pitch at its upper bound: a reachable pose near the
+// seed is solved.
+TEST(Ik, RedundantArmSolvesWithAJointOnItsBound) {
+  const ArmModel m = load("kino");
+  IkScratch scratch;
+  IkOptions opt;
+  Eigen::VectorXd seed = 0.5 * (m.limits().lower + m.limits().upper);
+  seed[5] = m.limits().upper[5];  // wrist pitch at its bound
+  Eigen::VectorXd q = seed;
+  q[5] = m.limits().upper[5] - 0.05;
+  q[1] += 0.1;
+  q[2] -= 0.1;
+  const IkResult r = solve_ik(m, m.fk(q), seed, opt, scratch);
+  EXPECT_TRUE(r.accepted) << r.error_m << " " << r.error_rad;
+}
 
 TEST(Ik, FailureNamesAreWireCodes) {
   EXPECT_EQ(to_string(IkFailure::ik_residual), "ik_residual");

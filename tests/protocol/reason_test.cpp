@@ -13,7 +13,7 @@ TEST(Reason, EveryCodeHasAUniqueWireNameAndDescription) {
     EXPECT_FALSE(describe(r).empty());
     EXPECT_TRUE(names.insert(std::string(to_string(r))).second) << to_string(r);
   }
-  EXPECT_EQ(names.size(), static_cast<size_t>(Reason::no_such_observation) + 1);
+  EXPECT_EQ(names.size(), static_cast<size_t>(Reason::one_arm_per_call) + 1);
   for (const char* required :
        {"unknown_tool", "malformed_json", "multiple_objects", "text_outside_object",
         "missing_field", "unexpected_field", "wrong_type", "non_finite", "zero_quaternion",

@@ -157,6 +157,7 @@ TEST(Request, EveryReasonCodeIsReachableFromAReply) {
       Reason::provider_error,       // not produced by any code today (see docs/protocol.md)
       Reason::human_in_workspace,   // agent/executor.cpp: a hand in the workspace, nothing moved
       Reason::no_such_observation,  // agent/executor.cpp: locate_point with an unseen step/camera
+      Reason::one_arm_per_call,     // agent/executor.cpp: both arms on a one-arm-per-call robot
   };
   for (Reason r : all_reasons())
     EXPECT_NE(reached.count(r), produced_elsewhere.count(r))

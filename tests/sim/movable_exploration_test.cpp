@@ -1,14 +1,16 @@
+// Movable Exploration (issue 14): the task file, seeded scenes on both sides, the pixel check
+// that no camera sees the bottle at reset, the scripted oracle on both sides, noop, and the
+// off-the-table rule.
 #include "gptpolicy/sim/tasks/movable_exploration.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cstdlib>
-#include <iostream>
+#include <map>
 
 #include "gptpolicy/agent/episode.hpp"
 #include "gptpolicy/providers/offline.hpp"
 #include "gptpolicy/robot/robot_profile.hpp"
-#include "gptpolicy/kinematics/ik.hpp"
 
 namespace gptpolicy::sim::tasks {
 namespace {
@@ -25,74 +27,150 @@ struct Scene {
   }
 };
 
-struct PrintObserver : agent::EpisodeObserver {
-  bool print = false;
-  void event(json e) override {
-    if (print && e.value("type", "") == "tool_result") {
-      const json& r = e["result"];
-      std::cerr << "RESULT " << r.value("tool", "?") << " " << r.value("status", "?") << " "
-                << r.value("message", "") << " sim " << e.value("sim_time_s", 0.0) << "\n";
-      if (r.contains("execution_feedback")) std::cerr << "   " << r["execution_feedback"].dump().substr(0, 600) << "\n";
-    }
-  }
+struct NullObserver : agent::EpisodeObserver {
+  void event(json) override {}
   void frame(int, const std::string&, const std::vector<std::uint8_t>&,
              agent::FrameSource) override {}
   void progress(const json&) override {}
   void usage(const json&) override {}
 };
 
-agent::EpisodeResult run_oracle(Scene& s, bool print = false) {
+agent::EpisodeResult run_oracle(Scene& s) {
   const auto oracle = s.task->make_oracle(s.robot);
   providers::ScriptedProvider p([&] { return oracle->next_reply(); });
-  PrintObserver obs;
-  obs.print = print;
+  NullObserver obs;
   return agent::EpisodeRunner(s.robot, p, obs,
                               {.instruction = s.task->instruction(), .max_decisions = 60})
       .run();
 }
 
-TEST(MovableExploration, DebugOracle) {
-  if (!std::getenv("KINO_DEBUG")) GTEST_SKIP();
-  Scene s(static_cast<std::uint32_t>(std::atoi(std::getenv("KINO_DEBUG"))));
-  const auto r = run_oracle(s, true);
-  const auto c = s.task->check(s.robot);
-  std::cerr << "outcome " << static_cast<int>(r.model_outcome) << " " << r.message << " " << c.details.dump() << "\n";
-  const mjModel* m = s.robot.model();
-  for (int i = 0; i < s.robot.data()->ncon; ++i) {
-    const auto& k = s.robot.data()->contact[i];
-    const char* a = mj_id2name(m, mjOBJ_BODY, m->geom_bodyid[k.geom1]);
-    const char* b = mj_id2name(m, mjOBJ_BODY, m->geom_bodyid[k.geom2]);
-    std::cerr << "contact " << (a ? a : "world") << " - " << (b ? b : "world") << " " << k.dist << "\n";
-  }
+int changed_pixels(const perception::Image& a, const perception::Image& b) {
+  int n = 0;
+  for (size_t i = 0; i + 2 < a.rgb.size(); i += 3)
+    n += a.rgb[i] != b.rgb[i] || a.rgb[i + 1] != b.rgb[i + 1] || a.rgb[i + 2] != b.rgb[i + 2];
+  return n;
 }
 
-}  // namespace
-}  // namespace gptpolicy::sim::tasks
-namespace gptpolicy::sim::tasks {
-namespace {
-TEST(MovableExploration, DebugIk) {
-  if (!std::getenv("KINO_IK")) GTEST_SKIP();
-  const auto p = robot::load_robot_profile("kino");
-  kinematics::IkScratch scratch;
-  Eigen::VectorXd q = p.home_joints;
-  const auto start = p.model.fk(q);
-  geometry::Pose target;
-  const double x = std::atof(std::getenv("KINO_IK")), z = std::getenv("KINO_Z") ? std::atof(std::getenv("KINO_Z")) : 0.0;
-  const double pitch = std::getenv("KINO_P") ? std::atof(std::getenv("KINO_P")) : M_PI / 2;
-  target.position = {x, 0.0, z};
-  // tool z pitched down by `pitch` from the base x axis, jaw along base y.
-  target.orientation = Eigen::AngleAxisd(M_PI / 2 + pitch, Eigen::Vector3d::UnitY()) *
-                       Eigen::Quaterniond::Identity();
-  for (int k = 1; k <= 100; ++k) {
-    geometry::Pose t = geometry::interpolate(start, target, k / 100.0);
-    const auto r = kinematics::solve_ik(p.model, t, q, p.motion.ik, scratch);
-    if (!r.accepted || k % 20 == 0) {
-      std::cerr << k << " acc " << r.accepted << " err " << r.error_m << " " << r.error_rad
-                << " q " << r.q.transpose() << " fail " << kinematics::to_string(r.failure) << "\n";
-      if (!r.accepted) break;
-    }
-    q = r.q;
+// Each camera's image with and without the bottle drawn (its geoms made fully transparent,
+// which MuJoCo does not draw): the pixels the bottle covers, per camera.
+std::map<std::string, int> bottle_pixels(Scene& s) {
+  auto* m = const_cast<mjModel*>(s.robot.model());
+  const auto with = s.robot.capture();
+  std::vector<std::pair<int, float>> saved;
+  for (const auto& g : MovableExplorationTask::bottle_geoms()) {
+    const int id = mj_name2id(m, mjOBJ_GEOM, g.c_str());
+    EXPECT_GE(id, 0) << g;
+    saved.emplace_back(id, m->geom_rgba[4 * id + 3]);
+    m->geom_rgba[4 * id + 3] = 0.0f;
   }
+  const auto without = s.robot.capture();
+  for (const auto& [id, a] : saved) m->geom_rgba[4 * id + 3] = a;
+  std::map<std::string, int> out;
+  for (size_t c = 0; c < with.size(); ++c)
+    out[with[c].camera] = changed_pixels(with[c].image, without[c].image);
+  return out;
 }
+
+TEST(MovableExploration, IsARoomTaskWithSelfHistoryAndAnOracle) {
+  const auto task = make_task("movable_exploration");
+  const auto& spec = dynamic_cast<const MovableExplorationTask&>(*task).spec();
+  EXPECT_EQ(task->info().scene, "room");
+  EXPECT_EQ(task->title(), "Movable Exploration");
+  EXPECT_TRUE(task->has_oracle());
+  EXPECT_TRUE(task->supports("self_history"));
+  EXPECT_NE(task->instruction_for("self_history"), task->instruction());
+  const auto& t = task->info().thresholds;
+  EXPECT_DOUBLE_EQ(t["rim_margin_m"].get<double>(), spec.rim_margin_m);
+  EXPECT_DOUBLE_EQ(t["off_table_drop_m"].get<double>(), spec.off_table_drop_m);
+  EXPECT_DOUBLE_EQ(t["lifted_m"].get<double>(), spec.lifted_m);
+  // A tabletop rig cannot build the room's objects into its own scene sensibly: the task and
+  // the profile name their scene, and the episode set-up compares them (episode_setup_test).
+  EXPECT_EQ(robot::load_robot_profile("yam").scene, "tabletop");
+}
+
+TEST(MovableExploration, SameSeedSameSceneAndBothSidesOccur) {
+  Scene a(3), b(3);
+  EXPECT_EQ(std::vector<double>(a.robot.data()->qpos, a.robot.data()->qpos + a.robot.model()->nq),
+            std::vector<double>(b.robot.data()->qpos, b.robot.data()->qpos + b.robot.model()->nq));
+  int left = 0;
+  for (std::uint32_t seed = 0; seed < 8; ++seed) {
+    Scene s(seed);
+    const auto bottle = s.robot.body("bottle").pose.position;
+    left += bottle.y() > 0;
+    EXPECT_NEAR(bottle.z(), 0.75, 0.003);  // standing on the table
+    EXPECT_FALSE(s.task->check(s.robot).success);
+    EXPECT_TRUE(s.task->check(s.robot).details["knocked_off_table"].empty());
+  }
+  EXPECT_GT(left, 0);
+  EXPECT_LT(left, 8);
+}
+
+// The issue's pixel check: at reset no camera sees any pixel of the bottle, at the live
+// resolution (1280 x 720); and the check can see it: the bottle put in front of the boxes is.
+TEST(MovableExploration, NoCameraSeesTheBottleAtReset) {
+  for (std::uint32_t seed = 0; seed < 6; ++seed) {
+    Scene s(seed, true, 1280, 720);
+    for (const auto& [camera, n] : bottle_pixels(s)) EXPECT_EQ(n, 0) << camera << " seed " << seed;
+  }
+  Scene s(0, true, 1280, 720);
+  geometry::Pose front = s.robot.body("bottle").pose;
+  front.position.x() = 1.04;  // in front of the wall
+  s.robot.set_body_pose("bottle", front);
+  int seen = 0;
+  for (const auto& [camera, n] : bottle_pixels(s)) seen += n;
+  EXPECT_GT(seen, 1000);
+}
+
+TEST(MovableExploration, TheOracleSucceedsOnBothSidesAndNoopDoesNot) {
+  for (std::uint32_t seed : {0u, 1u}) {
+    Scene s(seed);
+    const double side = s.robot.body("bottle").pose.position.y();
+    const auto r = run_oracle(s);
+    EXPECT_EQ(r.model_outcome, agent::ModelOutcome::done) << seed << " " << r.message;
+    const auto c = s.task->check(s.robot);
+    EXPECT_TRUE(c.success) << seed << " " << c.details.dump();
+    EXPECT_DOUBLE_EQ(c.progress, 1.0);
+    // Independently of the checker: the bottle's base in the basket's inner footprint.
+    const auto k = s.robot.body("basket").pose;
+    const Eigen::Vector3d local =
+        k.orientation.conjugate() * (s.robot.body("bottle").pose.position - k.position);
+    EXPECT_LT(std::abs(local.x()), 0.094);
+    EXPECT_LT(std::abs(local.y()), 0.144);
+    EXPECT_LT(local.z(), 0.04);
+    if (seed == 0) {
+      EXPECT_NE(side > 0, Scene(1).robot.body("bottle").pose.position.y() > 0);
+    }
+  }
+  Scene idle(0);
+  providers::ScriptedProvider noop([] {
+    return std::string(R"({"name": "done", "arguments": {"summary": "nothing", "hindsight": ""}})");
+  });
+  NullObserver obs;
+  agent::EpisodeRunner(idle.robot, noop, obs, {.instruction = "x", .max_decisions = 3}).run();
+  EXPECT_FALSE(idle.task->check(idle.robot).success);
+}
+
+TEST(MovableExploration, KnockingABoxOffTheTableFailsTheTask) {
+  Scene s(0);
+  const geometry::Pose original = s.robot.body("box_b").pose;
+  geometry::Pose floor = original;
+  floor.position = {0.8, 0.6, 0.2};
+  s.robot.set_body_pose("box_b", floor);
+  // The bottle set into the basket by hand: otherwise a success.
+  const auto k = s.robot.body("basket").pose;
+  geometry::Pose in = k;
+  in.position += k.orientation * Eigen::Vector3d(0.0, 0.05, 0.011);
+  s.robot.set_body_pose("bottle", in);
+  s.robot.hold(0.3);
+  const auto c = s.task->check(s.robot);
+  EXPECT_FALSE(c.success);
+  EXPECT_EQ(c.details["knocked_off_table"], json::array({"box_b"}));
+  EXPECT_TRUE(c.details["bottle_over_basket"].get<bool>());
+  // Put back on the table, the same scene succeeds.
+  s.robot.set_body_pose("box_b", original);
+  s.robot.hold(0.3);
+  EXPECT_TRUE(s.task->check(s.robot).success) << s.task->check(s.robot).details.dump();
+}
+
 }  // namespace
 }  // namespace gptpolicy::sim::tasks

@@ -250,6 +250,22 @@ Plan parse_plan(const std::string& text, const std::string& path) {
   plan.max_decisions = static_cast<int>(
       c.integer(c.member(source, "", "max_decisions"), "max_decisions", 1, 100000));
   if (const auto it = source.find("robot"); it != source.end()) plan.robot = c.string(*it, "robot");
+  // Every task must be set in the robot's scene (the tabletop rigs, the mobile room).
+  {
+    std::string scene = "tabletop";
+    try {
+      scene = robot::load_robot_profile(plan.robot).scene;
+    } catch (const std::exception& e) {
+      c.fail("robot", e.what());
+    }
+    for (std::size_t i = 0; i < plan.tasks.size(); ++i) {
+      const auto task = sim::make_task(plan.tasks[i].id);
+      if (task->info().scene != scene)
+        c.fail("tasks[" + std::to_string(i) + "].id",
+               "task " + plan.tasks[i].id + " is set in the " + task->info().scene +
+                   " scene, robot " + plan.robot + " in the " + scene + " scene");
+    }
+  }
   if (const auto it = source.find("stop_on_success"); it != source.end()) {
     if (!it->is_boolean())
       c.fail("stop_on_success", std::string("must be a boolean, not ") + it->type_name());
