@@ -3,6 +3,7 @@
 #include <benchmark/benchmark.h>
 
 #include <kdl/chainiksolverpos_lma.hpp>
+#include <map>
 #include <random>
 
 #include "gptpolicy/kinematics/kdl_chain.hpp"
@@ -38,51 +39,64 @@ struct IkCase {
   Eigen::VectorXd seed;
 };
 
-const std::vector<IkCase>& ik_cases() {
-  static const std::vector<IkCase> cases = [] {
-    const auto& m = yam().model;
-    std::mt19937 rng(42);
-    std::normal_distribution<double> n(0.0, 1.0);
-    std::vector<IkCase> out;
-    for (int i = 0; i < 4096; ++i) {
-      Eigen::VectorXd q(6);
-      for (int k = 0; k < 6; ++k)
-        q[k] = std::uniform_real_distribution<double>(m.limits().lower[k] + 0.1,
-                                                      m.limits().upper[k] - 0.1)(rng);
-      Eigen::VectorXd seed = q;
-      for (int k = 0; k < 6; ++k) seed[k] += 0.01 * n(rng);
-      out.push_back({m.fk(q), seed.cwiseMax(m.limits().lower).cwiseMin(m.limits().upper)});
-    }
-    return out;
-  }();
+// Arg 0: YAM's 6-joint arm; 1: Morphi Kino's 7-joint arm (issue 14) with its profile's IK options.
+const robot::RobotProfile& ik_profile(int robot) {
+  static const robot::RobotProfile kino = robot::load_robot_profile("kino");
+  return robot == 1 ? kino : yam();
+}
+
+const std::vector<IkCase>& ik_cases(int robot) {
+  static std::map<int, std::vector<IkCase>> all;
+  auto& cases = all[robot];
+  if (!cases.empty()) return cases;
+  const auto& m = ik_profile(robot).model;
+  const int dof = m.dof();
+  std::mt19937 rng(42);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int i = 0; i < 4096; ++i) {
+    Eigen::VectorXd q(dof);
+    for (int k = 0; k < dof; ++k)
+      q[k] = std::uniform_real_distribution<double>(m.limits().lower[k] + 0.1,
+                                                    m.limits().upper[k] - 0.1)(rng);
+    Eigen::VectorXd seed = q;
+    for (int k = 0; k < dof; ++k) seed[k] += 0.01 * n(rng);
+    cases.push_back({m.fk(q), seed.cwiseMax(m.limits().lower).cwiseMin(m.limits().upper)});
+  }
   return cases;
 }
 
 void BM_IkDampedLeastSquares(benchmark::State& state) {
-  const auto& m = yam().model;
-  const auto& cases = ik_cases();
+  const int robot = static_cast<int>(state.range(0));
+  const auto& prof = ik_profile(robot);
+  const auto& m = prof.model;
+  const auto& cases = ik_cases(robot);
   kinematics::IkScratch scratch;
   size_t i = 0, ok = 0, n = 0;
   for (auto _ : state) {
     const auto& c = cases[i++ % cases.size()];
-    const auto r = kinematics::solve_ik(m, c.target, c.seed, yam().motion.ik, scratch);
+    const auto r = kinematics::solve_ik(m, c.target, c.seed, prof.motion.ik, scratch);
     ok += r.accepted;
     ++n;
   }
+  state.SetLabel(prof.name);
   state.counters["success"] = static_cast<double>(ok) / static_cast<double>(n);
   state.counters["failures"] = static_cast<double>(n - ok);
   state.counters["solves"] = static_cast<double>(n);
 }
-BENCHMARK(BM_IkDampedLeastSquares);
+BENCHMARK(BM_IkDampedLeastSquares)->Arg(0)->Arg(1);
 
 void BM_IkKdlLma(benchmark::State& state) {
-  const auto& m = yam().model;
-  const auto& cases = ik_cases();
+  const int robot = static_cast<int>(state.range(0));
+  const auto& prof = ik_profile(robot);
+  const auto& m = prof.model;
+  const auto& cases = ik_cases(robot);
+  const double tol_m = prof.motion.ik.execution_tolerance_m;
+  const double tol_rad = prof.motion.ik.execution_tolerance_rad;
   // Same numerical tolerances; LMA weighs rotation like ours (0.2 m per rad).
   Eigen::Matrix<double, 6, 1> w;
   w << 1, 1, 1, 0.2, 0.2, 0.2;
   KDL::ChainIkSolverPos_LMA lma(kdl_chain(m), w, 1e-5, 100);
-  KDL::JntArray seed(6), out(6);
+  KDL::JntArray seed(m.dof()), out(m.dof());
   size_t i = 0, ok = 0, n = 0;
   for (auto _ : state) {
     const auto& c = cases[i++ % cases.size()];
@@ -94,14 +108,15 @@ void BM_IkKdlLma(benchmark::State& state) {
     lma.CartToJnt(seed, f, out);
     // KDL's LMA knows no joint bounds: count success as within tolerance and within bounds.
     const auto [em, er] = kinematics::pose_residual(m, out.data, p);
-    ok += em <= 0.002 && er <= 0.0174533 && m.within_limits(out.data);
+    ok += em <= tol_m && er <= tol_rad && m.within_limits(out.data);
     ++n;
   }
+  state.SetLabel(prof.name);
   state.counters["success"] = static_cast<double>(ok) / static_cast<double>(n);
   state.counters["failures"] = static_cast<double>(n - ok);
   state.counters["solves"] = static_cast<double>(n);
 }
-BENCHMARK(BM_IkKdlLma);
+BENCHMARK(BM_IkKdlLma)->Arg(0)->Arg(1);
 
 void BM_PlanBimanualMoveTo30cm(benchmark::State& state) {
   const auto& prof = yam();

@@ -51,3 +51,8 @@ target_link_options(fuzz_triangulation_input PRIVATE -fsanitize=fuzzer,address,u
 add_executable(fuzz_mcp_message mcp_message_fuzzer.cpp)
 target_link_libraries(fuzz_mcp_message PRIVATE gptpolicy_mcp)
 target_link_options(fuzz_mcp_message PRIVATE -fsanitize=fuzzer,address,undefined)
+
+# Embodiment profile files, the mobile body's section included (issue 14).
+add_executable(fuzz_robot_profile robot_profile_fuzzer.cpp)
+target_link_libraries(fuzz_robot_profile PRIVATE gptpolicy_robot)
+target_link_options(fuzz_robot_profile PRIVATE -fsanitize=fuzzer,address,undefined)

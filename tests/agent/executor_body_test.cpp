@@ -62,15 +62,19 @@ TEST(ExecutorBody, TheBaseDoesNotDriveIntoTheTable) {
 TEST(ExecutorBody, LimitsAreRefusedWithTheirRanges) {
   Kino k;
   const auto far = k.call("move_base", {{"forward_m", -1.2}, {"left_m", 1.2}, {"turn_rad", 0.0}});
+  ASSERT_TRUE(far.result.rejection);
   EXPECT_EQ(far.result.rejection->reason, protocol::Reason::out_of_range);
   const auto spin = k.call("move_base", {{"forward_m", 0.0}, {"left_m", 0.0}, {"turn_rad", 3.0}});
+  ASSERT_TRUE(spin.result.rejection);
   EXPECT_EQ(spin.result.rejection->reason, protocol::Reason::out_of_range);
   const auto head = k.call("turn_head", {{"pan_rad", 2.0}, {"tilt_rad", 0.0}});
   ASSERT_EQ(head.result.status, protocol::ResultStatus::rejected);
+  ASSERT_TRUE(head.result.rejection);
   EXPECT_EQ(head.result.rejection->reason, protocol::Reason::out_of_range);
   EXPECT_EQ(head.result.rejection->field, "arguments.pan_rad");
   EXPECT_NE(head.result.rejection->message.find("[-1.2"), std::string::npos);
   const auto waist = k.call("move_waist", {{"pitch_rad", -0.5}});
+  ASSERT_TRUE(waist.result.rejection);
   EXPECT_EQ(waist.result.rejection->reason, protocol::Reason::out_of_range);
   // Within range they move the head and the waist, not the base.
   const auto b0 = k.base();
@@ -97,8 +101,10 @@ TEST(ExecutorBody, OneArmPerCall) {
                  {"right", {{"pose_xyzquat", geometry::to_xyzquat(tcp[1].tcp)}}}};
   const auto both = k.call("move_to", {{"target", target}});
   ASSERT_EQ(both.result.status, protocol::ResultStatus::rejected);
+  ASSERT_TRUE(both.result.rejection);
   EXPECT_EQ(both.result.rejection->reason, protocol::Reason::one_arm_per_call);
   const auto grip = k.call("set_gripper", {{"positions", {{"left", 0.5}, {"right", 0.5}}}});
+  ASSERT_TRUE(grip.result.rejection);
   EXPECT_EQ(grip.result.rejection->reason, protocol::Reason::one_arm_per_call);
   EXPECT_EQ(k.call("set_gripper", {{"positions", {{"left", 0.5}, {"right", nullptr}}}})
                 .result.status,
@@ -121,6 +127,30 @@ TEST(ExecutorBody, ArmTargetsAreInTheMovedBaseFrame) {
   const Eigen::Vector3d world(k.robot.data()->site_xpos + 3 * site);
   const auto base = k.robot.body("left_base").pose;
   EXPECT_LT((base.transform(target.position) - world).norm(), 0.004);
+}
+
+// The plan checks use the moved mounts: an arm-frame target in free space before the base drives
+// up to the table lies inside the table top after it, and check_path then refuses it.
+TEST(ExecutorBody, ArmPlansAreCheckedAtTheMovedMounts) {
+  Kino k;
+  geometry::Pose target = k.robot.measure()[0].tcp;
+  target.position = {0.62, 0.0, -0.38};  // 0.65 m ahead of the shoulder, below the table top
+  const json request = {{"poses", json::array({{{"left", {{"pose_xyzquat", geometry::to_xyzquat(target)}}},
+                                                {"right", nullptr}}})}};
+  const auto before = k.call("check_path", request);
+  ASSERT_EQ(before.result.status, protocol::ResultStatus::answered)
+      << build_feedback(before.result).dump();
+  ASSERT_FALSE(before.result.result["would_be_refused"].get<bool>())
+      << before.result.result.dump();
+  ASSERT_EQ(k.call("move_base", {{"forward_m", 0.5}, {"left_m", 0.0}, {"turn_rad", 0.0}})
+                .result.status,
+            protocol::ResultStatus::executed);
+  // The same request in the arm's frame: now 1.15 m from the room's origin, in the table.
+  const auto after = k.call("check_path", request);
+  ASSERT_EQ(after.result.status, protocol::ResultStatus::answered)
+      << build_feedback(after.result).dump();
+  EXPECT_TRUE(after.result.result["would_be_refused"].get<bool>()) << after.result.result.dump();
+  EXPECT_EQ(after.result.result["failure"]["body_b"], "scene/table");
 }
 
 }  // namespace

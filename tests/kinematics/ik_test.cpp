@@ -154,24 +154,34 @@ TEST(Ik, RedundantArmNullSpacePullKeepsThePose) {
     pulled_dist += (b.q - mid).norm();
   }
   EXPECT_GE(both, 290);
-  EXPECT_LE(pulled_dist, plain_dist);
+  EXPECT_LT(pulled_dist, 0.99 * plain_dist);  // the pull does move towards mid-range
 }
 
-// A joint resting on its bound no longer stalls a redundant arm: the others take over. Kino's
-// elbow folded against its bound, the wrist pitch at its upper bound: a reachable pose near the
-// seed is solved.
-TEST(Ik, RedundantArmSolvesWithAJointOnItsBound) {
+// A joint resting on its bound no longer stalls a redundant arm: with the joint taken out of the
+// step, the others solve targets that the clamped solver leaves unsolved. Seeds put one random
+// joint on a bound, and the target lies where the unconstrained step would push it further out.
+TEST(Ik, RedundantArmReleasesJointsRestingOnABound) {
   const ArmModel m = load("kino");
   IkScratch scratch;
-  IkOptions opt;
-  Eigen::VectorXd seed = 0.5 * (m.limits().lower + m.limits().upper);
-  seed[5] = m.limits().upper[5];  // wrist pitch at its bound
-  Eigen::VectorXd q = seed;
-  q[5] = m.limits().upper[5] - 0.05;
-  q[1] += 0.1;
-  q[2] -= 0.1;
-  const IkResult r = solve_ik(m, m.fk(q), seed, opt, scratch);
-  EXPECT_TRUE(r.accepted) << r.error_m << " " << r.error_rad;
+  IkOptions released, clamped;
+  clamped.release_bound_joints = false;
+  std::mt19937 rng(12);
+  int with = 0, without = 0;
+  const int trials = 400;
+  for (int t = 0; t < trials; ++t) {
+    Eigen::VectorXd q = random_q(m, rng, 0.3);
+    const int j = std::uniform_int_distribution<int>(0, 6)(rng);
+    const bool upper = std::uniform_int_distribution<int>(0, 1)(rng) == 1;
+    Eigen::VectorXd seed = q;
+    seed[j] = upper ? m.limits().upper[j] : m.limits().lower[j];
+    // The target: the seed's pose moved as joint j would move past its bound, by 0.1 rad.
+    Eigen::VectorXd past = seed;
+    past[j] += upper ? 0.1 : -0.1;
+    const geometry::Pose target = m.fk(past);
+    with += solve_ik(m, target, seed, released, scratch).accepted;
+    without += solve_ik(m, target, seed, clamped, scratch).accepted;
+  }
+  EXPECT_GT(with, without + trials / 20) << with << " vs " << without;
 }
 
 TEST(Ik, FailureNamesAreWireCodes) {

@@ -75,6 +75,56 @@ TEST(KinoPlanning, SuccessiveSamplesStayUnderTheStepBound) {
   }
 }
 
+// A bound one sample exceeds but its bisection keeps: accepted, with the sub-samples in the
+// plan (more samples than without the bound) and every successive pair under the bound.
+TEST(KinoPlanning, BisectedStepsKeepABoundOneSampleWouldBreak) {
+  KinoPlanner k;
+  geometry::Pose t = k.home();
+  t.position += Eigen::Vector3d(0.03, 0.0, 0.02);
+  MotionSettings free = k.p.motion;
+  free.max_joint_step_rad = 0.0;
+  const Plan plain = k.plan(t, &free);
+  ASSERT_TRUE(plain.accepted);
+  double largest = 0.0;
+  const auto& pj = plain.arms[0].joints;
+  for (size_t s = 1; s < pj.size(); ++s)
+    largest = std::max(largest, (pj[s] - pj[s - 1]).cwiseAbs().maxCoeff());
+  MotionSettings tight = k.p.motion;
+  tight.max_joint_step_rad = 0.6 * largest;  // the largest step needs a bisection
+  const Plan bisected = k.plan(t, &tight);
+  ASSERT_TRUE(bisected.accepted) << bisected.rejection->message;
+  const auto& bj = bisected.arms[0].joints;
+  EXPECT_GT(bj.size(), pj.size());
+  for (size_t s = 1; s < bj.size(); ++s)
+    ASSERT_LT((bj[s] - bj[s - 1]).cwiseAbs().maxCoeff(), tight.max_joint_step_rad) << s;
+  const auto& times = bisected.arms[0].times;
+  for (size_t s = 1; s < times.size(); ++s) ASSERT_GT(times[s], times[s - 1]);
+}
+
+// Large turns: every sample-to-sample rot6d component change is within the 0.02 step, although
+// the components move non-linearly along the SLERP (the endpoint difference alone under-counts).
+TEST(KinoSampling, EverySampleOfALargeTurnIsWithinTheComponentStep) {
+  SamplingLimits l;
+  l.per_axis_rot6d = true;
+  l.translation_step_m = 0.003;
+  l.rotation_step_rot6d = 0.02;
+  l.rate_hz = 10;
+  for (double angle : {0.5, 1.57, 2.5}) {
+    const geometry::Pose a = at(0, 0, 0);
+    const geometry::Pose b =
+        at(0, 0, 0, Eigen::Quaterniond(Eigen::AngleAxisd(angle, Eigen::Vector3d(1, 1, 0).normalized())));
+    const int n = segment_sample_count(a, b, l);
+    const auto samples = sample_segment(a, b, n);
+    auto prev = rot6d(a.orientation);
+    for (const auto& s : samples) {
+      const auto c = rot6d(s.orientation);
+      ASSERT_LE((c - prev).cwiseAbs().maxCoeff(), 0.02 * (1 + 1e-6)) << angle;
+      prev = c;
+    }
+    EXPECT_LE(n, static_cast<int>(std::ceil(angle / 0.02)));
+  }
+}
+
 TEST(KinoPlanning, AStepBoundTheArmCannotKeepIsRefused) {
   KinoPlanner k;
   MotionSettings tight = k.p.motion;

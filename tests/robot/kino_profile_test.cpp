@@ -65,12 +65,13 @@ TEST(KinoProfile, BodyJointsAndMountsComeFromTheUrdf) {
   EXPECT_DOUBLE_EQ(b.joints[3].lower, -0.1);
   EXPECT_DOUBLE_EQ(b.joints[3].upper, 0.6);
   EXPECT_DOUBLE_EQ(b.joints[5].home, 0.45);
-  // The mounts at home are the profile's arm poses; the chains follow the body.
+  // The mounts at home: the shoulders at (0.03, +-0.22) and 0.42 + 0.68 m up (the docs' table),
+  // level; the chains follow the body.
   Eigen::VectorXd q = b.home();
   for (size_t a = 0; a < 2; ++a) {
     const auto m = b.mount(a, q);
-    EXPECT_LT((m.position - p.arms[a].base_in_world.position).norm(), 1e-12);
-    EXPECT_NEAR(m.position.y(), a == 0 ? 0.22 : -0.22, 1e-12);  // left is slot 0
+    EXPECT_LT((m.position - Eigen::Vector3d(0.03, a == 0 ? 0.22 : -0.22, 1.10)).norm(), 1e-12);
+    EXPECT_LT(geometry::angle_between(m.orientation, Eigen::Quaterniond::Identity()), 1e-12);
   }
   q[0] = 1.0, q[1] = -0.5, q[2] = M_PI / 2;  // drive and turn left
   const auto moved = b.mount(0, q);
@@ -106,10 +107,30 @@ TEST(KinoProfile, BrokenBodySectionsNameTheField) {
   EXPECT_NE(load_error(R"({"extends": "kino", "body": {"home": {"waist": 2.0}}})")
                 .find("body.home.waist"),
             std::string::npos);
-  EXPECT_NE(load_error(R"({"extends": "kino", "body": {"attach_link": "no_link"}})").find("body"),
+  EXPECT_NE(load_error(R"({"extends": "kino", "body": {"attach_link": "no_link"}})")
+                .find("has no chain from \"world\" to \"no_link\""),
             std::string::npos);
   EXPECT_NE(load_error(R"({"extends": "kino", "arms": {"left": {"base_link": "nowhere"}}})")
-                .find("body"),
+                .find("to \"nowhere\""),
+            std::string::npos);
+  // Arms must hang from the attach link with no joint between (else their mount is not fixed).
+  EXPECT_NE(load_error(R"({"extends": "kino", "body": {"attach_link": "base_link"}})")
+                .find("arms.left.base_link"),
+            std::string::npos);
+  EXPECT_NE(load_error(R"({"extends": "kino", "body": {"home": {"head_tlt": 0.2}}})")
+                .find("body.home.head_tlt"),
+            std::string::npos);
+  EXPECT_NE(load_error(R"({"extends": "kino", "motion": {"joint_velocity_limit_radps": 0.3}})")
+                .find("cannot both be given"),
+            std::string::npos);
+  EXPECT_NE(load_error(R"({"extends": "kino", "body": {"self_obstacles": [{"name": "table", "shape": "sphere", "pose_xyzquat": [0,0,1,0,0,0,1], "radius_m": 0.1}]}})")
+                .find("already an obstacle"),
+            std::string::npos);
+  // A fixed rig cannot offer the body tools, nor drop its acceleration limits.
+  EXPECT_NE(load_error(R"({"extends": "yam", "tools": ["move_base"]})").find("needs a \"body\""),
+            std::string::npos);
+  EXPECT_NE(load_error(R"({"extends": "yam", "motion": {"joint_jerk_limit_radps3": null}})")
+                .find("motion.joint_jerk_limit_radps3"),
             std::string::npos);
   EXPECT_NE(load_error(R"({"extends": "kino", "motion": {"sampling_metric": "manhattan"}})")
                 .find("motion.sampling_metric"),

@@ -161,5 +161,55 @@ TEST(KinoModel, BackendRefusesBodyReferencesItMustNotFollow) {
   EXPECT_FALSE(yam.measure_body());
 }
 
+// The backend's own 30 s playback cap: a plan (accepted, slow and otherwise valid) whose motion
+// would play longer is refused before anything moves; the same plan shortened plays.
+TEST(KinoModel, PlaybackLongerThanTheCapIsRefused) {
+  auto robot = make_kino();
+  const auto& p = robot.profile();
+  const auto plan_of = [&](double seconds) {
+    motion::Plan plan;
+    plan.accepted = true;
+    plan.final_hold_s = p.motion.final_hold_s;
+    plan.duration_s = seconds;
+    for (const auto& arm : p.arms) {
+      motion::ArmPlan a;
+      a.arm = arm.name;
+      a.moves = arm.name == "left";
+      if (a.moves) {
+        const int n = static_cast<int>(seconds * 10);
+        for (int k = 0; k <= n; ++k) {
+          a.times.push_back(seconds * k / n);
+          Eigen::VectorXd q = p.home_joints;
+          q[0] += 0.002 * k / n;  // far below every rate limit
+          a.joints.push_back(q);
+        }
+      }
+      plan.arms.push_back(a);
+    }
+    return plan;
+  };
+  const auto before = robot.measure()[0].joint_pos;
+  const auto refused = robot.execute(plan_of(31.0));
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(refused.error().code, "invalid_trajectory");
+  EXPECT_NE(refused.error().message.find("playback cap"), std::string::npos);
+  EXPECT_LT((robot.measure()[0].joint_pos - before).cwiseAbs().maxCoeff(), 1e-3);
+  // A jump of 0.2 rad between two samples (slow enough for the rate limits) breaks the 0.15 rad
+  // step bound, which the backend checks again whoever planned: refused, nothing moves.
+  motion::Plan jump = plan_of(2.0);
+  for (size_t k = 10; k < jump.arms[0].joints.size(); ++k) jump.arms[0].joints[k][1] += 0.2;
+  jump.arms[0].times.assign(jump.arms[0].joints.size(), 0.0);
+  for (size_t k = 0; k < jump.arms[0].times.size(); ++k) jump.arms[0].times[k] = 1.2 * k;
+  jump.duration_s = jump.arms[0].times.back();
+  const auto stepped = robot.execute(jump);
+  ASSERT_FALSE(stepped);
+  EXPECT_NE(stepped.error().message.find("step bound"), std::string::npos)
+      << stepped.error().message;
+  const auto played = robot.execute(plan_of(2.0));
+  ASSERT_TRUE(played) << played.error().message;
+  EXPECT_EQ(played->arms[0].settle.method, motion::SettleMethod::final_hold);
+  EXPECT_EQ(played->arms[0].settle.samples, 10);  // the hold's 10 reads at 10 Hz
+}
+
 }  // namespace
 }  // namespace gptpolicy::sim

@@ -78,8 +78,9 @@ EpisodeRunner::EpisodeRunner(robot::Robot& robot, providers::Provider& provider,
 
 std::string episode_system_prompt(const protocol::ToolCatalog& catalog,
                                   const std::vector<std::string>& optional_tools,
-                                  bool simulator_depth) {
+                                  bool simulator_depth, const std::string& embodiment_note) {
   std::string prompt = context::load_system_prompt();
+  if (!embodiment_note.empty()) prompt += "\n\n" + embodiment_note;
   for (const auto& name : optional_tools)
     if (const auto* tool = catalog.find(name))
       prompt += "\n\nThis run also offers the tool " + name + ": " + tool->description;
@@ -223,7 +224,8 @@ bool EpisodeRunner::stop_if_interrupted(Loop& loop) {
 
 void EpisodeRunner::begin(Loop& loop) {
   loop.conversation.system =
-      episode_system_prompt(catalog_, options_.optional_tools, options_.simulator_depth);
+      episode_system_prompt(catalog_, options_.optional_tools, options_.simulator_depth,
+                            robot_.profile().prompt_note);
   loop.conversation.tools = catalog_.to_json();
   context::ReferenceFit fit;
   if (!options_.references.empty()) {

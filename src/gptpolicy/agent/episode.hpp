@@ -91,10 +91,12 @@ struct EpisodeResult {
 
 //! The system instructions of an episode: the prompt (assets/prompts/system.md, which names the
 //! seven tools), plus a line per optional tool the run offers, with its description, and a line
-//! saying that locate_point also reads depth when the run has simulator depth.
+//! saying that locate_point also reads depth when the run has simulator depth; the profile's
+//! embodiment note (its "prompt_note": a mobile robot's cameras and body) after the prompt.
 std::string episode_system_prompt(const protocol::ToolCatalog& catalog,
                                   const std::vector<std::string>& optional_tools,
-                                  bool simulator_depth = false);
+                                  bool simulator_depth = false,
+                                  const std::string& embodiment_note = "");
 
 class EpisodeRunner {
  public:

@@ -817,7 +817,8 @@ json EpisodeSetup::protocol_json() const {
   const auto& catalog =
       protocol::ToolCatalog::builtin(protocol::Embodiment::bimanual, config_.optional_tools);
   return {{"system",
-           episode_system_prompt(catalog, config_.optional_tools, config_.plain.simulator_depth)},
+           episode_system_prompt(catalog, config_.optional_tools, config_.plain.simulator_depth,
+                                 config_.profile.prompt_note)},
           {"tools", catalog.to_json()},
           {"instruction", config_.instruction},
           {"context", config_.plain.context},

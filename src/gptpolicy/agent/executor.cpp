@@ -675,28 +675,44 @@ Execution Executor::body_motion(const protocol::MoveBody& b, const std::string& 
               {"time_s", contact->sample / body.rate_hz},
               {"limit", settings.min_separation_m}}};
     }
-    if (!hit) {
+    // The head turns inside the head obstacle and moves no arm: nothing else to check for it.
+    if (!hit && b.part != Part::head) {
       auto& model = safety_->mutable_model();
       std::vector<Eigen::VectorXd> q;
       for (const auto& s : robot_.measure()) q.push_back(s.joint_pos);
       std::vector<geometry::Pose> mounts(profile.arms.size());
       safety::CollisionScratch scratch;
+      // The arms riding along and the robot's own torso and head, against the scene. A pair
+      // already closer than the margin at the start (a hand resting near the table) refuses
+      // only a motion that brings it closer still.
+      double arm_start = INFINITY, body_start = INFINITY;
       for (size_t k = 0; k < plan.samples.size() && !hit; ++k) {
         for (size_t a = 0; a < mounts.size(); ++a) mounts[a] = body.mount(a, plan.samples[k]);
         model.set_mounts(mounts);
         const auto sep = model.separation(q, settings.near_miss_m, scratch);
         const bool zone = sep.fingertip_zone.valid && sep.fingertip_zone.distance_m < 0.0;
-        if ((sep.arm_scene.valid && sep.arm_scene.distance_m < settings.min_separation_m) ||
-            zone) {
-          const auto& s = zone ? sep.fingertip_zone : sep.arm_scene;
-          hit = {s.distance_m <= 0.0 ? safety::SafetyRejectionReason::collision
-                                     : safety::SafetyRejectionReason::clearance,
-                 {{"body_a", s.a.name},
-                  {"body_b", s.b.name},
-                  {"distance_m", s.distance_m},
+        const safety::Separation* arm = zone ? &sep.fingertip_zone
+                                        : sep.arm_scene.valid ? &sep.arm_scene
+                                                              : nullptr;
+        const auto own = model.body_scene_separation();
+        const safety::Separation* worst = nullptr;
+        if (k == 0) {
+          arm_start = arm ? arm->distance_m : INFINITY;
+          body_start = own.valid ? own.distance_m : INFINITY;
+        }
+        const double arm_limit = zone ? 0.0 : settings.min_separation_m;
+        if (arm && arm->distance_m < arm_limit && arm->distance_m < arm_start - 1e-4) worst = arm;
+        if (own.valid && own.distance_m < settings.min_separation_m &&
+            own.distance_m < body_start - 1e-4)
+          worst = &own;
+        if (worst)
+          hit = {worst->distance_m <= 0.0 ? safety::SafetyRejectionReason::collision
+                                          : safety::SafetyRejectionReason::clearance,
+                 {{"body_a", worst->a.name},
+                  {"body_b", worst->b.name},
+                  {"distance_m", worst->distance_m},
                   {"time_s", k / body.rate_hz},
                   {"limit", settings.min_separation_m}}};
-        }
       }
       sync_mounts();
     }
@@ -722,6 +738,9 @@ Execution Executor::body_motion(const protocol::MoveBody& b, const std::string& 
   sync_mounts();
   if (report) {
     out.result.result = summary;
+    if (!report->settled)
+      out.result.result["message"] =
+          "the body did not settle on the target within 1 s; see execution_feedback";
     out.result.execution_feedback = report->to_json();
     return out;
   }

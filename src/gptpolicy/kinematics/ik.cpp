@@ -86,7 +86,7 @@ IkResult solve_ik(const ArmModel& model, const geometry::Pose& target, const Eig
       a.diagonal().array() += lambda;
       auto ldlt = a.ldlt();
       Eigen::VectorXd dq = jac.transpose() * ldlt.solve(e);
-      if (n > 6) {
+      if (n > 6 && (opt.release_bound_joints || opt.null_space_gain > 0.0)) {
         // A redundant arm: a joint resting on a bound that the step would push further out is
         // taken out of the Jacobian, so the others take over its share (clamped, it would stall
         // the descent with the arm folded against that bound).
@@ -96,7 +96,7 @@ IkResult solve_ik(const ArmModel& model, const geometry::Pose& target, const Eig
         for (int pass = 0; pass < n; ++pass) {
           bool blocked = false;
           for (int i = 0; i < n; ++i) {
-            if (jl.col(i).isZero(0.0)) continue;
+            if (!opt.release_bound_joints || jl.col(i).isZero(0.0)) continue;
             const bool low = res.q[i] <= lim.lower[i] + 1e-9 && dq[i] < 0.0;
             const bool high = res.q[i] >= lim.upper[i] - 1e-9 && dq[i] > 0.0;
             if (low || high) jl.col(i).setZero(), z[i] = 0.0, blocked = true;

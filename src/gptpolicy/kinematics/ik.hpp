@@ -22,6 +22,9 @@ struct IkOptions {
   //! the middle of the joint ranges within the Jacobian's null space, so the elbow keeps away
   //! from its limits without disturbing the TCP. 0: minimum-norm steps only.
   double null_space_gain = 0.0;
+  //! Redundant arms: a joint resting on a bound that a step would push further out is taken
+  //! out of that step's Jacobian, so the other joints take over its share.
+  bool release_bound_joints = true;
 };
 
 //! Why IK produced no acceptable solution.

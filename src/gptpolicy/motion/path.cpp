@@ -10,11 +10,28 @@ namespace {
 int ceil_count(double x) { return static_cast<int>(std::ceil(x - 1e-9)); }
 
 // The per-axis / rot6d count: the largest axis change over its step, the largest component
-// change over its step.
+// change over its step. The components change non-linearly along the SLERP, so the count is
+// raised until every sample-to-sample component change is within the step (a component moves
+// at most as fast as the angle, so angle / step samples always suffice).
 int per_axis_count(const geometry::Pose& from, const geometry::Pose& to, const SamplingLimits& l) {
   const double dp = (to.position - from.position).cwiseAbs().maxCoeff();
   const double dr = (rot6d(to.orientation) - rot6d(from.orientation)).cwiseAbs().maxCoeff();
-  return std::max(ceil_count(dp / l.translation_step_m), ceil_count(dr / l.rotation_step_rot6d));
+  const int position = ceil_count(dp / l.translation_step_m);
+  int n = std::max(position, ceil_count(dr / l.rotation_step_rot6d));
+  const int bound = std::max(n, ceil_count(geometry::rotation_distance(from, to) /
+                                           l.rotation_step_rot6d));
+  while (n < bound) {
+    double worst = 0.0;
+    Eigen::Matrix<double, 6, 1> prev = rot6d(from.orientation);
+    for (int k = 1; k <= n; ++k) {
+      const auto c = rot6d(geometry::interpolate(from, to, static_cast<double>(k) / n).orientation);
+      worst = std::max(worst, (c - prev).cwiseAbs().maxCoeff());
+      prev = c;
+    }
+    if (worst <= l.rotation_step_rot6d * (1.0 + 1e-9)) break;
+    n = std::min(bound, std::max(n + 1, ceil_count(n * worst / l.rotation_step_rot6d)));
+  }
+  return n;
 }
 
 }  // namespace

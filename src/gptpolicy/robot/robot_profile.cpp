@@ -161,6 +161,18 @@ MobileBody parse_body(const Fields& in, const json& b, const RobotProfile& p) {
     parts.push_back(chain(out.attach_link, in.string(b, "body", "head_link")));
   const json& speeds = in.section_of(b, "body", "speeds");
   const json* home = in.find(b, "body", "home");
+  const auto known = [&](const json* obj, const std::string& field) {
+    if (!obj) return;
+    if (!obj->is_object()) in.fail(field, "must be an object of body joint names");
+    for (const auto& [key, value] : obj->items()) {
+      bool found = key.rfind("$comment", 0) == 0;
+      for (const auto& part : parts)
+        for (const auto& n : part.joint_names()) found = found || n == key;
+      if (!found) in.fail(field + "." + key, "is not a joint of the body");
+    }
+  };
+  known(&speeds, "body.speeds");
+  known(home, "body.home");
   for (const auto& part : parts)
     for (int i = 0; i < part.dof(); ++i) {
       BodyJoint bj;
@@ -186,8 +198,11 @@ MobileBody parse_body(const Fields& in, const json& b, const RobotProfile& p) {
                                                                 " outside the body's joints");
       idx.push_back(k);
     }
-    out.mount_in_attach.push_back(
-        chain(out.attach_link, arm.base_link).fk(Eigen::VectorXd::Zero(0)));
+    const auto fixed = chain(out.attach_link, arm.base_link);
+    if (fixed.dof() != 0)
+      in.fail("arms." + arm.name + ".base_link",
+              "must be fixed to body.attach_link (the chain between them has joints)");
+    out.mount_in_attach.push_back(fixed.fk(Eigen::VectorXd::Zero(0)));
     out.mount_chains.push_back(std::move(c));
     out.mount_joints.push_back(std::move(idx));
   }
@@ -285,12 +300,14 @@ RobotProfile load_robot_profile(const std::string& name_or_path) {
   auto& s = p.motion.sampling;
   s.rate_hz = in.positive(m, "motion", "trajectory_rate_hz");
   s.translation_step_m = in.positive(m, "motion", "translation_step_m");
-  s.rotation_step_rad = in.positive(m, "motion", "rotation_step_rad", 0.035);
+
   const std::string metric =
       in.string(m, "motion", "sampling_metric", std::string("euclidean"));
   if (metric != "euclidean" && metric != "per_axis_rot6d")
     in.fail("motion.sampling_metric", "must be euclidean or per_axis_rot6d");
   s.per_axis_rot6d = metric == "per_axis_rot6d";
+  s.rotation_step_rad = s.per_axis_rot6d ? in.positive(m, "motion", "rotation_step_rad", 0.035)
+                                         : in.positive(m, "motion", "rotation_step_rad");
   if (s.per_axis_rot6d) {
     // One sample per tick: the speeds are the steps at the rate (paper, Robot Configurations).
     s.rotation_step_rot6d = in.positive(m, "motion", "rotation_step_rot6d");
@@ -303,6 +320,10 @@ RobotProfile load_robot_profile(const std::string& name_or_path) {
     s.angular_speed_radps = in.positive(m, "motion", "tcp_angular_speed_radps");
   }
   auto& jl = p.motion.joint_limits;
+  if (in.find(m, "motion", "joint_velocity_limit_radps") &&
+      in.find(m, "motion", "joint_velocity_cap_radps"))
+    in.fail("motion.joint_velocity_cap_radps",
+            "and motion.joint_velocity_limit_radps cannot both be given");
   if (in.find(m, "motion", "joint_velocity_limit_radps"))
     jl.velocity = in.per_joint(m, "motion", "joint_velocity_limit_radps", dof);
   else if (in.find(m, "motion", "joint_velocity_cap_radps"))
@@ -316,10 +337,12 @@ RobotProfile load_robot_profile(const std::string& name_or_path) {
         in.positive(m, "motion", "joint_velocity_cap_radps"));
   if (!jl.velocity.allFinite() || !(jl.velocity.array() > 0.0).all())
     in.fail("motion.joint_velocity_cap_radps", "needs a positive URDF velocity on every joint");
-  // Absent: no acceleration or jerk limit after IK (Morphi Kino, paper's table).
+  // Absent with the per-axis/rot6d metric: no acceleration or jerk limit after IK (Morphi
+  // Kino, paper's table). Other profiles must give both.
   const auto unbounded = [&](const char* key) {
-    return in.find(m, "motion", key) ? in.per_joint(m, "motion", key, dof)
-                                     : Eigen::VectorXd::Constant(dof, INFINITY).eval();
+    return in.find(m, "motion", key) || !s.per_axis_rot6d
+               ? in.per_joint(m, "motion", key, dof)
+               : Eigen::VectorXd::Constant(dof, INFINITY).eval();
   };
   jl.acceleration = unbounded("joint_acceleration_limit_radps2");
   jl.jerk = unbounded("joint_jerk_limit_radps3");
@@ -418,6 +441,14 @@ RobotProfile load_robot_profile(const std::string& name_or_path) {
       if (!t.is_string()) in.fail("tools", "must hold tool names");
       p.tools.push_back(t.get<std::string>());
     }
+    // The body tools drive a mobile body; a fixed rig cannot offer them.
+    for (const auto& t : p.tools)
+      if ((t == "move_base" || t == "turn_head" || t == "move_waist") && !p.body)
+        in.fail("tools", t + " needs a \"body\" section (a mobile embodiment)");
+  }
+  if (const json* note = in.find(j, "", "prompt_note")) {
+    if (!note->is_string()) in.fail("prompt_note", "must be a string");
+    p.prompt_note = note->get<std::string>();
   }
   const json* home = in.find(j, "", "home_joints");
   const auto q = home ? in.numbers(*home, "home_joints", static_cast<size_t>(dof))
@@ -432,7 +463,12 @@ RobotProfile load_robot_profile(const std::string& name_or_path) {
   const json* safety = in.find(j, "", "safety");
   p.safety = safety::parse_safety_settings(safety ? *safety : json(), "robot profile " + f);
   if (p.body)
-    for (const auto& o : p.body->self_obstacles) p.safety.obstacles.push_back(o);
+    for (const auto& o : p.body->self_obstacles) {
+      for (const auto& other : p.safety.obstacles)
+        if (other.name == o.name)
+          in.fail("body.self_obstacles", "name \"" + o.name + "\" is already an obstacle's");
+      p.safety.obstacles.push_back(o);
+    }
   // A real robot's camera calibration (issue 17); the simulator's cameras are exact.
   if (const json* cal = in.find(j, "", "camera_calibration")) {
     if (!cal->is_string() || cal->get_ref<const std::string&>().empty())

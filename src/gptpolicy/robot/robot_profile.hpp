@@ -92,6 +92,9 @@ struct RobotProfile {
   std::vector<std::string> tools;
   //! Arm tools may move one arm per call (Morphi Kino); a request naming both is refused.
   bool one_arm_per_call = false;
+  //! Added to the system prompt after the shared rules ("prompt_note"): what is particular to
+  //! this embodiment (a mobile robot's cameras, body and frames).
+  std::string prompt_note;
   nlohmann::json resolved;  //!< the merged JSON after "extends"
 };
 

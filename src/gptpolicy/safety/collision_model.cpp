@@ -202,6 +202,38 @@ CollisionModel::~CollisionModel() = default;
 CollisionModel::CollisionModel(CollisionModel&&) noexcept = default;
 CollisionModel& CollisionModel::operator=(CollisionModel&&) noexcept = default;
 
+Separation CollisionModel::body_scene_separation() const {
+  Separation best;
+  FclScratch fs;
+  for (size_t i = 0; i < geometry_->obstacles.size(); ++i) {
+    const auto& a = geometry_->obstacles[i];
+    if (!a.attached) continue;
+    for (size_t j = 0; j < geometry_->obstacles.size(); ++j) {
+      const auto& b = geometry_->obstacles[j];
+      if (b.attached) continue;
+      fcl::DistanceResultd r;
+      fcl::distance(a.shape.geometry.get(), a.shape.local, b.shape.geometry.get(), b.shape.local,
+                    fs.request, r);
+      double d = r.min_distance;
+      if (d <= 0.0) {
+        fcl::CollisionResultd c;
+        fcl::collide(a.shape.geometry.get(), a.shape.local, b.shape.geometry.get(), b.shape.local,
+                     fs.contact_request, c);
+        d = c.isCollision() && c.numContacts() > 0
+                ? -std::max(0.0, c.getContact(0).penetration_depth)
+                : 0.0;
+      }
+      if (!best.valid || d < best.distance_m) {
+        best.valid = true;
+        best.distance_m = d;
+        best.a = {-1, static_cast<int>(i), "body/" + a.name};
+        best.b = {-1, static_cast<int>(j), "scene/" + b.name};
+      }
+    }
+  }
+  return best;
+}
+
 void CollisionModel::set_mounts(const std::vector<geometry::Pose>& mounts) {
   if (mounts.size() != mounts_.size())
     throw std::invalid_argument("collision model: need one mount per arm (got " +

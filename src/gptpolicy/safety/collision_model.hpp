@@ -107,6 +107,9 @@ class CollisionModel {
   //! thread-safe: the episode that owns the model calls it between queries. Throws
   //! std::invalid_argument for a count other than one per arm.
   void set_mounts(const std::vector<geometry::Pose>& mounts);
+  //! The closest pair of the robot's own body (attached obstacles: a mobile robot's torso and
+  //! head) and the fixed scene at the current mounts; invalid without attached obstacles.
+  Separation body_scene_separation() const;
 
   //! Bodies and their world poses at a configuration, for tests and the viewer: one entry per
   //! collision shape (arm, link, shape kind, world pose, dimensions).

@@ -103,9 +103,16 @@ SimRobot::SimRobot(robot::RobotProfile profile, const std::string& objects_xml, 
     }
     body_.target = profile_.body->home();
   }
+  // A profile that names its cameras gets exactly those (a typo is an error); the default
+  // list takes what the scene has.
+  const bool named = profile_.resolved.is_object() && profile_.resolved.contains("cameras");
   for (const auto& cam : profile_.cameras) {
     const int id = mj_name2id(m, mjOBJ_CAMERA, cam.c_str());
-    if (id >= 0) cameras_.emplace_back(cam, id);
+    if (id >= 0)
+      cameras_.emplace_back(cam, id);
+    else if (named)
+      throw std::runtime_error("simulator: the scene has no camera \"" + cam +
+                               "\" (robot profile cameras.names)");
   }
   width_ = options_.image_width > 0 ? options_.image_width : profile_.image_width;
   height_ = options_.image_height > 0 ? options_.image_height : profile_.image_height;
@@ -470,6 +477,17 @@ std::optional<robot::Fault> SimRobot::check_plan(
       if (auto why = limit_violation(model, p.joints, k, joints(arms_[i]),
                                      profile_.motion.seed_limit_tolerance_rad))
         return fault("invalid_trajectory", "sample " + std::to_string(k) + " " + *why, p.arm);
+      // The profile's bound on the change between successive samples (Kino: 0.15 rad), checked
+      // again here, whoever made the plan.
+      const double bound = profile_.motion.max_joint_step_rad;
+      if (bound > 0.0 && k > 0 &&
+          (p.joints[k] - p.joints[k - 1]).cwiseAbs().maxCoeff() >= bound)
+        return fault("invalid_trajectory",
+                     "samples " + std::to_string(k - 1) + " and " + std::to_string(k) +
+                         " differ by " +
+                         std::to_string((p.joints[k] - p.joints[k - 1]).cwiseAbs().maxCoeff()) +
+                         " rad, at or over the " + std::to_string(bound) + " rad step bound",
+                     p.arm);
     }
     // The references exactly as they will be sent (ARX's interpolator checked at the same tick).
     streams[i] = reference_stream(p, tick, plan.duration_s + plan.final_hold_s);
@@ -548,6 +566,7 @@ robot::Fault SimRobot::halt_on_interrupt() {
     step(per_tick);
     double speed = 0.0;
     for (const auto& a : arms_) speed = std::max(speed, velocities(a).cwiseAbs().maxCoeff());
+    for (int d : body_.dof) speed = std::max(speed, std::abs(data_->qvel[d]));  // and the body
     if (speed < 0.01) break;
   }
   // Hold where they came to rest, not where the brake began (no creep back afterwards).

@@ -32,7 +32,7 @@ struct MovableExplorationSpec {
   double rim_margin_m = 0.03, off_table_drop_m = 0.05, lifted_m = 0.03;
   // The table top of the room scene (assets/scenes/room.xml).
   double table_top_z = 0.75;
-  Eigen::Vector2d table_min = Eigen::Vector2d(1.0, -0.7), table_max = Eigen::Vector2d(1.6, 0.7);
+  Eigen::Vector2d table_min = Eigen::Vector2d(1.0, -0.5), table_max = Eigen::Vector2d(1.6, 0.5);
   nlohmann::json oracle = nlohmann::json::object();
 };
 
