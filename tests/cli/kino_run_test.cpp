@@ -3,13 +3,12 @@
 // as its history (--history-from, the paper's Case 8), the observation carries the body and the
 // four cameras, and a tabletop task on the mobile robot is refused before anything is written.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "support/run_binary.hpp"
 #include "support/temp_dir.hpp"
 
 namespace {
@@ -17,7 +16,7 @@ namespace {
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-int sh(const std::string& cmd) { return WEXITSTATUS(std::system(cmd.c_str())); }
+int sh(const std::string& cmd) { return gptpolicy::testing::run_command(cmd).exit_code; }
 
 json read_json(const fs::path& p) {
   std::ifstream in(p);
