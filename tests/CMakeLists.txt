@@ -18,6 +18,7 @@ gptpolicy_room_tests(safety gptpolicy_safety gptpolicy_robot)
 # The task tests run their scripted oracles through the agent's episode runner; the human
 # demonstrator's tests encode with record's video encoder, as the CLI does.
 gptpolicy_room_tests(sim gptpolicy_sim gptpolicy_agent gptpolicy_record)
+target_include_directories(test_sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gptpolicy_room_tests(perception gptpolicy_perception)
 gptpolicy_room_tests(context gptpolicy_context)
 find_package(PkgConfig REQUIRED)

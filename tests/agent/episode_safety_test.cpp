@@ -13,6 +13,7 @@
 
 #include "gptpolicy/agent/episode_setup.hpp"
 #include "support/temp_dir.hpp"
+#include "support/null_observer.hpp"
 
 namespace gptpolicy::agent {
 namespace {
@@ -20,12 +21,7 @@ namespace {
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-struct NullObserver : EpisodeObserver {
-  void event(json) override {}
-  void frame(int, const std::string&, const std::vector<std::uint8_t>&, FrameSource) override {}
-  void progress(const json&) override {}
-  void usage(const json&) override {}
-};
+using test::NullObserver;
 
 // Physics steps during which a geom of the left arm touches a geom of the right arm.
 int arm_arm_steps(sim::SimRobot& r, int& steps) {

@@ -10,6 +10,7 @@
 #include "gptpolicy/agent/episode.hpp"
 #include "gptpolicy/providers/offline.hpp"
 #include "gptpolicy/robot/robot_profile.hpp"
+#include "support/null_observer.hpp"
 
 namespace gptpolicy::sim::tasks {
 namespace {
@@ -43,13 +44,7 @@ struct Scene {
   }
 };
 
-struct NullObserver : agent::EpisodeObserver {
-  void event(json) override {}
-  void frame(int, const std::string&, const std::vector<std::uint8_t>&,
-             agent::FrameSource) override {}
-  void progress(const json&) override {}
-  void usage(const json&) override {}
-};
+using test::NullObserver;
 
 // before_reply sees each oracle reply before it executes (the previous one has), to check the
 // scene mid-episode without a second run.

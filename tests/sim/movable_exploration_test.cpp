@@ -11,6 +11,7 @@
 #include "gptpolicy/agent/episode.hpp"
 #include "gptpolicy/providers/offline.hpp"
 #include "gptpolicy/robot/robot_profile.hpp"
+#include "support/null_observer.hpp"
 
 namespace gptpolicy::sim::tasks {
 namespace {
@@ -27,13 +28,7 @@ struct Scene {
   }
 };
 
-struct NullObserver : agent::EpisodeObserver {
-  void event(json) override {}
-  void frame(int, const std::string&, const std::vector<std::uint8_t>&,
-             agent::FrameSource) override {}
-  void progress(const json&) override {}
-  void usage(const json&) override {}
-};
+using test::NullObserver;
 
 agent::EpisodeResult run_oracle(Scene& s) {
   const auto oracle = s.task->make_oracle(s.robot);

@@ -7,6 +7,7 @@
 #include "gptpolicy/agent/episode.hpp"
 #include "gptpolicy/providers/offline.hpp"
 #include "gptpolicy/robot/robot_profile.hpp"
+#include "support/null_observer.hpp"
 
 namespace gptpolicy::sim::tasks {
 namespace {
@@ -40,13 +41,7 @@ struct TowelScene {
   }
 };
 
-struct NullObserver : agent::EpisodeObserver {
-  void event(json) override {}
-  void frame(int, const std::string&, const std::vector<std::uint8_t>&,
-             agent::FrameSource) override {}
-  void progress(const json&) override {}
-  void usage(const json&) override {}
-};
+using test::NullObserver;
 
 agent::EpisodeResult run_oracle(TowelScene& s, int max_decisions = 100) {
   const auto oracle = s.task->make_oracle(s.robot);

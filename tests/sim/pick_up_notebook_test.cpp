@@ -9,6 +9,7 @@
 #include "gptpolicy/robot/robot_profile.hpp"
 #include "gptpolicy/sim/human_demonstrator.hpp"
 #include "gptpolicy/sim/oracle_calls.hpp"
+#include "support/null_observer.hpp"
 
 namespace gptpolicy::sim::tasks {
 namespace {
@@ -47,13 +48,7 @@ struct NotebookScene {
   }
 };
 
-struct NullObserver : agent::EpisodeObserver {
-  void event(json) override {}
-  void frame(int, const std::string&, const std::vector<std::uint8_t>&,
-             agent::FrameSource) override {}
-  void progress(const json&) override {}
-  void usage(const json&) override {}
-};
+using test::NullObserver;
 
 agent::EpisodeResult run_replies(NotebookScene& s, std::function<std::string()> next,
                                  int max_decisions = 60) {

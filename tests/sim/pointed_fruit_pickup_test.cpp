@@ -12,6 +12,7 @@
 #include "gptpolicy/robot/robot_profile.hpp"
 #include "gptpolicy/sim/hand_gestures.hpp"
 #include "gptpolicy/sim/renderer.hpp"
+#include "support/null_observer.hpp"
 
 namespace gptpolicy::sim::tasks {
 namespace {
@@ -39,13 +40,7 @@ struct Scene {
   }
 };
 
-struct NullObserver : agent::EpisodeObserver {
-  void event(json) override {}
-  void frame(int, const std::string&, const std::vector<std::uint8_t>&,
-             agent::FrameSource) override {}
-  void progress(const json&) override {}
-  void usage(const json&) override {}
-};
+using test::NullObserver;
 
 int hand_body(const SimRobot& r) { return mj_name2id(r.model(), mjOBJ_BODY, kHumanHandBody); }
 

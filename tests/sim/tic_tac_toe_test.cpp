@@ -10,6 +10,7 @@
 #include "gptpolicy/providers/offline.hpp"
 #include "gptpolicy/robot/robot_profile.hpp"
 #include "gptpolicy/sim/oracle_calls.hpp"
+#include "support/null_observer.hpp"
 
 namespace gptpolicy::sim::tasks {
 namespace {
@@ -336,13 +337,7 @@ TEST(TicTacToe, ThePartnerWaitsForTheArmsToLeaveTheBoard) {
   EXPECT_TRUE(dynamic_cast<HumanPartner&>(*s.actor).actions().empty()) << s.actor->record().dump(1);
 }
 
-struct NullObserver : agent::EpisodeObserver {
-  void event(json) override {}
-  void frame(int, const std::string&, const std::vector<std::uint8_t>&,
-             agent::FrameSource) override {}
-  void progress(const json&) override {}
-  void usage(const json&) override {}
-};
+using test::NullObserver;
 
 // The oracle's replies through the episode runner, with a fixed think time per decision (held
 // simulated time, the arms still, the partner acting), as `run --think-time` does.

@@ -8,6 +8,7 @@
 #include "gptpolicy/agent/episode.hpp"
 #include "gptpolicy/providers/offline.hpp"
 #include "gptpolicy/robot/robot_profile.hpp"
+#include "support/null_observer.hpp"
 
 namespace gptpolicy::sim::tasks {
 namespace {
@@ -253,13 +254,7 @@ TEST(UnscrewBottleCap, NoopFailsOnTheHeldInitialScene) {
   EXPECT_LT(c.progress, 0.01);
 }
 
-struct NullObserver : agent::EpisodeObserver {
-  void event(json) override {}
-  void frame(int, const std::string&, const std::vector<std::uint8_t>&,
-             agent::FrameSource) override {}
-  void progress(const json&) override {}
-  void usage(const json&) override {}
-};
+using test::NullObserver;
 
 TEST(UnscrewBottleCap, TheSceneTurnsOnMultiPointContactAndKeepsTheTabletopOptions) {
   CapScene s(0);
