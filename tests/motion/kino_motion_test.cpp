@@ -21,12 +21,18 @@ geometry::Pose at(double x, double y, double z,
   return p;
 }
 
-TEST(KinoSampling, CountsPerAxisAndPerRot6dComponent) {
+// The paper's Kino sampling: 0.003 m per axis, 0.02 per rot6d component, 10 Hz.
+SamplingLimits kino_sampling() {
   SamplingLimits l;
   l.per_axis_rot6d = true;
   l.translation_step_m = 0.003;
   l.rotation_step_rot6d = 0.02;
   l.rate_hz = 10;
+  return l;
+}
+
+TEST(KinoSampling, CountsPerAxisAndPerRot6dComponent) {
+  const SamplingLimits l = kino_sampling();
   // 3 cm along x: 10 samples; the same along x and y at once is still 10 (per axis, not the
   // 42 mm Euclidean length).
   EXPECT_EQ(segment_sample_count(at(0, 0, 0), at(0.03, 0, 0), l), 10);
@@ -104,11 +110,7 @@ TEST(KinoPlanning, BisectedStepsKeepABoundOneSampleWouldBreak) {
 // Large turns: every sample-to-sample rot6d component change is within the 0.02 step, although
 // the components move non-linearly along the SLERP (the endpoint difference alone under-counts).
 TEST(KinoSampling, EverySampleOfALargeTurnIsWithinTheComponentStep) {
-  SamplingLimits l;
-  l.per_axis_rot6d = true;
-  l.translation_step_m = 0.003;
-  l.rotation_step_rot6d = 0.02;
-  l.rate_hz = 10;
+  const SamplingLimits l = kino_sampling();
   for (double angle : {0.5, 1.57, 2.5}) {
     const geometry::Pose a = at(0, 0, 0);
     const geometry::Pose b =

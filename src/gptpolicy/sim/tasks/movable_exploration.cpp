@@ -231,26 +231,17 @@ class MovableExplorationOracle : public Oracle {
                     "look past the wall of boxes");
       case Phase::side:
         phase_ = Phase::along;
-        return call("move_base",
-                    {{"forward_m", 0.0}, {"left_m", side_ * oracle_param(o, "side_m", 1.2)},
-                     {"turn_rad", 0.0}},
+        return base(0.0, side_ * oracle_param(o, "side_m", 1.2), 0.0,
                     "move sideways, clear of the table's end");
       case Phase::along:
         phase_ = Phase::turn;
-        return call("move_base",
-                    {{"forward_m", oracle_param(o, "along_m", 1.08)}, {"left_m", 0.0},
-                     {"turn_rad", 0.0}},
-                    "drive along beside the table");
+        return base(oracle_param(o, "along_m", 1.08), 0.0, 0.0, "drive along beside the table");
       case Phase::turn:
         phase_ = Phase::approach;
-        return call("move_base", {{"forward_m", 0.0}, {"left_m", 0.0}, {"turn_rad", -side_ * M_PI / 2}},
-                    "turn to face the table's end, behind the boxes");
+        return base(0.0, 0.0, -side_ * M_PI / 2, "turn to face the table's end, behind the boxes");
       case Phase::approach:
         phase_ = Phase::look_down;
-        return call("move_base",
-                    {{"forward_m", oracle_param(o, "approach_m", 0.25)}, {"left_m", 0.0},
-                     {"turn_rad", 0.0}},
-                    "drive up to the table's end");
+        return base(oracle_param(o, "approach_m", 0.25), 0.0, 0.0, "drive up to the table's end");
       case Phase::look_down:
         phase_ = Phase::pregrasp;
         return call("turn_head", {{"pan_rad", 0.0}, {"tilt_rad", 0.7}}, "look at the bottle");
@@ -349,6 +340,9 @@ class MovableExplorationOracle : public Oracle {
   static std::string call(const std::string& name, json args, const std::string& note) {
     args["note"] = note;
     return json{{"name", name}, {"arguments", args}}.dump();
+  }
+  static std::string base(double forward, double left, double turn, const std::string& note) {
+    return call("move_base", {{"forward_m", forward}, {"left_m", left}, {"turn_rad", turn}}, note);
   }
 };
 
