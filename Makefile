@@ -14,7 +14,7 @@ DEB_PACKAGES := build-essential cmake pkg-config \
   libjpeg62-turbo-dev libpng-dev ffmpeg \
   libcurl4-openssl-dev libcpp-httplib-dev libssl-dev zlib1g-dev libbrotli-dev \
   libgtest-dev libgmock-dev libbenchmark-dev \
-  libsqlite3-dev libfcl-dev chromium jq \
+  libsqlite3-dev libfcl-dev libboost-dev chromium jq \
   munge slurmctld slurmd slurm-client
 FUZZ_PACKAGES := clang libclang-rt-14-dev
 

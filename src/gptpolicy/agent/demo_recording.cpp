@@ -218,15 +218,17 @@ DemoRecording record_demonstration(ValidatedConfig validated, const DemoRecordin
   fs::create_directories(rec.dir / "video" / ".parts", ec);
   if (ec) throw std::runtime_error("cannot create " + rec.dir.string() + ": " + ec.message());
 
-  DemoSampler sampler(setup.robot(), rec.dir / "video" / ".parts", config.video_fps,
+  // A recording samples the simulator at every physics step: never a remote robot.
+  if (!setup.simulator()) throw std::logic_error("demo record needs the in-process simulator");
+  sim::SimRobot& robot = *setup.simulator();
+  DemoSampler sampler(robot, rec.dir / "video" / ".parts", config.video_fps,
                       config.action_rate_hz, config.cameras);
-  NoteObserver observer(setup.robot());
+  NoteObserver observer(robot);
   sampler.start();
-  setup.robot().set_observer(setup.robot().timestep(),
-                             [&sampler](sim::SimRobot&) { sampler.sample(); });
-  EpisodeRunner runner(setup.robot(), setup.provider(), observer, setup.options());
+  robot.set_observer(robot.timestep(), [&sampler](sim::SimRobot&) { sampler.sample(); });
+  EpisodeRunner runner(robot, setup.provider(), observer, setup.options());
   rec.result = runner.run();
-  setup.robot().set_observer(0.0, nullptr);
+  robot.set_observer(0.0, nullptr);
   rec.status = setup.final_status(rec.result, std::nullopt);
   if (!sampler.error().empty()) throw std::runtime_error(sampler.error());
 

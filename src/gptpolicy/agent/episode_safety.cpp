@@ -1,5 +1,7 @@
 #include "gptpolicy/agent/episode_safety.hpp"
 
+#include "gptpolicy/robot/robot.hpp"
+
 #include <algorithm>
 #include <cstdlib>
 #include <cstring>
@@ -21,14 +23,7 @@ EpisodeSafety::EpisodeSafety(const robot::RobotProfile& profile) {
               << "=1: the safety layer is OFF (no collision checks of plans, no run-time "
                  "stops); for tests only, never on a real robot\n";
   }
-  std::vector<std::string> names;
-  std::vector<geometry::Pose> mounts;
-  for (const auto& m : profile.arms) {
-    names.push_back(m.name);
-    mounts.push_back(m.base_in_world);
-  }
-  model_ = std::make_unique<safety::CollisionModel>(
-      safety::CollisionModel::build(profile.model, profile.urdf, names, mounts, settings));
+  model_ = std::make_unique<safety::CollisionModel>(robot::build_collision_model(profile, settings));
   monitor_ = std::make_unique<safety::RuntimeMonitor>(*model_);
 }
 
@@ -50,8 +45,9 @@ void EpisodeSafety::reset() {
   plan_min_separation_m_ = 1e9;
 }
 
-nlohmann::json EpisodeSafety::status_json() const {
-  const auto& c = monitor_->counters();
+nlohmann::json EpisodeSafety::status_json(
+    const std::optional<safety::SafetyCounters>& backend_counters) const {
+  const auto& c = backend_counters ? *backend_counters : monitor_->counters();
   nlohmann::json rejections = nlohmann::json::object();
   for (const auto& [reason, n] : rejections_) rejections[reason] = n;
   const auto distance = [](double d) { return d < 1e8 ? nlohmann::json(d) : nlohmann::json(); };

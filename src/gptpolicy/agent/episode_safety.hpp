@@ -7,6 +7,7 @@
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 
 #include "gptpolicy/robot/robot_profile.hpp"
@@ -52,8 +53,10 @@ class EpisodeSafety {
 
   //! A new episode: every count back to zero.
   void reset();
-  //! status.json's "safety" block.
-  nlohmann::json status_json() const;
+  //! status.json's "safety" block; a robot server's own monitor counts replace this side's
+  //! (the server runs the monitor at its control ticks).
+  nlohmann::json status_json(
+      const std::optional<safety::SafetyCounters>& backend_counters = std::nullopt) const;
 
  private:
   std::unique_ptr<safety::CollisionModel> model_;

@@ -387,6 +387,26 @@ class ActorMessages : public context::OperatorChannel {
   sim::SceneActor& actor_;
 };
 
+//! The simulated human's lines from a simulator server (the same source as in-process).
+class RemoteActorMessages : public context::OperatorChannel {
+ public:
+  explicit RemoteActorMessages(robot::bridge::RemoteRobot& robot) : robot_(robot) {}
+  std::vector<context::OperatorMessage> poll() override {
+    std::vector<context::OperatorMessage> out;
+    for (auto& m : robot_.take_messages())
+      out.push_back({"simulated_human", std::move(m.text), m.t_s});
+    return out;
+  }
+
+ private:
+  robot::bridge::RemoteRobot& robot_;
+};
+
+std::unique_ptr<context::OperatorChannel> remote_message_channel(
+    robot::bridge::RemoteRobot& robot) {
+  return std::make_unique<RemoteActorMessages>(robot);
+}
+
 }  // namespace
 
 std::unique_ptr<context::OperatorChannel> actor_message_channel(sim::SceneActor& actor) {
@@ -467,8 +487,70 @@ providers::ModelApiOptions model_api_options(const EpisodeConfig& c) {
   return m;
 }
 
+namespace {
+
+//! --robot-url: connects and reads the server's welcome (no motion, no reset); the task, the
+//! seed and the profile become the server's unless given. Throws ConfigError.
+std::shared_ptr<robot::bridge::RemoteRobot> connect_robot(EpisodeConfig& c) {
+  if (c.robot_url.empty()) {
+    if (!c.robot_token_file.empty())
+      throw ConfigError("--robot-token-file", "a token is only read with --robot-url");
+    return nullptr;
+  }
+  if (c.simulator_depth)
+    throw ConfigError("--sim-depth", "needs the in-process simulator: a robot server sends no depth");
+  robot::bridge::Endpoint endpoint;
+  try {
+    endpoint = robot::bridge::parse_robot_url(c.robot_url);
+  } catch (const std::exception& e) {
+    throw ConfigError("--robot-url", e.what());
+  }
+  robot::bridge::RemoteOptions o;
+  o.client = "gptpolicy run (" + c.policy + ")";
+  if (!c.robot_token_file.empty()) {
+    try {
+      o.token = robot::bridge::read_token_file(c.robot_token_file);
+    } catch (const std::exception& e) {
+      throw ConfigError("--robot-token-file", e.what());
+    }
+  }
+  std::shared_ptr<robot::bridge::RemoteRobot> remote;
+  try {
+    remote = robot::bridge::RemoteRobot::connect(endpoint, o);
+  } catch (const std::exception& e) {
+    throw ConfigError("--robot-url", e.what());
+  }
+  const auto& w = remote->welcome();
+  if (!c.robot_from_server && c.robot != remote->profile().name)
+    throw ConfigError("--robot", "the robot server serves " + remote->profile().name + ", not " +
+                                     c.robot + " (leave --robot out with --robot-url)");
+  c.robot = remote->profile().name;
+  if (w.scene) {
+    if (!c.task_from_server && c.task != w.scene->task)
+      throw ConfigError("--task", "the robot server serves task " + w.scene->task + ", not " +
+                                      c.task + " (leave --task out with --robot-url)");
+    c.task = w.scene->task;
+    if (c.seed_from_server) c.seed = w.scene->seed;
+    if (c.policy == "scripted" && !w.scene->oracle)
+      throw ConfigError("--policy", "the server's task " + w.scene->task + " has no scripted oracle");
+  } else {
+    if (c.task_from_server)
+      throw ConfigError("--task", "the robot server " + w.server +
+                                      " has no simulated scene: name the task whose instruction it runs");
+    if (c.policy == "scripted")
+      throw ConfigError("--policy", "scripted needs a simulator server (gptpolicy sim serve): its "
+                                    "oracle reads the simulator's state");
+    if (c.stop_on_success)
+      throw ConfigError("--stop-on-success", "needs a simulator server: nothing checks success here");
+  }
+  return remote;
+}
+
+}  // namespace
+
 ValidatedConfig validate(const EpisodeConfig& given) {
   EpisodeConfig c = given;
+  auto remote = connect_robot(c);
   if (c.context.empty()) {  // the task's default; a task that does not load is refused below
     c.context = "none";
     try {
@@ -480,6 +562,7 @@ ValidatedConfig validate(const EpisodeConfig& given) {
   }
   ValidatedConfig v;
   v.plain = c;
+  v.remote = remote;
   if (c.mcp_server) {
     // The agent is the policy; stdin and stdout are its protocol channel.
     if (c.policy != "mcp") throw ConfigError("--policy", "gptpolicy mcp has no --policy");
@@ -530,7 +613,7 @@ ValidatedConfig validate(const EpisodeConfig& given) {
         "task file " + (asset_dir() / "tasks" / (c.task + ".json")).string() + ": " + e.what());
   }
   try {
-    v.profile = robot::load_robot_profile(c.robot);
+    v.profile = remote ? remote->profile() : robot::load_robot_profile(c.robot);
   } catch (const std::exception& e) {
     throw ConfigError("--robot", e.what());
   }
@@ -570,7 +653,7 @@ ValidatedConfig validate(const EpisodeConfig& given) {
   if (v.instruction.find_first_not_of(" \t\r\n") == std::string::npos)
     throw ConfigError("instruction", "the instruction is empty");
 
-  if (c.policy == "scripted" && !v.task->has_oracle())
+  if (c.policy == "scripted" && !remote && !v.task->has_oracle())
     throw ConfigError("--policy", "task " + v.task->id() + " has no scripted oracle");
   if (c.policy == "replay") {
     if (c.replay.empty()) throw ConfigError("--replay", "--policy replay needs --replay FILE");
@@ -641,28 +724,45 @@ EpisodeSetup::EpisodeSetup(ValidatedConfig config, int operator_fd, std::ostream
     : config_(std::move(config)) {
   const auto& c = config_.plain;
   build_references();
-  robot_ = std::make_unique<sim::SimRobot>(config_.profile, config_.task->objects_xml());
-  safety_ = std::make_unique<EpisodeSafety>(robot_->profile());
-  robot_->set_safety_monitor(&safety_->monitor());
-  robot_->set_safety_interventions(safety_->interventions());
-  // The simulator backend always renders, so it always has depth; a backend without would have
-  // to refuse --sim-depth in validate(), before anything is written.
-  if (c.simulator_depth && !robot_->set_simulator_depth(true))
-    throw std::logic_error("--sim-depth: the simulator could not capture depth");
-  config_.task->reset(*robot_, c.seed);
-  safety_->reset();  // the task's reset placed the scene; the episode's counts start here
-  // The simulated human acts from the first physics step on; the oracle may read it.
-  actor_ = config_.task->make_actor(*robot_, c.seed);
-  if (actor_) {
-    robot_->set_scene_actor(actor_.get());
-    // What the human says is a live cue of the hri condition; in the others only images show it.
-    if (c.context == "hri") {
-      actor_messages_ = actor_message_channel(*actor_);
+  if (config_.remote) {
+    // The robot is another process's (issue 18): the server runs the scene and the monitor.
+    auto& remote = *config_.remote;
+    safety_ = std::make_unique<EpisodeSafety>(config_.profile);
+    if (remote.welcome().scene) remote.reset_scene(c.seed);
+    safety_->reset();
+    if (c.context == "hri" && remote.welcome().scene && remote.welcome().scene->interactive) {
+      actor_messages_ = remote_message_channel(remote);
       messages_.add(actor_messages_.get());
     }
+  } else {
+    sim_ = std::make_unique<sim::SimRobot>(config_.profile, config_.task->objects_xml());
+    safety_ = std::make_unique<EpisodeSafety>(sim_->profile());
+    sim_->set_safety_monitor(&safety_->monitor());
+    sim_->set_safety_interventions(safety_->interventions());
+    // The simulator backend always renders, so it always has depth; a backend without would
+    // have to refuse --sim-depth in validate(), before anything is written.
+    if (c.simulator_depth && !sim_->set_simulator_depth(true))
+      throw std::logic_error("--sim-depth: the simulator could not capture depth");
+    config_.task->reset(*sim_, c.seed);
+    safety_->reset();  // the task's reset placed the scene; the episode's counts start here
+    // The simulated human acts from the first physics step on; the oracle may read it.
+    actor_ = config_.task->make_actor(*sim_, c.seed);
+    if (actor_) {
+      sim_->set_scene_actor(actor_.get());
+      // What the human says is a live cue of the hri condition; in the others only images show
+      // it.
+      if (c.context == "hri") {
+        actor_messages_ = actor_message_channel(*actor_);
+        messages_.add(actor_messages_.get());
+      }
+    }
   }
-  if (c.policy == "scripted") {
-    oracle_ = config_.task->make_oracle(*robot_);
+  if (c.policy == "scripted" && config_.remote) {
+    auto* remote = config_.remote.get();
+    provider_ =
+        std::make_unique<providers::ScriptedProvider>([remote] { return remote->oracle_reply(); });
+  } else if (c.policy == "scripted") {
+    oracle_ = config_.task->make_oracle(*sim_);
     auto* raw = oracle_.get();
     provider_ = std::make_unique<providers::ScriptedProvider>([raw] { return raw->next_reply(); });
   } else if (c.policy == "noop") {
@@ -826,8 +926,25 @@ json EpisodeSetup::protocol_json() const {
 }
 
 EpisodeSetup::~EpisodeSetup() {
-  if (robot_) robot_->set_safety_monitor(nullptr);
-  if (robot_) robot_->set_scene_actor(nullptr);
+  if (sim_) sim_->set_safety_monitor(nullptr);
+  if (sim_) sim_->set_scene_actor(nullptr);
+}
+
+robot::Robot& EpisodeSetup::robot() {
+  if (config_.remote) return *config_.remote;
+  return *sim_;
+}
+
+sim::TaskCheck EpisodeSetup::check_task() const {
+  if (!config_.remote) return config_.task->check(*sim_);
+  sim::TaskCheck out;
+  if (!config_.remote->welcome().scene) return out;  // no simulator: nothing checks
+  const auto c = config_.remote->task_check();
+  out.has_criterion = c.has_criterion;
+  out.success = c.success;
+  out.progress = c.progress;
+  out.details = c.details;
+  return out;
 }
 
 EpisodeOptions EpisodeSetup::options() const {
@@ -840,7 +957,7 @@ EpisodeOptions EpisodeSetup::options() const {
   eo.return_home = o.return_home;
   if (o.stop_on_success)
     eo.task_succeeded = [this] {
-      const auto c = config_.task->check(*robot_);
+      const auto c = check_task();
       return c.has_criterion && c.success;
     };
   eo.references = references_;
@@ -865,13 +982,19 @@ json EpisodeSetup::final_status(const EpisodeResult& result,
             {"sim_time_s", result.sim_time_s},
             {"message", result.message},
             {"host_overhead_median_s", median(result.host_overhead_s)},
-            {"safety", safety_->status_json()}};
+            {"safety", safety_->status_json(config_.remote ? config_.remote->monitor_counters()
+                                                          : std::nullopt)}};
   if (actor_) s["partner"] = actor_->record();
+  if (config_.remote) {
+    const auto& scene = config_.remote->welcome().scene;
+    if (scene && scene->interactive) s["partner"] = config_.remote->partner_record();
+    s["robot_bridge"] = config_.remote->stats().to_json();
+  }
   if (result.model_outcome == ModelOutcome::fault) s["error"] = result.message;
   // The simulator's checker, or the operator; the model's done never is a label.
   std::optional<sim::TaskCheck> check;
   try {
-    check = config_.task->check(*robot_);
+    check = check_task();
   } catch (const std::exception& e) {
     s["simulator_check"] = {{"available", false}, {"error", e.what()}};
   }

@@ -24,6 +24,7 @@
 #include "gptpolicy/context/task_input.hpp"
 #include "gptpolicy/perception/image.hpp"
 #include "gptpolicy/providers/model_api.hpp"
+#include "gptpolicy/robot/bridge/remote_robot.hpp"
 #include "gptpolicy/sim/sim_robot.hpp"
 #include "gptpolicy/sim/task.hpp"
 
@@ -79,6 +80,13 @@ struct EpisodeConfig {
   std::string tools;  //!< --tools "+wait[,+NAME...]": optional tools offered besides the seven
   //! --sim-depth: the simulator reads depth with every observation and locate_point reports it.
   bool simulator_depth = false;
+  //! --robot-url ws://HOST:PORT: the robot is a bridge server's (issue 18); its welcome gives
+  //! the profile, and a simulator server's the task and the seed.
+  std::string robot_url;
+  std::string robot_token_file;  //!< --robot-token-file: the shared token (mode 0600)
+  //! With --robot-url: --robot, --task and --seed were not given, so the server's are used (a
+  //! given one must be the server's; a given seed resets the server's scene to it).
+  bool robot_from_server = false, task_from_server = false, seed_from_server = false;
   //! Set by `gptpolicy mcp` (policy "mcp"): an agent drives the episode through MCP, and the
   //! caller gives the provider (EpisodeSetup::use_provider).
   bool mcp_server = false;
@@ -168,6 +176,8 @@ struct ValidatedConfig {
   ThinkTime think_time = ThinkTime::none;
   double think_time_s = 0.0;
   std::vector<std::string> optional_tools;  //!< from --tools
+  //! --robot-url: the connected robot server (welcome read, nothing moved or reset yet).
+  std::shared_ptr<robot::bridge::RemoteRobot> remote;
 };
 
 //! What a scene actor says as an operator channel (source "simulated_human"); the actor must
@@ -205,7 +215,13 @@ class EpisodeSetup {
   void write_inputs() const;
 
   ~EpisodeSetup();
-  sim::SimRobot& robot() { return *robot_; }
+  //! The episode's robot: the simulator, or a bridge server's (--robot-url).
+  robot::Robot& robot();
+  //! The in-process simulator; nullptr with --robot-url.
+  sim::SimRobot* simulator() { return sim_.get(); }
+  //! The task's check on the scene now (in-process or the server's); no criterion without a
+  //! simulator.
+  sim::TaskCheck check_task() const;
   //! The episode's safety layer; its monitor is set on the robot for the episode's lifetime.
   EpisodeSafety& safety() { return *safety_; }
   const sim::Task& task() const { return *config_.task; }
@@ -229,7 +245,7 @@ class EpisodeSetup {
 
   ValidatedConfig config_;
   std::vector<context::Block> references_;
-  std::unique_ptr<sim::SimRobot> robot_;
+  std::unique_ptr<sim::SimRobot> sim_;  //!< null with a remote robot (config_.remote)
   std::unique_ptr<EpisodeSafety> safety_;
   std::unique_ptr<sim::SceneActor> actor_;  //!< an interactive task's simulated human
   std::unique_ptr<context::OperatorChannel> actor_messages_;

@@ -63,8 +63,8 @@ class RecorderObserver : public agent::EpisodeObserver {
 
 // Video frames at fps of simulated time, from the simulator's own observer hook.
 void record_video(agent::EpisodeSetup& setup, record::RunRecorder& recorder, double fps) {
-  if (fps <= 0.0) return;
-  setup.robot().set_observer(1.0 / fps, [&recorder](sim::SimRobot& r) {
+  if (fps <= 0.0 || !setup.simulator()) return;
+  setup.simulator()->set_observer(1.0 / fps, [&recorder](sim::SimRobot& r) {
     for (const auto& f : r.capture())
       recorder.video_frame(f.camera, perception::encode_jpeg(f.image, 80));
   });
@@ -83,7 +83,13 @@ int run_episode(const EpisodeConfig& config, const EpisodeHooks& hooks) {
   record::RunRecorder recorder(setup.run_dir(), setup.config_json(), setup.protocol_json());
   setup.write_inputs();
   RecorderObserver observer(recorder, ::isatty(STDERR_FILENO));
-  record_video(setup, recorder, config.video_fps);
+  // The video is the simulator's own sampling; over the bridge the record keeps the frames the
+  // model was sent.
+  const double video_fps = setup.simulator() ? config.video_fps : 0.0;
+  if (!setup.simulator() && config.video_fps > 0.0)
+    std::cerr << "gptpolicy: --robot-url: no video is recorded over the bridge (frames/ has "
+                 "every observation)\n";
+  record_video(setup, recorder, video_fps);
 
   agent::EpisodeRunner runner(setup.robot(), setup.provider(), observer, setup.options());
   std::optional<interrupt::SigintScope> sigint;
@@ -102,7 +108,7 @@ int run_episode(const EpisodeConfig& config, const EpisodeHooks& hooks) {
     result.message = e.what();
   }
   observer.end_line();
-  setup.robot().set_observer(0.0, nullptr);
+  if (setup.simulator()) setup.simulator()->set_observer(0.0, nullptr);
 
   // The handler stays through the label prompt: Ctrl+C there leaves the run unlabeled, finished.
   std::optional<std::string> answer;
@@ -121,7 +127,7 @@ int run_episode(const EpisodeConfig& config, const EpisodeHooks& hooks) {
   } catch (const record::WriteError&) {
     // Already known: the run ended as a fault and status.json says why.
   }
-  recorder.finish(final_status, config.video_fps);
+  recorder.finish(final_status, video_fps);
   // Only now, with the record complete: a client told the episode ended may kill the server.
   if (hooks.ended) hooks.ended(result, observer.last_feedback());
   std::ostream& out = hooks.summary ? *hooks.summary : std::cout;
@@ -287,7 +293,19 @@ void add_run_commands(CLI::App& app) {
     std::cout << "ping: ok (" << std::fixed << std::setprecision(2)
               << r->usage.value("latency_s", 0.0) << " s)\n";
   });
-  run->callback([o] {
+  run->add_option("--robot-url", o->robot_url,
+                  "Drive a robot server instead of the in-process simulator: ws://HOST:PORT "
+                  "(gptpolicy sim serve, or a hardware server; docs/bridge.md). Its task, seed "
+                  "and robot are used unless given");
+  run->add_option("--robot-token-file", o->robot_token_file,
+                  "File (mode 0600) with the server's shared token; a server off loopback "
+                  "requires one");
+  run->callback([o, run] {
+    if (!o->robot_url.empty()) {
+      o->task_from_server = run->count("--task") == 0;
+      o->seed_from_server = run->count("--seed") == 0;
+      o->robot_from_server = run->count("--robot") == 0;
+    }
     // A demonstration condition without --demo / --input shows the task's own reference.
     o->task_demonstration = task_demonstration_source(o->robot, std::cerr);
     run_episode(*o);

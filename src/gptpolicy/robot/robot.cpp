@@ -66,6 +66,17 @@ nlohmann::json BodyExecution::to_json() const {
           {"finished_s", finished_s}};
 }
 
+safety::CollisionModel build_collision_model(const RobotProfile& profile,
+                                             const safety::SafetySettings& settings) {
+  std::vector<std::string> names;
+  std::vector<geometry::Pose> mounts;
+  for (const auto& m : profile.arms) {
+    names.push_back(m.name);
+    mounts.push_back(m.base_in_world);
+  }
+  return safety::CollisionModel::build(profile.model, profile.urdf, names, mounts, settings);
+}
+
 std::vector<geometry::Pose> Robot::arm_mounts() const {
   std::vector<geometry::Pose> out;
   for (const auto& m : profile().arms) out.push_back(m.base_in_world);

@@ -17,6 +17,7 @@
 #include "gptpolicy/perception/camera.hpp"
 #include "gptpolicy/perception/depth_image.hpp"
 #include "gptpolicy/perception/image.hpp"
+#include "gptpolicy/safety/collision_model.hpp"
 #include "gptpolicy/safety/runtime_monitor.hpp"
 
 namespace gptpolicy::robot {
@@ -112,6 +113,11 @@ struct BodyExecution {
   double started_s = 0.0, finished_s = 0.0;
   nlohmann::json to_json() const;
 };
+
+//! The collision model of a profile's arms at their home mounts, with these settings (the
+//! episode's safety layer and a robot server's monitor build the same one).
+safety::CollisionModel build_collision_model(const RobotProfile& profile,
+                                             const safety::SafetySettings& settings);
 
 class Robot {
  public:

@@ -275,8 +275,12 @@ json resolve_profile_json(const std::filesystem::path& file) {
 
 RobotProfile load_robot_profile(const std::string& name_or_path) {
   const auto file = profile_path(name_or_path, std::filesystem::current_path());
+  return parse_robot_profile(resolve_profile_json(file), file);
+}
+
+RobotProfile parse_robot_profile(const json& j, const std::filesystem::path& file) {
   const std::string f = file.string();
-  const json j = resolve_profile_json(file);
+  if (!j.is_object()) throw std::runtime_error("robot profile " + f + ": must be an object");
   const Fields in(j, f);
   RobotProfile p;
   p.resolved = j;

@@ -103,6 +103,10 @@ struct RobotProfile {
 //! JSON exception).
 RobotProfile load_robot_profile(const std::string& name_or_path);
 
+//! A profile from its resolved JSON (RobotProfile::resolved; a robot server's welcome), as
+//! load_robot_profile reads it; file names it in errors and anchors a relative calibration path.
+RobotProfile parse_robot_profile(const nlohmann::json& resolved, const std::filesystem::path& file);
+
 //! The merged JSON of a profile file after following "extends": each file is a merge patch
 //! (RFC 7386) on the profile it extends: objects merge key by key, arrays and scalars replace,
 //! and null removes the key (for optional keys the same as leaving them out).

@@ -46,13 +46,15 @@ class RuntimeMonitor {
  public:
   //! The model must outlive the monitor.
   explicit RuntimeMonitor(const CollisionModel& model) : model_(model) {}
+  virtual ~RuntimeMonitor() = default;
 
   //! One tick: updates the counters; an intervention when the arms touch, their measured
   //! separation is under hard_margin_m, or a hand is in the shared workspace. The caller stops
   //! and holds on an intervention.
-  std::optional<Intervention> check(const TickMeasurement& m);
+  //! Virtual: a robot server adds its watchdog and feedback to the ticks (robot/bridge).
+  virtual std::optional<Intervention> check(const TickMeasurement& m);
   //! Counts a tick outside an execution (gripper moves, holds): contacts and near misses only.
-  void observe(const TickMeasurement& m);
+  virtual void observe(const TickMeasurement& m);
 
   const SafetyCounters& counters() const { return counters_; }
   void reset();  //!< a new episode
