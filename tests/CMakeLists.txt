@@ -15,6 +15,16 @@ gptpolicy_room_tests(kinematics gptpolicy_kinematics)
 gptpolicy_room_tests(motion gptpolicy_motion gptpolicy_robot)
 gptpolicy_room_tests(robot gptpolicy_robot)
 gptpolicy_room_tests(safety gptpolicy_safety gptpolicy_robot)
+# The robot bridge (robot/bridge): codecs, the transport, and a served simulator on loopback.
+file(GLOB bridge_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/robot/bridge/*_test.cpp)
+add_executable(test_robot_bridge ${bridge_tests})
+target_link_libraries(test_robot_bridge PRIVATE gptpolicy_robot_bridge gptpolicy_sim gptpolicy_agent
+                      gptpolicy_record GTest::gtest_main GTest::gmock)
+target_include_directories(test_robot_bridge PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(test_robot_bridge PRIVATE
+  GPTPOLICY_BINARY="$<TARGET_FILE:gptpolicy>" GPTPOLICY_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_dependencies(test_robot_bridge gptpolicy)
+gtest_discover_tests(test_robot_bridge DISCOVERY_TIMEOUT 60)
 # The task tests run their scripted oracles through the agent's episode runner; the human
 # demonstrator's tests encode with record's video encoder, as the CLI does.
 gptpolicy_room_tests(sim gptpolicy_sim gptpolicy_agent gptpolicy_record)

@@ -306,15 +306,7 @@ std::vector<CameraFrame> RemoteRobot::capture() {
 Expected<json, Fault> RemoteRobot::motion(json request, double expected_s) {
   const std::string type = request.value("type", "");
   const auto fault = [&](const std::string& code, const std::string& why) {
-    // The server's own watchdog holds the robot once this side is gone; a stop goes first.
-    if (conn_) {
-      try {
-        send({{"type", "stop"}, {"id", 0}});
-      } catch (const std::exception&) {
-      }
-    }
-    drop(why);
-    return unexpected(Fault{code, "robot bridge: " + type + ": " + why, ""});
+    return unexpected(abandon(code, type + ": " + why));
   };
   try {
     if (!conn_) {
@@ -383,6 +375,18 @@ Expected<json, Fault> RemoteRobot::motion(json request, double expected_s) {
   }
 }
 
+Fault RemoteRobot::abandon(const std::string& code, const std::string& why) {
+  // The server's own watchdog holds the robot once this side is gone; a stop goes first.
+  if (conn_) {
+    try {
+      send({{"type", "stop"}, {"id", 0}});
+    } catch (const std::exception&) {
+    }
+  }
+  drop(why);
+  return Fault{code, "robot bridge: " + why, ""};
+}
+
 Expected<ExecutionReport, Fault> RemoteRobot::execute(const motion::Plan& plan) {
   if (!plan.accepted)
     return unexpected(Fault{"invalid_trajectory", "the plan was not accepted", ""});
@@ -392,8 +396,7 @@ Expected<ExecutionReport, Fault> RemoteRobot::execute(const motion::Plan& plan) 
   try {
     return parse_execution((*r).contains("report") ? (*r)["report"] : json(), shape_);
   } catch (const ProtocolError& e) {
-    drop(e.what());
-    return unexpected(Fault{"bridge_protocol", std::string("robot bridge: execute: ") + e.what(), ""});
+    return unexpected(abandon("bridge_protocol", std::string("execute: ") + e.what()));
   }
 }
 
@@ -405,8 +408,7 @@ Expected<GripperReport, Fault> RemoteRobot::set_gripper(const std::vector<std::o
   try {
     return parse_gripper((*r).contains("report") ? (*r)["report"] : json(), shape_);
   } catch (const ProtocolError& e) {
-    drop(e.what());
-    return unexpected(Fault{"bridge_protocol", std::string("robot bridge: gripper: ") + e.what(), ""});
+    return unexpected(abandon("bridge_protocol", std::string("gripper: ") + e.what()));
   }
 }
 
@@ -437,8 +439,7 @@ Expected<BodyExecution, Fault> RemoteRobot::move_body(const std::vector<Eigen::V
     if (const auto it = r->find("mounts"); it != r->end()) mounts_ = parse_mounts(*it, shape_);
     return b;
   } catch (const ProtocolError& e) {
-    drop(e.what());
-    return unexpected(Fault{"bridge_protocol", std::string("robot bridge: body: ") + e.what(), ""});
+    return unexpected(abandon("bridge_protocol", std::string("body: ") + e.what()));
   }
 }
 

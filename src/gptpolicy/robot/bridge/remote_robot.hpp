@@ -98,6 +98,9 @@ class RemoteRobot : public Robot {
   //! Refuses data older than max_age_s or older than what came before.
   void check_fresh(double stamp_s, double now_s, const std::string& what);
   void drop(const std::string& why);
+  //! Sends a stop (best effort), drops the connection and says why: a motion whose outcome
+  //! this side cannot trust.
+  Fault abandon(const std::string& code, const std::string& why);
   void send(const nlohmann::json& j);
   nlohmann::json scene_request(const std::string& type, nlohmann::json extra = nlohmann::json::object());
 
