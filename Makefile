@@ -65,7 +65,7 @@ oracle: build
 
 # libFuzzer targets (clang, built only here): the parsers of untrusted input (replies, the three
 # API responses, context files, task files), FUZZ_RUNS executions each, from fuzz/corpus/<name>.
-FUZZERS := reply openai_responses openai_chat anthropic keyframe_reply demo_json action_log_jsonl action_log_csv task_input task_spec plan safety_settings triangulation_input mcp_message robot_profile
+FUZZERS := reply openai_responses openai_chat anthropic keyframe_reply demo_json action_log_jsonl action_log_csv task_input task_spec plan safety_settings triangulation_input mcp_message robot_profile bridge_message
 fuzz: fuzz-deps deps
 	CC=clang CXX=clang++ cmake -S . -B $(FUZZ_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGPTPOLICY_FUZZ=ON
 	cmake --build $(FUZZ_DIR) -j $(JOBS) --target $(addprefix fuzz_,$(FUZZERS))

@@ -56,3 +56,8 @@ target_link_options(fuzz_mcp_message PRIVATE -fsanitize=fuzzer,address,undefined
 add_executable(fuzz_robot_profile robot_profile_fuzzer.cpp)
 target_link_libraries(fuzz_robot_profile PRIVATE gptpolicy_robot)
 target_link_options(fuzz_robot_profile PRIVATE -fsanitize=fuzzer,address,undefined)
+
+# Everything either side of the robot bridge reads from the wire (issue 18).
+add_executable(fuzz_bridge_message bridge_message_fuzzer.cpp)
+target_link_libraries(fuzz_bridge_message PRIVATE gptpolicy_robot_bridge_protocol)
+target_link_options(fuzz_bridge_message PRIVATE -fsanitize=fuzzer,address,undefined)
