@@ -15,6 +15,7 @@
 #include "gptpolicy/cli/task_references.hpp"
 #include "gptpolicy/interrupt.hpp"
 #include "gptpolicy/record/run_recorder.hpp"
+#include "gptpolicy/robot/bridge/preflight.hpp"
 
 namespace gptpolicy::cli {
 namespace {
@@ -68,6 +69,36 @@ void record_video(agent::EpisodeSetup& setup, record::RunRecorder& recorder, dou
     for (const auto& f : r.capture())
       recorder.video_frame(f.camera, perception::encode_jpeg(f.image, 80));
   });
+}
+
+// `check --robot-url`: exit 1 unless every pre-flight check passes.
+void preflight_robot(const std::string& url, const std::string& token_file, bool as_json) {
+  namespace bridge = robot::bridge;
+  bridge::RemoteOptions o;
+  o.client = "gptpolicy check";
+  bridge::Endpoint endpoint;
+  try {
+    endpoint = bridge::parse_robot_url(url);
+    if (!token_file.empty()) o.token = bridge::read_token_file(token_file);
+  } catch (const std::exception& e) {
+    throw CLI::ValidationError("--robot-url", e.what());
+  }
+  std::unique_ptr<bridge::RemoteRobot> remote;
+  try {
+    remote = bridge::RemoteRobot::connect(endpoint, o);
+  } catch (const std::exception& e) {
+    std::cerr << "gptpolicy check: " << e.what() << "\n";
+    throw CLI::RuntimeError(1);
+  }
+  const auto report = bridge::preflight(*remote);
+  if (as_json) {
+    std::cout << report.to_json().dump(2) << "\n";
+  } else {
+    for (const auto& ch : report.checks)
+      std::cout << (ch.ok ? "ok    " : "FAIL  ") << ch.name << ": " << ch.detail << "\n";
+    std::cout << (report.ok() ? "pre-flight: ok" : "pre-flight: FAILED (nothing was moved)") << "\n";
+  }
+  if (!report.ok()) throw CLI::RuntimeError(1);
 }
 
 }  // namespace
@@ -258,7 +289,19 @@ void add_run_commands(CLI::App& app) {
   check->add_option("--key-file", c->key_file, "API key file (mode 0600)");
   check->add_option("--timeout", c->timeout_s, "Request timeout (s)")->capture_default_str();
   check->add_flag("--ping", *ping, "Make one minimal request to the provider");
-  check->callback([c, ping] {
+  auto robot_url = std::make_shared<std::string>();
+  auto token_file = std::make_shared<std::string>();
+  auto as_json = std::make_shared<bool>(false);
+  check->add_option("--robot-url", *robot_url,
+                    "Pre-flight a robot server (ws://HOST:PORT): protocol, profile, joint limits, "
+                    "TCP and base calibration, camera streams; nothing moves");
+  check->add_option("--robot-token-file", *token_file, "The server's shared token (mode 0600)");
+  check->add_flag("--json", *as_json, "With --robot-url: the report as JSON");
+  check->callback([c, ping, robot_url, token_file, as_json] {
+    if (!robot_url->empty()) {
+      preflight_robot(*robot_url, *token_file, *as_json);
+      return;
+    }
     const auto profile = robot::load_robot_profile(c->robot);
     std::cout << "robot profile: " << profile.name << " (" << profile.model.dof()
               << " joints per arm)\n";

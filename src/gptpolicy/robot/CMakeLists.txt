@@ -8,7 +8,8 @@ target_link_libraries(gptpolicy_robot_bridge_protocol PUBLIC gptpolicy_robot)
 if(NOT GPTPOLICY_FUZZ)
   find_package(Boost 1.74 REQUIRED)
   find_package(Threads REQUIRED)
-  add_library(gptpolicy_robot_bridge bridge/connection.cpp bridge/remote_robot.cpp bridge/server.cpp)
+  add_library(gptpolicy_robot_bridge bridge/connection.cpp bridge/preflight.cpp bridge/remote_robot.cpp
+              bridge/server.cpp)
   target_link_libraries(gptpolicy_robot_bridge PUBLIC gptpolicy_robot_bridge_protocol Boost::headers
                         Threads::Threads)
 endif()
