@@ -20,3 +20,6 @@ add_dependencies(bench_eval gptpolicy)
 # The plan-time safety check's cost next to the plan it checks (issue 16).
 add_executable(bench_safety safety_bench.cpp)
 target_link_libraries(bench_safety PRIVATE gptpolicy_safety gptpolicy_robot benchmark::benchmark_main)
+# The robot bridge's cost per decision on loopback against in-process (issue 18).
+add_executable(bench_bridge bridge_bench.cpp)
+target_link_libraries(bench_bridge PRIVATE gptpolicy_robot_bridge gptpolicy_sim benchmark::benchmark_main)
