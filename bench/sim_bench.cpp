@@ -119,7 +119,7 @@ void BM_TaskOracleRealTimeFactor(benchmark::State& state, const std::string& tas
                 .string();
     agent::EpisodeSetup setup(agent::validate(c), -1, std::cerr);
     NullObserver observer;
-    setup.robot().set_observer(0.1, [](sim::SimRobot& r) {
+    setup.simulator()->set_observer(0.1, [](sim::SimRobot& r) {
       for (const auto& f : r.capture())
         benchmark::DoNotOptimize(perception::encode_jpeg(f.image, 80));
     });
@@ -130,7 +130,7 @@ void BM_TaskOracleRealTimeFactor(benchmark::State& state, const std::string& tas
     wall_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     sim_s += result.sim_time_s;
     decisions += result.decisions;
-    setup.robot().set_observer(0.0, nullptr);
+    setup.simulator()->set_observer(0.0, nullptr);
   }
   state.counters["real_time_factor"] = wall_s > 0 ? sim_s / wall_s : 0.0;
   state.counters["decisions"] = benchmark::Counter(decisions, benchmark::Counter::kAvgIterations);

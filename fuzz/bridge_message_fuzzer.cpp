@@ -1,6 +1,6 @@
 // Any byte string as a message read from the robot bridge (issue 18), by either side: the
 // message parser and every typed parser of the protocol on its body, for a fixed bimanual rig
-// and a mobile one. Each either refuses with ProtocolError or returns a value of the robot's
+// and a mobile one, and an arm sidecar's reading lines. Each either refuses with ProtocolError or returns a value of the robot's
 // shape with finite numbers; never a crash, another exception or undefined behaviour.
 #include <cmath>
 #include <cstddef>
@@ -8,6 +8,7 @@
 #include <string_view>
 
 #include "gptpolicy/robot/bridge/protocol.hpp"
+#include "gptpolicy/robot/hardware/pipe_arm_driver.hpp"
 
 namespace {
 
@@ -104,6 +105,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     s.body_joints = {"base_x", "base_y", "base_yaw", "waist", "head_pan", "head_tilt"};
     return s;
   }();
+  // An arm sidecar's reading line (hardware/pipe_arm_driver.hpp) for a 6- and a 7-joint arm.
+  for (int dof : {6, 7}) {
+    try {
+      const auto r = gptpolicy::robot::hardware::parse_arm_reading(
+          std::string(reinterpret_cast<const char*>(data), size), dof);
+      if (!finite(r.q, dof) || !finite(r.dq, dof) || !finite(r.tau, dof) || !std::isfinite(r.gripper))
+        __builtin_trap();
+    } catch (const std::runtime_error&) {
+    }
+  }
   Message m;
   try {
     m = parse_message(std::string_view(reinterpret_cast<const char*>(data), size));

@@ -18,7 +18,7 @@ gptpolicy_room_tests(safety gptpolicy_safety gptpolicy_robot)
 # The robot bridge (robot/bridge): codecs, the transport, and a served simulator on loopback.
 file(GLOB bridge_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/robot/bridge/*_test.cpp)
 add_executable(test_robot_bridge ${bridge_tests})
-target_link_libraries(test_robot_bridge PRIVATE gptpolicy_robot_bridge gptpolicy_sim gptpolicy_agent
+target_link_libraries(test_robot_bridge PRIVATE gptpolicy_robot_bridge gptpolicy_robot_hardware gptpolicy_sim gptpolicy_agent
                       gptpolicy_record GTest::gtest_main GTest::gmock)
 target_include_directories(test_robot_bridge PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(test_robot_bridge PRIVATE

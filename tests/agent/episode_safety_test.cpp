@@ -68,7 +68,7 @@ json run_replay(const std::string& robot, const std::string& name, int& contact_
                            : replay.string();
   std::ostringstream operator_out;
   EpisodeSetup setup(validate(c), -1, operator_out);
-  setup.robot().set_observer(setup.robot().timestep(),
+  setup.simulator()->set_observer(setup.simulator()->timestep(),
                              [&](sim::SimRobot& r) { arm_arm_steps(r, contact_steps); });
   NullObserver observer;
   EpisodeRunner runner(setup.robot(), setup.provider(), observer, setup.options());

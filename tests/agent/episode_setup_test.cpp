@@ -204,7 +204,7 @@ TEST(EpisodeSetup, TheHumanLabelIsTheOutcomeAndTheSimulatorsCheckIsKeptBesideIt)
   EXPECT_EQ(yes["outcome_source"], "human");
   EXPECT_EQ(yes["model_outcome"], "done");
   // The scattered start is not the T: the simulator disagrees with the operator, and says so.
-  const auto check = setup.task().check(setup.robot());
+  const auto check = setup.task().check(*setup.simulator());
   ASSERT_TRUE(check.has_criterion);
   ASSERT_TRUE(yes.contains("simulator_check")) << yes.dump(1);
   EXPECT_EQ(yes["simulator_check"]["success"], false);

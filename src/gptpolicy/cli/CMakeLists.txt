@@ -14,4 +14,4 @@ add_custom_command(
   COMMENT "Digests of the task references' inputs and of the code")
 add_executable(gptpolicy ${sources} ${digest_header})
 target_include_directories(gptpolicy PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(gptpolicy PRIVATE gptpolicy_protocol gptpolicy_motion gptpolicy_sim gptpolicy_agent gptpolicy_record gptpolicy_eval gptpolicy_mcp_http CLI11::CLI11)
+target_link_libraries(gptpolicy PRIVATE gptpolicy_protocol gptpolicy_motion gptpolicy_sim gptpolicy_agent gptpolicy_record gptpolicy_eval gptpolicy_mcp_http gptpolicy_robot_hardware CLI11::CLI11)

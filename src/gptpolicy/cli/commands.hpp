@@ -38,4 +38,7 @@ void add_geometry_commands(CLI::App& app);
 //! `mcp`: an episode served to an MCP client
 void add_mcp_command(CLI::App& app);
 
+//! `hardware serve`: real arms behind the robot bridge
+void add_hardware_command(CLI::App& app);
+
 }  // namespace gptpolicy::cli

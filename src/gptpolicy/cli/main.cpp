@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   gptpolicy::cli::add_eval_commands(app);
   gptpolicy::cli::add_geometry_commands(app);
   gptpolicy::cli::add_mcp_command(app);
+  gptpolicy::cli::add_hardware_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& e) {

@@ -140,6 +140,26 @@ ArmModel ArmModel::from_urdf_string(const std::string& xml, const std::string& b
   return m;
 }
 
+ArmModel ArmModel::with_tool(const geometry::Pose& tool, const std::string& link_name) const {
+  ArmModel m = *this;
+  Step step;
+  step.type = JointType::fixed;
+  step.origin = Eigen::Vector3d::Zero();
+  step.axis = Eigen::Vector3d::UnitZ();
+  step.tip = tool.isometry();
+  m.steps_.push_back(step);
+  m.link_names_.push_back(link_name);
+  auto kdl = std::make_shared<KdlChain>(*kdl_);
+  const auto& q = tool.orientation;
+  kdl->chain.addSegment(KDL::Segment(
+      link_name, KDL::Joint(KDL::Joint::None),
+      KDL::Frame(KDL::Rotation::Quaternion(q.x(), q.y(), q.z(), q.w()),
+                 KDL::Vector(tool.position.x(), tool.position.y(), tool.position.z()))));
+  m.kdl_ = kdl;
+  m.reach_ += tool.position.norm();  // the triangle rule's last leg
+  return m;
+}
+
 // The joint's own motion at value q (identity for a fixed joint); the segment is that, then tip.
 Eigen::Isometry3d ArmModel::joint_motion(const Step& s, double q) {
   Eigen::Isometry3d j = Eigen::Isometry3d::Identity();

@@ -33,6 +33,9 @@ class ArmModel {
   static ArmModel from_urdf_string(const std::string& xml, const std::string& base_link,
                                    const std::string& tip_link, const std::string& origin = "URDF");
 
+  //! The same chain with a fixed tool frame after its tip (a calibrated TCP on the flange:
+  //! tool is the TCP's pose in the tip frame); link_name names the new tip.
+  ArmModel with_tool(const geometry::Pose& tool, const std::string& link_name) const;
   int dof() const { return static_cast<int>(names_.size()); }
   const std::vector<std::string>& joint_names() const { return names_; }
   const JointLimits& limits() const { return limits_; }

@@ -294,9 +294,25 @@ RobotProfile parse_robot_profile(const json& j, const std::filesystem::path& fil
   p.tcp_link = in.string(j, "", "tcp_link");
   p.flange_link = in.string(j, "", "flange_link", p.tcp_link);
   try {
-    p.model = kinematics::ArmModel::from_urdf_file(p.urdf, p.base_link, p.tcp_link);
-  } catch (const std::exception& e) {
-    throw std::runtime_error("robot profile " + f + ": urdf: " + e.what());
+    if (const json* off = in.find(j, "", "tcp_offset_xyzquat")) {
+      // A calibrated TCP (docs/hardware.md): its pose on the flange replaces the URDF's.
+      std::vector<double> v;
+      if (off->is_array())
+        for (const auto& x : *off)
+          if (x.is_number()) v.push_back(x.get<double>());
+      auto pose = geometry::pose_from_xyzquat(v);
+      if (!off->is_array() || v.size() != off->size() || !pose)
+        in.fail("tcp_offset_xyzquat", "must be the TCP's pose on the flange [x, y, z, qx, qy, qz, qw]");
+      if (pose->position.norm() > 0.5) in.fail("tcp_offset_xyzquat", "is more than 0.5 m from the flange");
+      p.model = kinematics::ArmModel::from_urdf_file(p.urdf, p.base_link, p.flange_link)
+                    .with_tool(*pose, p.tcp_link);
+    } else {
+      p.model = kinematics::ArmModel::from_urdf_file(p.urdf, p.base_link, p.tcp_link);
+    }
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    if (what.rfind("robot profile ", 0) == 0) throw;
+    throw std::runtime_error("robot profile " + f + ": urdf: " + what);
   }
   const int dof = p.model.dof();
 

@@ -153,7 +153,7 @@ Message RemoteRobot::exchange_once(const json& request, double timeout_s, std::i
       ++stats_.feedback;
       last = std::chrono::steady_clock::now();
       const Feedback fb = parse_feedback(m.body, shape_);
-      check_fresh(fb.stamp_s, fb.now_s, "feedback");
+      check_fresh(fb.stamp_s, fb.now_s, "feedback", "arms");
       continue;
     }
     if (m.id != id)
@@ -200,21 +200,24 @@ Message RemoteRobot::exchange(json request, double timeout_s, bool idempotent) {
   throw std::runtime_error("robot bridge: \"" + type + "\" failed: " + last_error);
 }
 
-void RemoteRobot::check_fresh(double stamp_s, double now_s, const std::string& what) {
+void RemoteRobot::check_fresh(double stamp_s, double now_s, const std::string& what,
+                              const std::string& stream) {
   if (now_s - stamp_s > options_.max_age_s)
     throw ProtocolError(what + ": stale: measured at " + std::to_string(stamp_s) + " s, sent at " +
                         std::to_string(now_s) + " s, more than " +
                         std::to_string(options_.max_age_s) + " s old");
-  if (stamp_s + 1e-9 < last_stamp_s_)
+  // Each stream's own clock must not go back (a camera may lag the joints, not itself).
+  auto [it, fresh] = last_stamp_s_.try_emplace(stream, stamp_s);
+  if (!fresh && stamp_s + 1e-9 < it->second)
     throw ProtocolError(what + ": stale: measured at " + std::to_string(stamp_s) +
                         " s, before the measurement already received (" +
-                        std::to_string(last_stamp_s_) + " s)");
-  last_stamp_s_ = std::max(last_stamp_s_, stamp_s);
+                        std::to_string(it->second) + " s)");
+  it->second = std::max(it->second, stamp_s);
   now_s_ = now_s;
 }
 
 void RemoteRobot::apply_state(const State& s) {
-  check_fresh(s.stamp_s, s.now_s, "state");
+  check_fresh(s.stamp_s, s.now_s, "state", "arms");
   mounts_ = s.mounts;
   human_ = s.human_in_workspace;
   if (s.monitor) monitor_ = s.monitor;
@@ -277,7 +280,7 @@ std::vector<CameraFrame> RemoteRobot::capture() {
         if (f->data.size() != fh.bytes)
           throw ProtocolError("frames: camera " + fh.camera + " sent " + std::to_string(f->data.size()) +
                               " bytes, its header said " + std::to_string(fh.bytes));
-        check_fresh(fh.capture_s, h.now_s, "frame of camera " + fh.camera);
+        check_fresh(fh.capture_s, h.now_s, "frame of camera " + fh.camera, "camera:" + fh.camera);
         CameraFrame c;
         c.camera = fh.camera;
         c.model = fh.model;
@@ -346,7 +349,7 @@ Expected<json, Fault> RemoteRobot::motion(json request, double expected_s) {
       if (m.type == "feedback") {
         ++stats_.feedback;
         const Feedback fb = parse_feedback(m.body, shape_);
-        check_fresh(fb.stamp_s, fb.now_s, "feedback");
+        check_fresh(fb.stamp_s, fb.now_s, "feedback", "arms");
         last = std::chrono::steady_clock::now();
         continue;
       }
@@ -456,7 +459,7 @@ json RemoteRobot::scene_request(const std::string& type, json extra) {
 
 void RemoteRobot::reset_scene(std::uint32_t seed) {
   scene_request("reset", {{"seed", seed}});
-  last_stamp_s_ = -1e300;  // the scene's clock starts again
+  last_stamp_s_.clear();  // the scene's clock starts again
   measure();
 }
 

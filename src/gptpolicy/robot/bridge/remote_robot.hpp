@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -95,8 +96,9 @@ class RemoteRobot : public Robot {
   //! A motion: waits for feedback and the result; maps every failure to a Fault.
   Expected<nlohmann::json, Fault> motion(nlohmann::json request, double expected_s);
   void apply_state(const State& s);
-  //! Refuses data older than max_age_s or older than what came before.
-  void check_fresh(double stamp_s, double now_s, const std::string& what);
+  //! Refuses data older than max_age_s, or older than what came before on its stream ("arms",
+  //! "camera:<name>").
+  void check_fresh(double stamp_s, double now_s, const std::string& what, const std::string& stream);
   void drop(const std::string& why);
   //! Sends a stop (best effort), drops the connection and says why: a motion whose outcome
   //! this side cannot trust.
@@ -112,7 +114,7 @@ class RemoteRobot : public Robot {
   RobotShape shape_;
   std::vector<geometry::Pose> mounts_;
   double now_s_ = 0.0;
-  double last_stamp_s_ = -1e300;
+  std::map<std::string, double> last_stamp_s_;
   std::int64_t next_id_ = 1;
   mutable bool human_ = false;
   std::optional<safety::SafetyCounters> monitor_;
