@@ -22,9 +22,10 @@ const std::string kBin = GPTPOLICY_BINARY;
 // Starts `sim serve ARGS --listen 127.0.0.1:0 --sessions N` in the background; returns the
 // shell prefix that waits for its URL into $URL.
 std::string serve(const fs::path& dir, const std::string& args, int sessions) {
-  return "(" + kBin + " sim serve " + args + " --listen 127.0.0.1:0 --sessions " +
+  // timeout: a server whose client failed still goes away.
+  return "(timeout 300 " + kBin + " sim serve " + args + " --listen 127.0.0.1:0 --sessions " +
          std::to_string(sessions) + " > " + (dir / "url").string() + " 2> " + (dir / "serve.log").string() +
-         " &) ; for i in $(seq 100); do [ -s " + (dir / "url").string() + " ] && break; sleep 0.1; done; URL=$(head -1 " +
+         " &) ; for i in $(seq 600); do [ -s " + (dir / "url").string() + " ] && break; sleep 0.1; done; URL=$(head -1 " +
          (dir / "url").string() + "); ";
 }
 

@@ -987,7 +987,11 @@ json EpisodeSetup::final_status(const EpisodeResult& result,
   if (actor_) s["partner"] = actor_->record();
   if (config_.remote) {
     const auto& scene = config_.remote->welcome().scene;
-    if (scene && scene->interactive) s["partner"] = config_.remote->partner_record();
+    try {
+      if (scene && scene->interactive) s["partner"] = config_.remote->partner_record();
+    } catch (const std::exception& e) {
+      s["partner"] = {{"error", e.what()}};  // the record is finished whatever the server does
+    }
     s["robot_bridge"] = config_.remote->stats().to_json();
   }
   if (result.model_outcome == ModelOutcome::fault) s["error"] = result.message;

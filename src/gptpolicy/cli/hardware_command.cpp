@@ -1,5 +1,6 @@
 // `gptpolicy hardware serve`: real arms behind the robot bridge (docs/hardware.md). Every option
 // is checked, and the profile's calibration read, before a driver starts or the port is bound.
+#include <csignal>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -105,6 +106,7 @@ void serve_hardware(const HardwareOptions& o) {
   for (const auto& c : profile.cameras)
     sources.push_back(std::make_unique<hw::FfmpegCamera>(cams.at(c), profile.image_width, profile.image_height));
   hw::HardwareRobot robot(profile, std::move(drivers), std::move(sources));
+  ::signal(SIGPIPE, SIG_IGN);  // a peer or a sidecar that went away is an error, not the end
   bridge::Server server(robot, so);
   interrupt::SigintScope sigint;
   std::cout << server.url() << std::endl;

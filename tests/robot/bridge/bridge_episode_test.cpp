@@ -67,13 +67,11 @@ TEST(BridgeEpisode, TheSameEpisodeThroughTheBridgeHasTheSameRecordAndOutcome) {
   // The server starts on another seed: the client's --seed resets it.
   const auto task = sim::make_task(c.task);
   sim::SimRobot served(load_robot_profile("yam"), task->objects_xml());
-  ServerOptions so;
-  std::optional<test::ServingThread> serving;
-  serving.emplace(served, so);
+  // Declared before the server: it outlives the serving thread.
   sim::ServedScene scene(*task, served, 11);
-  serving->server().set_scene(&scene);
+  test::ServingThread serving(served, {}, &scene);
   agent::EpisodeConfig rc = c;
-  rc.robot_url = serving->endpoint().to_string();
+  rc.robot_url = serving.endpoint().to_string();
   rc.task_from_server = true;
   rc.robot_from_server = true;
   Ran bridged;
@@ -88,12 +86,43 @@ TEST(BridgeEpisode, TheSameEpisodeThroughTheBridgeHasTheSameRecordAndOutcome) {
   EXPECT_EQ(bridged.result.sim_time_s, in_process.result.sim_time_s);
 }
 
+TEST(BridgeEpisode, AnInteractiveEpisodeHasTheSamePartnerMessagesAndRecordThroughTheBridge) {
+  // The simulated human acts on the server's clock; its lines reach the model as in-process.
+  agent::EpisodeConfig c;
+  c.task = "pointed_fruit_pickup";
+  c.seed = 2;
+  c.policy = "scripted";
+  Ran in_process;
+  run(c, in_process);
+  const auto task = sim::make_task(c.task);
+  sim::SimRobot served(load_robot_profile("yam"), task->objects_xml());
+  sim::ServedScene scene(*task, served, 0);
+  test::ServingThread serving(served, {}, &scene);
+  agent::EpisodeConfig rc = c;
+  rc.robot_url = serving.endpoint().to_string();
+  rc.task_from_server = rc.robot_from_server = true;
+  Ran bridged;
+  run(rc, bridged);
+  EXPECT_EQ(bridged.status, in_process.status);
+  ASSERT_EQ(bridged.record.events.size(), in_process.record.events.size());
+  int operator_lines = 0;
+  for (size_t i = 0; i < in_process.record.events.size(); ++i) {
+    ASSERT_EQ(bridged.record.events[i], in_process.record.events[i]) << "event " << i;
+    operator_lines += in_process.record.events[i].dump().find("simulated_human") != std::string::npos;
+  }
+  EXPECT_GT(operator_lines, 0) << "the partner spoke in this episode";
+}
+
 // A simulator whose control loop hangs once, at the motion the test picks.
 class HangingRobot : public sim::SimRobot {
  public:
   using SimRobot::SimRobot;
   Expected<ExecutionReport, Fault> execute(const motion::Plan& plan) override {
-    if (++executions == hang_at) std::this_thread::sleep_for(std::chrono::milliseconds(3000));
+    if (++executions == hang_at) {
+      // No tick, no feedback for 3 s; then it gives up without moving.
+      std::this_thread::sleep_for(std::chrono::milliseconds(3000));
+      return unexpected(Fault{"tracking_fault", "the control loop hung", ""});
+    }
     return SimRobot::execute(plan);
   }
   int executions = 0, hang_at = 3;
@@ -102,9 +131,8 @@ class HangingRobot : public sim::SimRobot {
 TEST(BridgeEpisode, AStalledServerEndsTheEpisodeAsAFaultWithTheReasonRecorded) {
   const auto task = sim::make_task("arrange_t_shape");
   HangingRobot served(load_robot_profile("yam"), task->objects_xml());
-  test::ServingThread serving(served, {});
   sim::ServedScene scene(*task, served, 0);
-  serving.server().set_scene(&scene);
+  test::ServingThread serving(served, {}, &scene);
   agent::EpisodeConfig c;
   c.policy = "scripted";
   c.robot_url = serving.endpoint().to_string();
@@ -150,9 +178,8 @@ TEST(BridgeEpisode, AConfigurationThatCannotReachItsRobotIsRefusedByOption) {
   // A served task other than the one asked for.
   const auto task = sim::make_task("arrange_t_shape");
   sim::SimRobot served(load_robot_profile("yam"), task->objects_xml(), {.cameras = false});
-  test::ServingThread serving(served, {});
   sim::ServedScene scene(*task, served, 0);
-  serving.server().set_scene(&scene);
+  test::ServingThread serving(served, {}, &scene);
   agent::EpisodeConfig t;
   t.robot_url = serving.endpoint().to_string();
   t.task = "tic_tac_toe";

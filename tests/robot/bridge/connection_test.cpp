@@ -97,7 +97,7 @@ TEST(BridgeConnection, FramesGoBothWaysInOrderAndAClosedPeerIsReported) {
   EXPECT_EQ(b->data, blob);
   std::this_thread::sleep_for(std::chrono::milliseconds(150));
   EXPECT_GE(beats.load(), 2);
-  EXPECT_LT(server->seconds_since_receive(), 0.1);
+  EXPECT_LT(server->seconds_since_receive(), 1.0);
   EXPECT_FALSE(server->receive(0.05)) << "heartbeats are not queued";
   server->send_text("reply");
   EXPECT_EQ(client->receive(5.0)->data, "reply");

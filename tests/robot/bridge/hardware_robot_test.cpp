@@ -126,7 +126,7 @@ TEST(HardwareRobot, APlanThatDoesNotStartAtTheArmOrIsTooFastIsRefusedBeforeAnyth
   EXPECT_LT((robot->measure()[1].joint_pos - before).cwiseAbs().maxCoeff(), 1e-6);
 }
 
-TEST(HardwareRobot, ASidecarThatDiesMidMotionIsAFaultAndTheOtherArmHolds) {
+TEST(HardwareRobot, ASidecarThatDiesMidMotionIsAFaultAndLaterCallsSaySoWithoutACrash) {
   auto robot = rig({"--die-after", "60"});
   const auto m = robot->measure();
   motion::Planner planner(robot->profile().model, robot->profile().motion);
@@ -138,6 +138,10 @@ TEST(HardwareRobot, ASidecarThatDiesMidMotionIsAFaultAndTheOtherArmHolds) {
   ASSERT_FALSE(e);
   EXPECT_EQ(e.error().code, "tracking_fault");
   EXPECT_NE(e.error().message.find("stopped answering"), std::string::npos) << e.error().message;
+  // The dead sidecar's pipe is an error for every later call (no SIGPIPE), and stop() holds on.
+  EXPECT_THROW(robot->measure(), std::runtime_error);
+  EXPECT_NO_THROW(robot->stop());
+  EXPECT_THROW(robot->measure(), std::runtime_error);
 }
 
 }  // namespace

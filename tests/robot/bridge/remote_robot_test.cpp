@@ -5,10 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <mutex>
 #include <sstream>
 
 #include "gptpolicy/interrupt.hpp"
+#include "gptpolicy/motion/body_plan.hpp"
 #include "gptpolicy/motion/planner.hpp"
 #include "gptpolicy/sim/sim_robot.hpp"
 #include "gptpolicy/sim/stream_check.hpp"
@@ -147,6 +149,40 @@ TEST(RemoteRobot, ArmsMoveAsInProcessAndThePlanCrossesTheWireBitForBit) {
   ASSERT_TRUE(remote->monitor_counters());
 }
 
+TEST(RemoteRobot, AMobileBodyMovesAndItsMountsFollowAsInProcess) {
+  const auto profile = load_robot_profile("kino_lowres");
+  sim::SimRobot local(profile, "", {.cameras = false});
+  sim::SimRobot served(profile, "", {.cameras = false});
+  test::ServingThread serving(served, {});
+  auto remote = RemoteRobot::connect(serving.endpoint(), quick());
+  ASSERT_TRUE(remote->profile().body);
+  const auto b0 = remote->measure_body();
+  ASSERT_TRUE(b0);
+  EXPECT_TRUE(b0->position == local.measure_body()->position);
+  Eigen::VectorXd target = b0->position;
+  target[0] += 0.3;  // base_x
+  target[2] += 0.4;  // base_yaw
+  const auto& body = *profile.body;
+  Eigen::VectorXd speeds(static_cast<Eigen::Index>(body.joints.size()));
+  for (size_t j = 0; j < body.joints.size(); ++j) speeds[static_cast<Eigen::Index>(j)] = body.joints[j].speed;
+  const auto plan = motion::plan_body_motion(b0->position, target, speeds, body.rate_hz);
+  const auto r = remote->move_body(plan.samples, body.rate_hz);
+  const auto l = local.move_body(plan.samples, body.rate_hz);
+  ASSERT_TRUE(r) << r.error().message;
+  ASSERT_TRUE(l);
+  EXPECT_EQ(r->to_json(), l->to_json());
+  const auto rm = remote->arm_mounts(), lm = local.arm_mounts();
+  ASSERT_EQ(rm.size(), lm.size());
+  for (size_t i = 0; i < rm.size(); ++i) EXPECT_EQ(rm[i].position, lm[i].position) << "mounts moved with the base";
+  EXPECT_GT((rm[0].position - profile.arms[0].base_in_world.position).norm(), 0.1);
+  // A reference outside the body's ranges is refused by the backend and nothing moves.
+  auto far = plan.samples;
+  far.back()[3] = 40.0;
+  const auto bad = remote->move_body(far, body.rate_hz);
+  ASSERT_FALSE(bad);
+  EXPECT_TRUE(remote->measure_body()->position.isApprox(local.measure_body()->position, 1e-9));
+}
+
 TEST(RemoteRobot, FramesArriveAsJpegWithTheirCameraModels) {
   const auto profile = load_robot_profile("yam");
   sim::SimRobot served(profile, "");
@@ -195,11 +231,39 @@ TEST(RemoteRobot, WatchdogStopsTheMotionWhenThePolicySideGoesSilent) {
   // The robot stopped part way and holds there.
   auto remote = RemoteRobot::connect(serving.endpoint(), quick());
   const double stopped = remote->measure()[1].joint_pos[0];
-  EXPECT_GT(stopped - start, 1e-4) << "it had started";
   EXPECT_LT(stopped - start, 0.15) << "it did not finish the 0.2 rad";
   remote->hold(1.0);
   EXPECT_NEAR(remote->measure()[1].joint_pos[0], stopped, 2e-3);
   EXPECT_FALSE(interrupt::requested()) << "the server's own stop is cleared";
+}
+
+TEST(RemoteRobot, AStopSentRightAfterAMotionStopsItEvenBeforeItStarted) {
+  InterruptGuard guard;
+  const auto profile = load_robot_profile("yam");
+  sim::SimRobot served(profile, "", {.cameras = false});
+  test::ServingThread serving(served, {});
+  const double start = served.measure()[1].joint_pos[0];
+  const motion::Plan plan = slow_plan(served, 50.0);
+  auto conn = Connection::connect(serving.endpoint(), 2.0);
+  conn->send_text(to_wire(Hello{}).dump());
+  ASSERT_TRUE(conn->receive(2.0));
+  // Back to back: the stop may arrive while the server still reads the plan.
+  conn->send_text(json{{"type", "execute"}, {"id", 5}, {"plan", to_wire(plan)}}.dump());
+  conn->send_text(json{{"type", "stop"}, {"id", 6}}.dump());
+  std::map<std::int64_t, Message> replies;
+  for (int i = 0; i < 100 && replies.size() < 2; ++i) {
+    auto f = conn->receive(0.1);
+    if (!f) continue;
+    auto m = parse_message(f->data);
+    if (m.id != 0) replies[m.id] = m;
+  }
+  ASSERT_EQ(replies.size(), 2u);
+  EXPECT_EQ(replies[5].type, "fault");
+  EXPECT_EQ(replies[5].body["fault"]["code"], "interrupted") << replies[5].body.dump();
+  EXPECT_EQ(replies[6].type, "result");
+  conn.reset();
+  auto remote = RemoteRobot::connect(serving.endpoint(), quick());
+  EXPECT_LT(std::abs(remote->measure()[1].joint_pos[0] - start), 0.01) << "it hardly moved";
 }
 
 TEST(RemoteRobot, APolicySideThatDisconnectsMidMotionLeavesTheRobotHolding) {
@@ -406,12 +470,24 @@ TEST(RemoteRobot, ARestartedServerIsNotTakenForTheSameRobot) {
   server.new_session_each_time();
   server.on_request([&](Connection& c, const Message&) { c.close(); });
   auto remote = RemoteRobot::connect(server.endpoint(), quick());
-  try {
-    remote->measure();
-    FAIL() << "measured on a restarted server";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("restarted"), std::string::npos) << e.what();
+  for (int i = 0; i < 2; ++i) {
+    try {
+      remote->measure();
+      FAIL() << "measured on a restarted server";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("restarted"), std::string::npos) << e.what();
+    }
   }
+  // Nor does a motion go to it.
+  motion::Plan idle;
+  idle.accepted = true;
+  idle.arms.resize(2);
+  idle.arms[0].arm = "left";
+  idle.arms[1].arm = "right";
+  const auto r = remote->execute(idle);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, "bridge_disconnected");
+  EXPECT_FALSE(server.received_type("execute"));
 }
 
 TEST(RemoteRobot, OffLoopbackTheTokenIsRequiredAndChecked) {

@@ -144,6 +144,7 @@ struct Connection::Impl {
   beast::flat_buffer buffer;
   std::deque<Frame> out;  // I/O thread only
   bool writing = false;   // I/O thread only
+  bool closing = false;   // I/O thread only: close once the queue is written
   std::mutex mu;
   std::condition_variable cv;
   std::deque<Frame> in;
@@ -160,6 +161,7 @@ struct Connection::Impl {
   void start() {
     beast::error_code ec;
     stream.next_layer().set_option(tcp::no_delay(true), ec);  // small messages go at once
+    stream.next_layer().set_option(net::socket_base::keep_alive(true), ec);
     const auto ep = stream.next_layer().remote_endpoint(ec);
     if (!ec) peer = ep.address().to_string() + ":" + std::to_string(ep.port());
     stream.read_message_max(kMaxBinaryBytes + 1024);
@@ -229,11 +231,19 @@ struct Connection::Impl {
         mark_closed("the connection broke while sending (" + ec.message() + ")");
         return;
       }
-      if (out.empty())
-        writing = false;
-      else
+      if (!out.empty()) {
         write_next();
+        return;
+      }
+      writing = false;
+      if (closing) close_now();
     });
+  }
+
+  //! The close handshake, after everything queued was written (a stop before a drop).
+  void close_now() {
+    stream.async_close(websocket::close_code::normal,
+                       [this](beast::error_code) { mark_closed("closed by this side"); });
   }
 
   void arm_heartbeat() {
@@ -346,12 +356,10 @@ void Connection::close() {
     net::post(impl_->ioc, [impl = impl_.get()] {
       if (impl->closed.load()) return;
       if (impl->writing) {
-        impl->mark_closed("closed by this side");
+        impl->closing = true;  // the write's completion closes
         return;
       }
-      impl->stream.async_close(websocket::close_code::normal, [impl](beast::error_code) {
-        impl->mark_closed("closed by this side");
-      });
+      impl->close_now();
     });
     std::unique_lock lock(impl_->mu);
     impl_->cv.wait_for(lock, std::chrono::milliseconds(500), [&] { return impl_->closed.load(); });

@@ -59,13 +59,19 @@ std::unique_ptr<RemoteRobot> RemoteRobot::connect(const Endpoint& endpoint, Remo
 
 void RemoteRobot::open() {
   const std::string where = "robot server " + endpoint_.to_string();
-  conn_ = Connection::connect(endpoint_, options_.connect_timeout_s);
-  conn_->set_filter(is_heartbeat);
+  // The connection is kept only once its welcome is checked: a refused or restarted server
+  // never becomes this robot's connection.
+  std::unique_ptr<Connection> conn = Connection::connect(endpoint_, options_.connect_timeout_s);
+  conn->set_filter(is_heartbeat);
   Hello hello;
   hello.token = options_.token;
   hello.client = options_.client;
-  send(to_wire(hello));
-  std::optional<Frame> f = conn_->receive(options_.request_timeout_s);
+  {
+    std::string text = to_wire(hello).dump();
+    stats_.bytes_out += static_cast<std::int64_t>(text.size());
+    conn->send_text(std::move(text));
+  }
+  std::optional<Frame> f = conn->receive(options_.request_timeout_s);
   if (!f) throw std::runtime_error(where + ": no welcome within " +
                                    std::to_string(options_.request_timeout_s) + " s");
   if (f->binary) throw std::runtime_error(where + ": answered hello with a binary frame");
@@ -118,6 +124,7 @@ void RemoteRobot::open() {
     now_s_ = w.now_s;
   }
   welcome_ = std::move(w);
+  conn_ = std::move(conn);
   // The server's watchdog holds the robot when this side goes quiet; heartbeats keep it
   // informed while the model thinks.
   conn_->start_heartbeat(std::min(0.5, welcome_.watchdog_s / 4.0),
@@ -319,6 +326,9 @@ Expected<json, Fault> RemoteRobot::motion(json request, double expected_s) {
   } catch (const std::exception& e) {
     return unexpected(Fault{"bridge_disconnected", std::string("robot bridge: ") + e.what(), ""});
   }
+  // As in-process: an interrupt before the motion starts means it never starts.
+  if (interrupt::requested())
+    return unexpected(Fault{"interrupted", "the operator interrupted the motion", ""});
   const std::int64_t id = next_id_++;
   request["id"] = id;
   try {
@@ -326,11 +336,12 @@ Expected<json, Fault> RemoteRobot::motion(json request, double expected_s) {
     ++stats_.requests;
     auto last = std::chrono::steady_clock::now();
     const auto started = last;
-    bool stop_sent = false;
+    auto stop_sent = std::chrono::steady_clock::time_point::min();
     for (;;) {
-      if (interrupt::requested() && !stop_sent) {
-        send({{"type", "stop"}, {"id", 0}});  // the reply is the motion's own: interrupted
-        stop_sent = true;
+      // Until the motion's reply comes (its own: interrupted), the stop is said again.
+      if (interrupt::requested() && elapsed_since(stop_sent) > 0.5) {
+        send({{"type", "stop"}, {"id", 0}});
+        stop_sent = std::chrono::steady_clock::now();
       }
       const double quiet = elapsed_since(last);
       if (quiet > options_.stall_timeout_s)
@@ -421,11 +432,21 @@ void RemoteRobot::hold(double seconds) {
 }
 
 void RemoteRobot::stop() {
-  try {
-    exchange({{"type", "stop"}}, options_.request_timeout_s, true);
-  } catch (const std::exception&) {
-    // Nothing more to do from here: the server's watchdog holds a robot nobody talks to.
+  // One reconnection at most: a stop must not wait through every retry.
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    try {
+      if (!conn_) {
+        open();
+        ++stats_.reconnects;
+      }
+      const std::int64_t id = next_id_++;
+      exchange_once({{"type", "stop"}, {"id", id}}, options_.request_timeout_s, id);
+      return;
+    } catch (const std::exception& e) {
+      drop(e.what());
+    }
   }
+  // Nothing more to do from here: the server's watchdog holds a robot nobody talks to.
 }
 
 Expected<BodyExecution, Fault> RemoteRobot::move_body(const std::vector<Eigen::VectorXd>& references,

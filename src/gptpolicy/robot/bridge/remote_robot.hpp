@@ -26,7 +26,9 @@ struct RemoteOptions {
   double stall_timeout_s = 2.0;
   //! Measurements, frames and feedback older than this on the robot clock are refused.
   double max_age_s = 0.5;
-  int reconnect_attempts = 3;  //!< per request that may be repeated (measure, capture, queries)
+  //! Reconnections per request that may be repeated (measure, capture, queries): it is tried
+  //! at most 1 + reconnect_attempts times.
+  int reconnect_attempts = 3;
   double reconnect_delay_s = 0.5;
   int jpeg_quality = 95;  //!< asked of the server; the model is sent its own re-encoding
   std::string token;      //!< shared token ("" : none; a non-loopback server requires one)
@@ -60,7 +62,7 @@ class RemoteRobot : public Robot {
       const std::vector<std::optional<double>>& openings) override;
   //! Throws std::runtime_error when the server does not hold (a hold that cannot be confirmed).
   void hold(double seconds) override;
-  //! Best effort: asks the server to stop, reconnecting once; never throws.
+  //! Best effort: asks the server to stop, reconnecting at most once; never throws.
   void stop() override;
   //! The server runs the run-time monitor itself (behind the Robot interface, where the control
   //! ticks are); its counts come back with every reply (monitor_counters).

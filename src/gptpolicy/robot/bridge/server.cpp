@@ -138,9 +138,14 @@ void Server::session(std::unique_ptr<Connection> conn) {
     try {
       const Message m = parse_message(f.data);
       if (m.type == "heartbeat") return true;
-      if (m.type == "stop" && busy_.load()) {
+      if (m.type == "stop") {
+        // Seen at once, even while the main thread is still reading the motion it stops; an
+        // idle stop is also queued (it stops the robot and clears the flag in order).
         stop_requested_.store(true);
-        return true;
+        if (busy_.load()) {
+          stop_reply_id_.store(m.id);
+          return true;
+        }
       }
     } catch (const ProtocolError&) {
     }
@@ -196,6 +201,8 @@ void Server::session(std::unique_ptr<Connection> conn) {
           << ")\n" << std::flush;
     active_ = conn.get();
     bool warned = false;
+    // A peer silent this long is gone (its heartbeats stopped): the slot is freed for the next.
+    const double idle_limit = std::max(10.0, 5.0 * options_.watchdog_s);
     for (;;) {
       std::optional<Frame> f = conn->receive(0.2);
       if (shutdown_.load() || interrupt::requested()) break;
@@ -204,6 +211,10 @@ void Server::session(std::unique_ptr<Connection> conn) {
         if (quiet > options_.watchdog_s && !warned) {
           log() << options_.name << ": " << peer << ": silent for " << quiet << " s: the robot holds\n";
           warned = true;
+        }
+        if (quiet > idle_limit) {
+          log() << options_.name << ": " << peer << ": silent for " << quiet << " s: session closed\n";
+          break;
         }
         continue;
       }
@@ -262,7 +273,8 @@ void Server::tick(const safety::TickMeasurement& m) {
       }
     }
   }
-  if (!busy_.load() || caused_.load() != 0) return;
+  // An operator's Ctrl+C already set is the operator's: the server neither adds nor clears it.
+  if (!busy_.load() || caused_.load() != 0 || interrupt::requested()) return;
   // The motion stops at the robot's next tick through the interrupt it already obeys.
   if (stop_requested_.load()) {
     caused_.store(1);
@@ -276,24 +288,44 @@ void Server::tick(const safety::TickMeasurement& m) {
 
 template <class F>
 auto Server::moving(F&& f) -> decltype(f()) {
-  stop_requested_.store(false);
   caused_.store(0);
+  stop_reply_id_.store(0);
   busy_.store(true);
   last_feedback_robot_s_ = -1e300;
-  auto result = f();
-  busy_.store(false);
-  const int caused = caused_.exchange(0);
-  if (caused != 0) {
-    interrupt::clear();  // the server's own stop, not the operator's Ctrl+C
-    if (!result && result.error().interrupted() && caused == 2) {
-      std::ostringstream s;
-      s << "the policy side was silent for " << silent_s_ << " s (watchdog " << options_.watchdog_s
+  // Whatever the backend does (a driver that throws), the flags are left clean and a stop the
+  // server caused is taken back.
+  struct Done {
+    Server& s;
+    ~Done() {
+      s.busy_.store(false);
+      if (s.caused_.exchange(0) != 0) interrupt::clear();
+      s.stop_requested_.store(false);
+    }
+  };
+  decltype(f()) result = unexpected(Fault{"invalid_command", "not run", ""});
+  {
+    Done done{*this};
+    try {
+      result = f();
+    } catch (const std::exception& e) {
+      robot_.stop();
+      result = unexpected(Fault{"tracking_fault", std::string("the robot failed: ") + e.what(), ""});
+    }
+    const int caused = caused_.load();
+    // A stop the server caused (the client's, or the watchdog) is the outcome whatever the
+    // backend reported: a gripper move or a hold cut short is not a success.
+    if (caused == 2) {
+      std::ostringstream m;
+      m << "the policy side was silent for " << silent_s_ << " s (watchdog " << options_.watchdog_s
         << " s): the robot stopped and holds";
-      result = unexpected(Fault{"watchdog", s.str(), ""});
-      log() << options_.name << ": watchdog: " << s.str() << "\n";
+      result = unexpected(Fault{"watchdog", m.str(), ""});
+      log() << options_.name << ": watchdog: " << m.str() << "\n";
+      robot_.stop();
+    } else if (caused == 1 && result) {
+      result = unexpected(Fault{"interrupted", "stopped by the policy side", ""});
+      robot_.stop();
     }
   }
-  stop_requested_.store(false);
   return result;
 }
 
@@ -304,8 +336,9 @@ json Server::state_json() {
   s.mounts = robot_.arm_mounts();
   s.human_in_workspace = robot_.human_in_workspace();
   s.now_s = robot_.now();
-  s.stamp_s = s.now_s;
+  s.stamp_s = s.now_s;  // the oldest of what it carries
   for (const auto& a : s.arms) s.stamp_s = std::min(s.stamp_s, a.stamp_s);
+  if (s.body) s.stamp_s = std::min(s.stamp_s, s.body->stamp_s);
   s.monitor = monitor_->counters();
   return to_wire(s);
 }
@@ -334,6 +367,7 @@ bool Server::dispatch(Connection& conn, const Message& m) {
       h.now_s = robot_.now();
       json body = to_wire(h);
       body.erase("type");
+      if (m.id == 0) return true;  // no reply: no images without their header either
       reply(conn, m.id, "result", std::move(body));
       for (const auto& j : jpegs) conn.send_binary(std::string(j.begin(), j.end()));
     } else if (t == "execute") {
@@ -351,13 +385,13 @@ bool Server::dispatch(Connection& conn, const Message& m) {
       if (s < 0.0 || s > 600.0) throw ProtocolError("hold.seconds: must be in [0, 600]");
       auto r = moving([&]() -> Expected<bool, Fault> {
         robot_.hold(s);
-        if (caused_.load() == 2) return unexpected(Fault{"watchdog", "the policy side went silent during a hold", ""});
         return true;
       });
       if (r) reply(conn, m.id, "result", json::object());
       else reply(conn, m.id, "fault", {{"fault", to_wire(r.error())}});
     } else if (t == "stop") {
       robot_.stop();
+      stop_requested_.store(false);
       reply(conn, m.id, "result", json::object());
     } else if (t == "body") {
       const BodyRequest b = parse_body_request(m.body, shape_);
@@ -400,6 +434,9 @@ bool Server::dispatch(Connection& conn, const Message& m) {
     } else {
       error(conn, m.id, "unknown_request", "type: \"" + t + "\" is not a request of this protocol");
     }
+    // A stop that came with an id during the motion is answered after it.
+    if (const std::int64_t sid = stop_reply_id_.exchange(0); sid != 0)
+      reply(conn, sid, "result", json::object());
   } catch (const ProtocolError& e) {
     // Nothing moved: the request is refused as a whole and the session goes on.
     error(conn, m.id, "invalid_request", e.what());

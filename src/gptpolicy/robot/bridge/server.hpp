@@ -89,6 +89,7 @@ class Server {
   Connection* active_ = nullptr;
   std::atomic<bool> busy_{false}, stop_requested_{false};
   std::atomic<int> caused_{0};  //!< 0: none, 1: the client's stop, 2: the watchdog
+  std::atomic<std::int64_t> stop_reply_id_{0};  //!< a stop with an id taken during a motion
   double last_feedback_robot_s_ = -1e300;
   std::int64_t last_feedback_wall_ns_ = 0;
   double silent_s_ = 0.0;

@@ -47,15 +47,20 @@ FfmpegCamera::FfmpegCamera(std::string input, int width, int height,
     if (ended_.load()) break;
     ::usleep(10000);
   }
+  shut_down();  // the child and the reader end before the error leaves
   throw std::runtime_error("camera " + input_ + ": no frame of " + size + " within " +
                            std::to_string(timeout_s) + " s");
 }
 
-FfmpegCamera::~FfmpegCamera() {
-  if (pid_ > 0) ::kill(-pid_, SIGTERM);
+FfmpegCamera::~FfmpegCamera() { shut_down(); }
+
+void FfmpegCamera::shut_down() {
+  if (pid_ > 0) ::kill(-pid_, SIGKILL);
   if (reader_.joinable()) reader_.join();
   if (out_fd_ >= 0) ::close(out_fd_);
+  out_fd_ = -1;
   if (pid_ > 0) ::waitpid(pid_, nullptr, 0);
+  pid_ = -1;
 }
 
 void FfmpegCamera::read_frames() {

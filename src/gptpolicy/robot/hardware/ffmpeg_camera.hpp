@@ -28,6 +28,7 @@ class FfmpegCamera : public CameraSource {
 
  private:
   void read_frames();
+  void shut_down();
   std::string input_;
   int width_, height_;
   pid_t pid_ = -1;

@@ -198,6 +198,18 @@ Expected<ExecutionReport, Fault> HardwareRobot::execute(const motion::Plan& plan
     for (bool pending = true; pending;) {
       pending = false;
       r = read_all();
+      // Still watched while it settles: the monitor (and the server's feedback), an interrupt.
+      if (monitor_) {
+        safety::TickMeasurement m;
+        m.time_s = now();
+        for (const auto& x : r) m.joints.push_back(x.q);
+        m.arm_arm_contacts = -1;
+        monitor_->observe(m);
+      }
+      if (interrupt::requested()) {
+        hold_here(r);
+        return unexpected(fault("interrupted", "the operator interrupted the motion"));
+      }
       for (size_t i = 0; i < arms_.size(); ++i)
         if (settle[i] && !settle[i]->decided()) {
           settle[i]->add(steady_seconds() - s0, r[i].q, r[i].dq);
@@ -251,6 +263,10 @@ Expected<GripperReport, Fault> HardwareRobot::set_gripper(const std::vector<std:
   }
   try {
     observe_for(1.0);  // the fingers' travel
+    if (interrupt::requested()) {
+      stop();
+      return unexpected(fault("interrupted", "the operator interrupted the gripper"));
+    }
     const auto r = read_all();
     GripperReport out;
     for (size_t i = 0; i < arms_.size(); ++i)
@@ -269,6 +285,7 @@ void HardwareRobot::stop() {
     const auto r = read_all();
     for (size_t i = 0; i < arms_.size(); ++i) {
       target_[i] = r[i].q;
+      gripper_[i] = r[i].gripper;  // the fingers stop where they are too
       arms_[i]->command(target_[i], gripper_[i]);
     }
   } catch (const std::exception&) {

@@ -18,6 +18,8 @@ namespace gptpolicy::robot::hardware {
 PipeArmDriver::PipeArmDriver(std::vector<std::string> args, int dof, double timeout_s)
     : args_(std::move(args)), dof_(dof), timeout_s_(timeout_s) {
   if (args_.empty()) throw std::runtime_error("pipe driver: no command");
+  // A sidecar that died is an error of its driver, never a signal that ends the server.
+  ::signal(SIGPIPE, SIG_IGN);
   int to_child[2], from_child[2];
   if (::pipe2(to_child, O_CLOEXEC) != 0 || ::pipe2(from_child, O_CLOEXEC) != 0)
     throw std::runtime_error("pipe driver: cannot make pipes");
@@ -37,19 +39,32 @@ PipeArmDriver::PipeArmDriver(std::vector<std::string> args, int dof, double time
     pid_ = -1;
     throw std::runtime_error("pipe driver: cannot start " + args_[0] + ": " + std::strerror(err));
   }
-  read();  // the sidecar is up and the arm answers
+  try {
+    read();  // the sidecar is up and the arm answers
+  } catch (...) {
+    shut_down();
+    throw;
+  }
 }
 
-PipeArmDriver::~PipeArmDriver() {
+PipeArmDriver::~PipeArmDriver() { shut_down(); }
+
+void PipeArmDriver::shut_down() {
   if (in_fd_ >= 0) ::close(in_fd_);  // end of input: the sidecar holds and exits
   if (out_fd_ >= 0) ::close(out_fd_);
+  in_fd_ = out_fd_ = -1;
   if (pid_ > 0) {
-    for (int i = 0; i < 20; ++i) {
-      if (::waitpid(pid_, nullptr, WNOHANG) == pid_) return;
+    // A second to exit on its own (the arm keeps its last command), then it is killed.
+    for (int i = 0; i < 100; ++i) {
+      if (::waitpid(pid_, nullptr, WNOHANG) == pid_) {
+        pid_ = -1;
+        return;
+      }
       ::usleep(10000);
     }
     ::kill(-pid_, SIGKILL);
     ::waitpid(pid_, nullptr, 0);
+    pid_ = -1;
   }
 }
 
@@ -60,6 +75,18 @@ std::string PipeArmDriver::describe() const {
 }
 
 std::string PipeArmDriver::exchange(const std::string& line) {
+  // After a timeout a late answer would be taken for the next one's: the driver is done.
+  if (failed_) throw std::runtime_error(describe() + ": failed earlier (" + failure_ + ")");
+  try {
+    return exchange_once(line);
+  } catch (const std::runtime_error& e) {
+    failed_ = true;
+    failure_ = e.what();
+    throw;
+  }
+}
+
+std::string PipeArmDriver::exchange_once(const std::string& line) {
   const std::string out = line + "\n";
   if (::write(in_fd_, out.data(), out.size()) != static_cast<ssize_t>(out.size()))
     throw std::runtime_error(describe() + ": the sidecar does not take commands (exited?)");
@@ -91,7 +118,9 @@ void PipeArmDriver::command(const Eigen::VectorXd& q, double gripper) {
                       {"q", std::vector<double>(q.data(), q.data() + q.size())},
                       {"gripper", gripper}};
   const auto reply = nlohmann::json::parse(exchange(c.dump()), nullptr, false);
-  if (reply.is_discarded() || !reply.is_object() || reply.value("ok", false) != true)
+  const bool ok = reply.is_object() && reply.contains("ok") && reply["ok"].is_boolean() &&
+                  reply["ok"].get<bool>();
+  if (!ok)
     throw std::runtime_error(describe() + ": command refused: " +
                              (reply.is_discarded() ? std::string("not JSON") : reply.dump()));
 }

@@ -31,6 +31,10 @@ class PipeArmDriver : public ArmDriver {
 
  private:
   std::string exchange(const std::string& line);
+  std::string exchange_once(const std::string& line);
+  void shut_down();
+  bool failed_ = false;
+  std::string failure_;
   std::vector<std::string> args_;
   int dof_;
   double timeout_s_;
