@@ -10,6 +10,7 @@
 #include "gptpolicy/geometry/so3.hpp"
 #include "gptpolicy/interrupt.hpp"
 #include "gptpolicy/sim/human_demonstrator.hpp"
+#include "support/arm_plans.hpp"
 
 namespace gptpolicy::sim {
 namespace {
@@ -21,19 +22,8 @@ const char* kBox = R"(<body name="box" pos="0.3 -0.25 0.0201">
   <geom type="box" size="0.02 0.02 0.02" mass="0.05" rgba="0.2 0.6 0.9 1" friction="1 0.01 0.001" condim="4"/>
 </body>)";
 
-// Tool pointing down, jaws along base y.
-geometry::Pose down(double x, double y, double z) {
-  return *geometry::pose_from_xyzquat(std::array<double, 7>{x, y, z, 0, 1, 0, 0});
-}
-
-motion::Plan plan_right(SimRobot& robot, const std::vector<geometry::Pose>& poses) {
-  motion::Planner planner(robot.profile().model, robot.profile().motion);
-  motion::PlanScratch scratch;
-  std::vector<motion::Waypoint> way;
-  for (const auto& p : poses) way.push_back({std::nullopt, p});
-  const auto m = robot.measure();
-  return planner.plan(way, {m[0].joint_pos, m[1].joint_pos}, kArms, scratch);
-}
+using test::down;
+using test::plan_right;
 
 // A plan written by hand (no planner): the right arm's first joint follows offset(t) from its
 // measured position at every 10 ms sample for duration_s.

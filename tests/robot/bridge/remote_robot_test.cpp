@@ -1,5 +1,6 @@
 // The remote backend against a real server on loopback (a simulator behind it) and against a
 // scripted server that stalls, disconnects, sends malformed or stale messages, or faults.
+#include "support/arm_plans.hpp"
 #include "gptpolicy/robot/bridge/remote_robot.hpp"
 
 #include <gtest/gtest.h>
@@ -15,6 +16,7 @@
 #include "gptpolicy/sim/sim_robot.hpp"
 #include "gptpolicy/sim/stream_check.hpp"
 #include "robot/bridge/served_robot.hpp"
+#include "support/arm_plans.hpp"
 
 namespace gptpolicy::robot::bridge {
 namespace {
@@ -23,18 +25,8 @@ using nlohmann::json;
 
 const std::vector<std::string> kArms = {"left", "right"};
 
-geometry::Pose down(double x, double y, double z) {
-  return *geometry::pose_from_xyzquat(std::array<double, 7>{x, y, z, 0, 1, 0, 0});
-}
-
-motion::Plan plan_right(Robot& robot, const std::vector<geometry::Pose>& poses) {
-  motion::Planner planner(robot.profile().model, robot.profile().motion);
-  motion::PlanScratch scratch;
-  std::vector<motion::Waypoint> way;
-  for (const auto& p : poses) way.push_back({std::nullopt, p});
-  const auto m = robot.measure();
-  return planner.plan(way, {m[0].joint_pos, m[1].joint_pos}, kArms, scratch);
-}
+using test::down;
+using test::plan_right;
 
 // The right arm's first joint 0.2 rad further over duration_s, a half cosine at 10 ms samples.
 motion::Plan slow_plan(Robot& robot, double duration_s) {
@@ -61,6 +53,15 @@ motion::Plan slow_plan(Robot& robot, double duration_s) {
 struct InterruptGuard {
   ~InterruptGuard() { interrupt::clear(); }
 };
+
+// A bare client that said hello and sent a motion: no heartbeat, no stop unless the test sends it.
+std::unique_ptr<Connection> sent_motion(const Endpoint& server, const motion::Plan& plan) {
+  auto conn = Connection::connect(server, 2.0);
+  conn->send_text(to_wire(Hello{}).dump());
+  if (!conn->receive(2.0)) throw std::runtime_error("no welcome");
+  conn->send_text(json{{"type", "execute"}, {"id", 5}, {"plan", to_wire(plan)}}.dump());
+  return conn;
+}
 
 // Forwards to a simulator and keeps the last plan it was given (what crossed the wire).
 class PlanKeeper : public Robot {
@@ -212,10 +213,7 @@ TEST(RemoteRobot, WatchdogStopsTheMotionWhenThePolicySideGoesSilent) {
   const double start = served.measure()[1].joint_pos[0];
   const motion::Plan plan = slow_plan(served, 50.0);
   // A client that sends the motion and then nothing: no heartbeat, no stop.
-  auto conn = Connection::connect(serving.endpoint(), 2.0);
-  conn->send_text(to_wire(Hello{}).dump());
-  ASSERT_TRUE(conn->receive(2.0));
-  conn->send_text(json{{"type", "execute"}, {"id", 5}, {"plan", to_wire(plan)}}.dump());
+  auto conn = sent_motion(serving.endpoint(), plan);
   std::optional<Message> result;
   for (int i = 0; i < 200 && !result; ++i) {
     auto f = conn->receive(0.1);
@@ -244,11 +242,8 @@ TEST(RemoteRobot, AStopSentRightAfterAMotionStopsItEvenBeforeItStarted) {
   test::ServingThread serving(served, {});
   const double start = served.measure()[1].joint_pos[0];
   const motion::Plan plan = slow_plan(served, 50.0);
-  auto conn = Connection::connect(serving.endpoint(), 2.0);
-  conn->send_text(to_wire(Hello{}).dump());
-  ASSERT_TRUE(conn->receive(2.0));
   // Back to back: the stop may arrive while the server still reads the plan.
-  conn->send_text(json{{"type", "execute"}, {"id", 5}, {"plan", to_wire(plan)}}.dump());
+  auto conn = sent_motion(serving.endpoint(), plan);
   conn->send_text(json{{"type", "stop"}, {"id", 6}}.dump());
   std::map<std::int64_t, Message> replies;
   for (int i = 0; i < 100 && replies.size() < 2; ++i) {
@@ -274,10 +269,7 @@ TEST(RemoteRobot, APolicySideThatDisconnectsMidMotionLeavesTheRobotHolding) {
   const double start = served.measure()[1].joint_pos[0];
   const motion::Plan plan = slow_plan(served, 50.0);
   {
-    auto conn = Connection::connect(serving.endpoint(), 2.0);
-    conn->send_text(to_wire(Hello{}).dump());
-    ASSERT_TRUE(conn->receive(2.0));
-    conn->send_text(json{{"type", "execute"}, {"id", 5}, {"plan", to_wire(plan)}}.dump());
+    auto conn = sent_motion(serving.endpoint(), plan);
     ASSERT_TRUE(conn->receive(2.0));  // the first feedback: it moves
   }  // gone
   std::this_thread::sleep_for(std::chrono::milliseconds(300));

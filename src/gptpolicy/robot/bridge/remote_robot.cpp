@@ -180,18 +180,21 @@ Message RemoteRobot::exchange_once(const json& request, double timeout_s, std::i
   }
 }
 
+void RemoteRobot::reconnect(int attempt) {
+  if (conn_) return;
+  if (attempt > 0)
+    std::this_thread::sleep_for(std::chrono::duration<double>(options_.reconnect_delay_s));
+  open();
+  ++stats_.reconnects;
+}
+
 Message RemoteRobot::exchange(json request, double timeout_s, bool idempotent) {
   const std::string type = request.value("type", "");
   const int attempts = idempotent ? 1 + std::max(0, options_.reconnect_attempts) : 1;
   std::string last_error;
   for (int attempt = 0; attempt < attempts; ++attempt) {
     try {
-      if (!conn_) {
-        if (attempt > 0)
-          std::this_thread::sleep_for(std::chrono::duration<double>(options_.reconnect_delay_s));
-        open();
-        ++stats_.reconnects;
-      }
+      reconnect(attempt);
       const std::int64_t id = next_id_++;
       request["id"] = id;
       return exchange_once(request, timeout_s, id);
@@ -267,12 +270,7 @@ std::vector<CameraFrame> RemoteRobot::capture() {
   std::string last_error;
   for (int attempt = 0; attempt < attempts; ++attempt) {
     try {
-      if (!conn_) {
-        if (attempt > 0)
-          std::this_thread::sleep_for(std::chrono::duration<double>(options_.reconnect_delay_s));
-        open();
-        ++stats_.reconnects;
-      }
+      reconnect(attempt);
       const std::int64_t id = next_id_++;
       const Message m = exchange_once(
           {{"type", "capture"}, {"id", id}, {"jpeg_quality", options_.jpeg_quality}},

@@ -91,6 +91,8 @@ class RemoteRobot : public Robot {
   RemoteRobot(Endpoint endpoint, RemoteOptions options);
   //! Connects and reads the welcome; on a reconnection the session must be the same.
   void open();
+  //! Opens the connection again when it was dropped (after the delay from the second attempt).
+  void reconnect(int attempt);
   //! Sends a request and waits for its result (feedback in between refreshes the wait); an
   //! idempotent request is repeated after reconnecting. Returns the result or fault body.
   Message exchange(nlohmann::json request, double timeout_s, bool idempotent);

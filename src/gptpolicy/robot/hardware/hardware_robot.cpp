@@ -21,6 +21,15 @@ Fault fault(const std::string& code, const std::string& message, const std::stri
   return Fault{code, message, arm};
 }
 
+//! What the monitor sees of one tick: the measured joints (arm-arm contacts are not sensed).
+safety::TickMeasurement tick_of(double t, const std::vector<ArmReading>& r) {
+  safety::TickMeasurement m;
+  m.time_s = t;
+  for (const auto& x : r) m.joints.push_back(x.q);
+  m.arm_arm_contacts = -1;
+  return m;
+}
+
 }  // namespace
 
 HardwareRobot::HardwareRobot(RobotProfile profile, std::vector<std::unique_ptr<ArmDriver>> arms,
@@ -164,12 +173,8 @@ Expected<ExecutionReport, Fault> HardwareRobot::execute(const motion::Plan& plan
       for (size_t i = 0; i < arms_.size(); ++i) arms_[i]->command(target_[i], gripper_[i]);
       sleep_until_s(start + t + tick);
       r = read_all();
-      safety::TickMeasurement m;
-      m.time_s = now();
-      for (const auto& x : r) m.joints.push_back(x.q);
-      m.arm_arm_contacts = -1;  // not sensed by these arms
       if (monitor_)
-        if (auto iv = monitor_->check(m)) {
+        if (auto iv = monitor_->check(tick_of(now(), r))) {
           hold_here(r);
           report.safety_stop = *iv;
           break;
@@ -199,13 +204,7 @@ Expected<ExecutionReport, Fault> HardwareRobot::execute(const motion::Plan& plan
       pending = false;
       r = read_all();
       // Still watched while it settles: the monitor (and the server's feedback), an interrupt.
-      if (monitor_) {
-        safety::TickMeasurement m;
-        m.time_s = now();
-        for (const auto& x : r) m.joints.push_back(x.q);
-        m.arm_arm_contacts = -1;
-        monitor_->observe(m);
-      }
+      if (monitor_) monitor_->observe(tick_of(now(), r));
       if (interrupt::requested()) {
         hold_here(r);
         return unexpected(fault("interrupted", "the operator interrupted the motion"));
@@ -244,13 +243,7 @@ void HardwareRobot::observe_for(double seconds) {
     for (size_t i = 0; i < arms_.size(); ++i) arms_[i]->command(target_[i], gripper_[i]);
     sleep_until_s(std::min(end, steady_seconds() + tick));
     const auto r = read_all();
-    if (monitor_) {
-      safety::TickMeasurement m;
-      m.time_s = now();
-      for (const auto& x : r) m.joints.push_back(x.q);
-      m.arm_arm_contacts = -1;
-      monitor_->observe(m);
-    }
+    if (monitor_) monitor_->observe(tick_of(now(), r));
   }
 }
 
