@@ -15,8 +15,10 @@
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include "support/run_binary.hpp"
 #include "support/temp_dir.hpp"
 
 namespace {
@@ -172,6 +174,41 @@ void introduce(Client& c) {
                                {"clientInfo", {{"name", "test-client"}, {"version", "1.0"}}}});
   ASSERT_EQ(init["result"]["protocolVersion"], "2025-11-25") << init.dump();
   c.send({{"jsonrpc", "2.0"}, {"method", "notifications/initialized"}});
+}
+
+TEST(McpCommand, AnAgentDrivesARobotServerThroughTheBridge) {
+  // `sim serve` in the background; `gptpolicy mcp --robot-url` between it and the client.
+  const auto& calls = scripted_calls();
+  const auto out = fresh("bridge_episode");
+  const auto url_file = fs::path(out.string() + ".url");
+  fs::remove(url_file);
+  gptpolicy::testing::run_command("(timeout 300 " + std::string(GPTPOLICY_BINARY) +
+                                  " sim serve --task arrange_t_shape --seed 0 --listen 127.0.0.1:0 "
+                                  "--sessions 1 > " + url_file.string() + " 2>/dev/null &)");
+  std::string url;
+  for (int i = 0; i < 600 && url.empty(); ++i) {
+    std::ifstream in(url_file);
+    std::getline(in, url);
+    if (url.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_FALSE(url.empty()) << "sim serve did not start";
+  Client c({"--robot-url", url, "--video-fps", "0", "--out", out.string()});
+  introduce(c);
+  json last;
+  for (const auto& call : calls) {
+    last = c.call(call["name"], call["arguments"]);
+    ASSERT_TRUE(last.contains("result")) << call.dump() << " -> " << last.dump();
+  }
+  c.close_input();
+  EXPECT_EQ(c.wait(), 0);
+  const json status = read_json(out / "status.json");
+  EXPECT_EQ(status["outcome"], "success") << status.dump();
+  EXPECT_EQ(status["outcome_source"], "simulator");
+  EXPECT_EQ(status["decisions"], calls.size());
+  const json config = read_json(out / "config.json");
+  EXPECT_EQ(config["robot_url"], url);
+  EXPECT_EQ(config["robot_server"]["server"], "gptpolicy sim serve");
+  EXPECT_EQ(config["policy"], "mcp");
 }
 
 TEST(McpCommand, PlaysTheScriptedTShapeEpisodeToSuccessThroughToolCalls) {

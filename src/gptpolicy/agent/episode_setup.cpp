@@ -910,6 +910,11 @@ json EpisodeSetup::config_json() const {
                                                                      : json(nullptr)}}},
       {"optional_tools", config_.optional_tools},
       {"simulator_depth", o.simulator_depth},
+      {"robot_url", o.robot_url.empty() ? json(nullptr) : json(o.robot_url)},
+      {"robot_token_file", o.robot_token_file.empty() ? json(nullptr) : json(o.robot_token_file)},
+      {"robot_server", config_.remote ? json{{"server", config_.remote->welcome().server},
+                                             {"session", config_.remote->welcome().session}}
+                                      : json(nullptr)},
       {"mcp", mcp_client_}};
 }
 

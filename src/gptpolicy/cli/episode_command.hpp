@@ -25,6 +25,9 @@ struct EpisodeHooks {
   std::ostream* summary = nullptr;  //!< where the closing summary goes (default stdout)
 };
 
+//! With --robot-url: the server's task, seed and robot where the command line gave none.
+void take_server_defaults(const CLI::App& cmd, agent::EpisodeConfig& o);
+
 //! One episode: validate, set up, record, run, finish. 0 whenever the episode reached an end.
 int run_episode(const agent::EpisodeConfig& config, const EpisodeHooks& hooks = {});
 

@@ -124,7 +124,8 @@ void add_mcp_command(CLI::App& app) {
                   "any free one); an address other than loopback needs --token-file");
   mcp->add_option("--token-file", m->token_file,
                   "File (mode 0600) whose first line is the bearer token HTTP clients must send");
-  mcp->callback([o, m] {
+  mcp->callback([o, m, mcp] {
+    take_server_defaults(*mcp, *o);
     auto parts = std::make_shared<McpParts>();
     if (!m->listen.empty())
       parts->http = parse_listen(*m);

@@ -225,9 +225,23 @@ void add_episode_options(CLI::App* cmd, const std::shared_ptr<EpisodeConfig>& o)
       ->check(CLI::Range(0.0, 60.0));
   cmd->add_option("--tools", o->tools,
                   "Optional tools offered besides the paper's seven, e.g. +wait (off by default)");
+  cmd->add_option("--robot-url", o->robot_url,
+                  "Drive a robot server instead of the in-process simulator: ws://HOST:PORT "
+                  "(gptpolicy sim serve, or a hardware server; docs/bridge.md). Its task, seed "
+                  "and robot are used unless given");
+  cmd->add_option("--robot-token-file", o->robot_token_file,
+                  "File (mode 0600) with the server's shared token; a server off loopback "
+                  "requires one");
   cmd->add_flag("--sim-depth", o->simulator_depth,
                 "Simulator only: locate_point also reads the depth at the pixel (source "
                 "simulator_depth); off by default, as the paper's RGB robots have none");
+}
+
+void take_server_defaults(const CLI::App& cmd, EpisodeConfig& o) {
+  if (o.robot_url.empty()) return;
+  o.task_from_server = cmd.count("--task") == 0;
+  o.seed_from_server = cmd.count("--seed") == 0;
+  o.robot_from_server = cmd.count("--robot") == 0;
 }
 
 void add_run_commands(CLI::App& app) {
@@ -336,19 +350,8 @@ void add_run_commands(CLI::App& app) {
     std::cout << "ping: ok (" << std::fixed << std::setprecision(2)
               << r->usage.value("latency_s", 0.0) << " s)\n";
   });
-  run->add_option("--robot-url", o->robot_url,
-                  "Drive a robot server instead of the in-process simulator: ws://HOST:PORT "
-                  "(gptpolicy sim serve, or a hardware server; docs/bridge.md). Its task, seed "
-                  "and robot are used unless given");
-  run->add_option("--robot-token-file", o->robot_token_file,
-                  "File (mode 0600) with the server's shared token; a server off loopback "
-                  "requires one");
   run->callback([o, run] {
-    if (!o->robot_url.empty()) {
-      o->task_from_server = run->count("--task") == 0;
-      o->seed_from_server = run->count("--seed") == 0;
-      o->robot_from_server = run->count("--robot") == 0;
-    }
+    take_server_defaults(*run, *o);
     // A demonstration condition without --demo / --input shows the task's own reference.
     o->task_demonstration = task_demonstration_source(o->robot, std::cerr);
     run_episode(*o);
