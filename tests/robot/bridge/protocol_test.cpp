@@ -103,6 +103,7 @@ TEST(BridgeProtocol, PlansRoundTripExactlyAndBadTrajectoriesAreRefused) {
   expect_refused([&] { parse_plan(with([](json& j) { j["duration_s"] = 0.5; }), shape); },
                  "end after duration_s");
   expect_refused([&] { parse_plan(with([](json& j) { j["final_hold_s"] = -1; }), shape); }, "negative");
+  expect_refused([&] { parse_plan(with([](json& j) { j["final_hold_s"] = 1e7; }), shape); }, "at most");
   expect_refused([&] { parse_plan(with([](json& j) { j["arms"][0]["times"] = {0.0, 0.1}; }), shape); },
                  "no samples");
   expect_refused([&] { parse_plan(with([](json& j) { j["arms"][1]["times"] = "0"; }), shape); },

@@ -422,6 +422,44 @@ TEST(RemoteRobot, MalformedStaleAndLostFeedbackEndTheMotionWithAStop) {
   }
 }
 
+TEST(RemoteRobot, AnInterruptDuringAMotionSendsTheStopOverTheWire) {
+  // The server is another process's in real use: only the wire carries the operator's Ctrl+C.
+  InterruptGuard guard;
+  test::ScriptedServer server;
+  std::atomic<std::int64_t> motion{0};
+  server.on_request([&](Connection& c, const Message& m) {
+    if (m.type == "measure") c.send_text(server.state(m.id, 0.5, 0.5).dump());
+    if (m.type == "execute") {
+      motion = m.id;
+      c.send_text(server.feedback(0.6, 0.6).dump());
+    }
+    if (m.type == "stop" && motion != 0)
+      c.send_text(json{{"type", "fault"}, {"id", motion.load()},
+                       {"fault", {{"code", "interrupted"}, {"message", "stopped"}}}}
+                      .dump());
+  });
+  RemoteOptions o = quick();
+  o.stall_timeout_s = 5.0;
+  auto remote = RemoteRobot::connect(server.endpoint(), o);
+  const auto plan = slow_plan(*remote, 1.0);
+  std::thread press([] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    interrupt::request();
+  });
+  const auto r = remote->execute(plan);
+  press.join();
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, "interrupted") << r.error().message;
+  EXPECT_TRUE(server.received_type("stop"));
+  // And with the interrupt still set, the next motion is not even sent.
+  const auto again = remote->execute(plan);
+  ASSERT_FALSE(again);
+  EXPECT_EQ(again.error().code, "interrupted");
+  int executes = 0;
+  for (const auto& t : server.received()) executes += t == "execute";
+  EXPECT_EQ(executes, 1);
+}
+
 TEST(RemoteRobot, StaleOrMalformedStateIsRefusedAndALostConnectionIsReopened) {
   test::ScriptedServer server;
   std::atomic<int> measures{0};
@@ -505,10 +543,19 @@ TEST(RemoteRobot, OffLoopbackTheTokenIsRequiredAndChecked) {
   };
   refused("", "requires the shared token");
   refused("lab-token-0123456780", "wrong token");
+  {
+    // A stranger's stop, before it is refused, stops nothing of the next client's.
+    auto stranger = Connection::connect(serving.endpoint(), 2.0);
+    stranger->send_text(R"({"type":"stop"})");
+    stranger->send_text(to_wire(Hello{}).dump());
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
   RemoteOptions ro = quick();
   ro.token = o.token;
   auto remote = RemoteRobot::connect(serving.endpoint(), ro);
   EXPECT_EQ(remote->measure().size(), 2u);
+  const auto moved = remote->execute(slow_plan(*remote, 1.0));
+  EXPECT_TRUE(moved) << moved.error().code << ": " << moved.error().message;
   EXPECT_NE(serving.log().find("REACHABLE FROM OTHER MACHINES"), std::string::npos) << serving.log();
   EXPECT_NE(serving.log().find("refused: no token"), std::string::npos) << serving.log();
 }

@@ -215,7 +215,7 @@ struct Connection::Impl {
       throw ConnectionClosed("robot bridge: " + reason);
     }
     net::post(ioc, [this, f = std::move(f)]() mutable {
-      if (closed.load()) return;
+      if (closed.load() || closing) return;
       out.push_back(std::move(f));
       if (!writing) write_next();
     });
@@ -242,6 +242,8 @@ struct Connection::Impl {
 
   //! The close handshake, after everything queued was written (a stop before a drop).
   void close_now() {
+    closing = true;
+    heartbeat.cancel();
     stream.async_close(websocket::close_code::normal,
                        [this](beast::error_code) { mark_closed("closed by this side"); });
   }
@@ -250,7 +252,7 @@ struct Connection::Impl {
     heartbeat.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
         std::chrono::duration<double>(heartbeat_period_s)));
     heartbeat.async_wait([this](beast::error_code ec) {
-      if (ec || closed.load()) return;
+      if (ec || closed.load() || closing) return;
       out.push_back({false, heartbeat_make()});
       if (!writing) write_next();
       arm_heartbeat();
@@ -357,6 +359,7 @@ void Connection::close() {
       if (impl->closed.load()) return;
       if (impl->writing) {
         impl->closing = true;  // the write's completion closes
+        impl->heartbeat.cancel();
         return;
       }
       impl->close_now();

@@ -387,6 +387,10 @@ motion::Plan parse_plan(const json& j, const RobotShape& shape) {
   p.final_hold_s = number_field(j, "final_hold_s", "plan");
   if (p.duration_s < 0.0 || p.start_delay_s < 0.0 || p.final_hold_s < 0.0)
     fail("plan", "durations must not be negative");
+  // No robot plays minutes of trajectory from one request; a huge hold is a memory attack.
+  if (p.duration_s > kMaxPlanSeconds || p.start_delay_s > kMaxPlanSeconds ||
+      p.final_hold_s > kMaxPlanSeconds)
+    fail("plan", "durations must be at most " + std::to_string(static_cast<int>(kMaxPlanSeconds)) + " s");
   const json& arms = per_arm(j, "arms", "plan", shape);
   std::size_t total = 0;
   for (std::size_t i = 0; i < arms.size(); ++i) {

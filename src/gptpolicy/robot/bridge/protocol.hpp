@@ -30,6 +30,8 @@ inline constexpr std::size_t kMaxBinaryBytes = 32u << 20;
 //! Bounds on what a well-formed peer sends; more is refused, never allocated.
 inline constexpr std::size_t kMaxArms = 8, kMaxJoints = 16, kMaxCameras = 16;
 inline constexpr std::size_t kMaxSamples = 200000;
+//! Longest motion, start delay or final hold of one plan (s), as the longest hold.
+inline constexpr double kMaxPlanSeconds = 600.0;
 
 //! A message that does not follow the protocol; what() names the field.
 class ProtocolError : public std::runtime_error {

@@ -334,10 +334,10 @@ Expected<json, Fault> RemoteRobot::motion(json request, double expected_s) {
     ++stats_.requests;
     auto last = std::chrono::steady_clock::now();
     const auto started = last;
-    auto stop_sent = std::chrono::steady_clock::time_point::min();
+    std::optional<std::chrono::steady_clock::time_point> stop_sent;
     for (;;) {
       // Until the motion's reply comes (its own: interrupted), the stop is said again.
-      if (interrupt::requested() && elapsed_since(stop_sent) > 0.5) {
+      if (interrupt::requested() && (!stop_sent || elapsed_since(*stop_sent) > 0.5)) {
         send({{"type", "stop"}, {"id", 0}});
         stop_sent = std::chrono::steady_clock::now();
       }

@@ -134,20 +134,28 @@ void Server::session(std::unique_ptr<Connection> conn) {
   // Heartbeats keep the watchdog quiet; a stop during a motion is taken at once, on the I/O
   // thread, because the main thread is inside the robot's motion then.
   conn->set_filter([this](const Frame& f) {
-    if (f.binary || f.data.size() > 4096) return false;
+    if (f.binary || f.data.size() > 65536) return false;
+    std::string type;
+    std::int64_t id = 0;
     try {
       const Message m = parse_message(f.data);
-      if (m.type == "heartbeat") return true;
-      if (m.type == "stop") {
-        // Seen at once, even while the main thread is still reading the motion it stops; an
-        // idle stop is also queued (it stops the robot and clears the flag in order).
-        stop_requested_.store(true);
-        if (busy_.load()) {
-          stop_reply_id_.store(m.id);
-          return true;
-        }
-      }
+      type = m.type;
+      id = m.id;
     } catch (const ProtocolError&) {
+      // A stop whose id is malformed is still a stop (answered with none): fail safe.
+      const auto j = json::parse(f.data, nullptr, false);
+      if (j.is_object() && j.contains("type") && j["type"] == "stop") type = "stop";
+    }
+    if (type == "heartbeat") return true;
+    if (type == "stop" && authenticated_.load()) {
+      std::lock_guard lock(stop_mu_);
+      if (busy_.load()) {
+        stop_requested_.store(true);
+        stop_reply_id_.store(id);
+        return true;
+      }
+      // Idle: queued, and counted so that a motion dispatched before it is stopped by it.
+      ++queued_stops_;
     }
     return false;
   });
@@ -199,6 +207,14 @@ void Server::session(std::unique_ptr<Connection> conn) {
     conn->start_heartbeat(options_.heartbeat_s, [] { return std::string(R"({"type":"heartbeat"})"); });
     log() << options_.name << ": " << peer << ": connected (" << (hello.client.empty() ? "client" : hello.client)
           << ")\n" << std::flush;
+    {
+      // Nothing an earlier session or an unauthenticated peer said stops this one's motions.
+      std::lock_guard lock(stop_mu_);
+      stop_requested_.store(false);
+      stop_reply_id_.store(0);
+      queued_stops_ = 0;
+      authenticated_.store(true);
+    }
     active_ = conn.get();
     bool warned = false;
     // A peer silent this long is gone (its heartbeats stopped): the slot is freed for the next.
@@ -236,6 +252,7 @@ void Server::session(std::unique_ptr<Connection> conn) {
     log() << options_.name << ": " << peer << ": " << e.what() << "\n";
   }
   active_ = nullptr;
+  authenticated_.store(false);
   // Whatever happened to the policy side, the robot holds where it is.
   robot_.stop();
   log() << options_.name << ": " << peer << ": session ended; the robot holds\n" << std::flush;
@@ -275,8 +292,14 @@ void Server::tick(const safety::TickMeasurement& m) {
   }
   // An operator's Ctrl+C already set is the operator's: the server neither adds nor clears it.
   if (!busy_.load() || caused_.load() != 0 || interrupt::requested()) return;
-  // The motion stops at the robot's next tick through the interrupt it already obeys.
-  if (stop_requested_.load()) {
+  // The motion stops at the robot's next tick through the interrupt it already obeys: a stop
+  // taken during it, or one queued after it (the queue is in order: earlier ones were handled).
+  bool stop = stop_requested_.load();
+  if (!stop) {
+    std::lock_guard lock(stop_mu_);
+    stop = queued_stops_ > 0;
+  }
+  if (stop) {
     caused_.store(1);
     interrupt::request();
   } else if (!conn->is_open() || conn->seconds_since_receive() > options_.watchdog_s) {
@@ -288,15 +311,19 @@ void Server::tick(const safety::TickMeasurement& m) {
 
 template <class F>
 auto Server::moving(F&& f) -> decltype(f()) {
-  caused_.store(0);
-  stop_reply_id_.store(0);
-  busy_.store(true);
+  {
+    std::lock_guard lock(stop_mu_);
+    caused_.store(0);
+    stop_reply_id_.store(0);
+    busy_.store(true);
+  }
   last_feedback_robot_s_ = -1e300;
   // Whatever the backend does (a driver that throws), the flags are left clean and a stop the
   // server caused is taken back.
   struct Done {
     Server& s;
     ~Done() {
+      std::lock_guard lock(s.stop_mu_);
       s.busy_.store(false);
       if (s.caused_.exchange(0) != 0) interrupt::clear();
       s.stop_requested_.store(false);
@@ -391,7 +418,10 @@ bool Server::dispatch(Connection& conn, const Message& m) {
       else reply(conn, m.id, "fault", {{"fault", to_wire(r.error())}});
     } else if (t == "stop") {
       robot_.stop();
-      stop_requested_.store(false);
+      {
+        std::lock_guard lock(stop_mu_);
+        if (queued_stops_ > 0) --queued_stops_;
+      }
       reply(conn, m.id, "result", json::object());
     } else if (t == "body") {
       const BodyRequest b = parse_body_request(m.body, shape_);

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <iosfwd>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 
@@ -90,6 +91,9 @@ class Server {
   std::atomic<bool> busy_{false}, stop_requested_{false};
   std::atomic<int> caused_{0};  //!< 0: none, 1: the client's stop, 2: the watchdog
   std::atomic<std::int64_t> stop_reply_id_{0};  //!< a stop with an id taken during a motion
+  std::atomic<bool> authenticated_{false};        //!< stops count only from a welcomed client
+  std::mutex stop_mu_;  //!< the filter's stop decision against a motion's start and end
+  int queued_stops_ = 0;  //!< idle stops queued and not yet handled (under stop_mu_)
   double last_feedback_robot_s_ = -1e300;
   std::int64_t last_feedback_wall_ns_ = 0;
   double silent_s_ = 0.0;

@@ -121,8 +121,8 @@ std::optional<Fault> HardwareRobot::check_plan(const motion::Plan& plan,
   if (!plan.accepted) return fault("invalid_trajectory", "the plan was not accepted");
   if (plan.arms.size() != arms_.size()) return fault("invalid_trajectory", "one plan per arm is needed");
   if (profile_.motion.max_playback_s > 0.0 &&
-      plan.start_delay_s + plan.duration_s > profile_.motion.max_playback_s)
-    return fault("invalid_trajectory", "the plan is longer than max_playback_s");
+      plan.start_delay_s + plan.duration_s + plan.final_hold_s > profile_.motion.max_playback_s)
+    return fault("invalid_trajectory", "the plan (its final hold included) is longer than max_playback_s");
   const auto& lim = profile_.model.limits();
   const auto& vmax = profile_.motion.joint_limits.velocity;
   for (size_t i = 0; i < plan.arms.size(); ++i) {
