@@ -25,37 +25,8 @@ const char* kBox = R"(<body name="box" pos="0.3 -0.25 0.0201">
 using test::down;
 using test::plan_right;
 
-// A plan written by hand (no planner): the right arm's first joint follows offset(t) from its
-// measured position at every 10 ms sample for duration_s.
-motion::Plan hand_made_plan(SimRobot& robot, const std::function<double(double)>& offset,
-                            double duration_s) {
-  motion::Plan plan;
-  plan.accepted = true;
-  plan.duration_s = duration_s;
-  plan.start_delay_s = 0.1;
-  plan.final_hold_s = 0.12;
-  const auto m = robot.measure();
-  motion::ArmPlan left, right;
-  left.arm = "left";
-  right.arm = "right";
-  right.moves = true;
-  const int n = static_cast<int>(std::lround(duration_s / 0.01));
-  for (int k = 0; k <= n; ++k) {
-    Eigen::VectorXd q = m[1].joint_pos;
-    q[0] += offset(k * 0.01);
-    right.times.push_back(k * 0.01);
-    right.joints.push_back(q);
-  }
-  plan.arms = {left, right};
-  return plan;
-}
-
-// 0.2 rad from rest to rest as a half cosine: peak acceleration 0.1 (pi / T)^2.
-std::function<double(double)> half_cosine(double duration_s) {
-  return [duration_s](double t) {
-    return 0.1 * (1.0 - std::cos(M_PI * std::min(t, duration_s) / duration_s));
-  };
-}
+using test::half_cosine;
+using test::hand_made_plan;
 
 // 0.2 rad on the right arm's first joint at 80 % of the acceleration limit: a motion that does
 // not depend on the planner.

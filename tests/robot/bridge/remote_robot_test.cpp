@@ -28,26 +28,9 @@ const std::vector<std::string> kArms = {"left", "right"};
 using test::down;
 using test::plan_right;
 
-// The right arm's first joint 0.2 rad further over duration_s, a half cosine at 10 ms samples.
+// The right arm's first joint 0.2 rad further over duration_s, a half cosine, no start delay.
 motion::Plan slow_plan(Robot& robot, double duration_s) {
-  motion::Plan plan;
-  plan.accepted = true;
-  plan.duration_s = duration_s;
-  plan.final_hold_s = 0.1;
-  const auto m = robot.measure();
-  motion::ArmPlan left, right;
-  left.arm = "left";
-  right.arm = "right";
-  right.moves = true;
-  const int n = static_cast<int>(std::lround(duration_s / 0.01));
-  for (int k = 0; k <= n; ++k) {
-    Eigen::VectorXd q = m[1].joint_pos;
-    q[0] += 0.1 * (1.0 - std::cos(M_PI * k / n));
-    right.times.push_back(k * 0.01);
-    right.joints.push_back(q);
-  }
-  plan.arms = {left, right};
-  return plan;
+  return test::hand_made_plan(robot, test::half_cosine(duration_s), duration_s, 0.0, 0.1);
 }
 
 struct InterruptGuard {
